@@ -1,0 +1,120 @@
+// The tet mesh checker: everything a finite-element code or a collision system needs to trust a
+// mesh, counted, with the first offending elements listed; plus its metrics (volumes, bounding
+// box, dihedral angles, radius ratio) and the layer structure the paper's method requires.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "tetlod/lod/tet_mesh.h"
+
+namespace tetlod::lod {
+
+/// One outward boundary triangle: vertices counter-clockwise seen from outside, and the tet and
+/// local face (the face opposite local vertex `face`, 0..3) it came from.
+struct BoundaryFace {
+  std::array<uint32_t, 3> v;
+  uint32_t tet;
+  uint8_t face;
+};
+
+/// Faces of the mesh used by exactly one tet, oriented outward, in order of (tet, face).
+/// Faces used by three or more tets are not boundary faces and are not returned.
+/// Precondition: indices in range (see checkTetMesh for untrusted meshes).
+std::vector<BoundaryFace> extractBoundary(const TetMesh& mesh);
+
+struct CheckOptions {
+  /// Vertices whose z differ by at most this (mm) lie on the same plane. Negative: use 1e-6 of
+  /// the bounding-box diagonal.
+  double plane_tolerance = -1.0;
+  /// How many offending elements to list per problem.
+  size_t max_listed = 8;
+  /// Compute dihedral angles and radius ratios (O(tets), but the slowest part).
+  bool quality = true;
+};
+
+/// A count of problems and the first few elements (tet, vertex or face indices) showing them.
+struct ProblemList {
+  size_t count = 0;
+  std::vector<uint64_t> first;
+  void add(uint64_t element, size_t max_listed) {
+    ++count;
+    if (first.size() < max_listed) first.push_back(element);
+  }
+};
+
+/// The layer structure of a mesh whose vertices lie on planes z = const (paper section 2).
+struct LayerReport {
+  bool layered = false;            ///< every vertex on a plane, every tet spans two adjacent planes
+  std::vector<double> planes;      ///< distinct z values, increasing
+  std::vector<size_t> tets_per_layer;  ///< T_i: tets between planes i and i+1
+  size_t t0 = 0;  ///< tets with 3 vertices on the upper plane, 1 on the lower
+  size_t t1 = 0;  ///< 1 upper, 3 lower
+  size_t t2 = 0;  ///< 2 and 2
+  ProblemList not_spanning_adjacent;  ///< tets whose vertices are not on two adjacent planes
+  std::string why_not;             ///< one sentence naming the first tet that breaks the structure
+};
+
+struct MeshReport {
+  size_t vertices = 0;
+  size_t tets = 0;
+
+  // Validity: any nonzero count here makes the mesh invalid.
+  ProblemList non_finite_vertices;  ///< NaN or infinite coordinate
+  ProblemList out_of_range_tets;    ///< an index >= vertices
+  ProblemList repeated_index_tets;  ///< two equal indices in one tet
+  ProblemList inverted_tets;        ///< negative orientation (exact predicate)
+  ProblemList degenerate_tets;      ///< zero volume (exact predicate)
+  ProblemList unreferenced_vertices;
+  ProblemList overshared_faces;     ///< faces shared by more than two tets (listed by tet)
+  ProblemList non_manifold_edges;   ///< boundary edges not used by exactly two boundary faces
+  ProblemList non_manifold_vertices;  ///< boundary vertices whose boundary star is not one disk
+  ProblemList misoriented_edges;    ///< boundary edges used twice in the same direction
+  bool size_mismatch = false;       ///< positions not a multiple of 3, tets not of 4, bad labels
+
+  // Boundary surface.
+  size_t boundary_faces = 0;
+  size_t boundary_edges = 0;
+  size_t boundary_vertices = 0;
+  bool closed = false;          ///< every boundary edge used by an even, nonzero number of faces
+  bool edge_manifold = false;   ///< every boundary edge used by exactly two boundary faces
+  bool vertex_manifold = false;
+  bool oriented = false;        ///< each boundary edge used once in each direction
+
+  // Topology.
+  size_t components = 0;           ///< tet components connected through shared faces
+  size_t boundary_components = 0;  ///< connected shells of the boundary surface
+  /// Genus of each shell (from its Euler characteristic, valid for closed orientable shells).
+  std::vector<int64_t> shell_genus;
+  int64_t genus = 0;  ///< sum of shell genera
+
+  LayerReport layers;
+
+  // Metrics.
+  std::array<double, 3> bbox_min{0, 0, 0};
+  std::array<double, 3> bbox_max{0, 0, 0};
+  double tet_volume = 0;       ///< sum of signed tet volumes (mm^3)
+  double boundary_volume = 0;  ///< volume enclosed by the boundary (divergence theorem)
+  double dihedral_min = 0;     ///< degrees
+  double dihedral_p5 = 0;
+  double dihedral_median = 0;
+  double dihedral_max = 0;
+  double radius_ratio_min = 0;  ///< 3 * inradius / circumradius, 1 for a regular tet
+  double radius_ratio_median = 0;
+
+  /// No validity problem, and the boundary is closed, manifold and consistently oriented.
+  bool valid() const;
+  /// One-line reasons the mesh is invalid ("3 inverted tets (first: 12, 40, 77)"), empty if valid.
+  std::vector<std::string> problems() const;
+};
+
+/// Checks `mesh`, which may come from an untrusted file: never reads out of bounds, never asserts.
+MeshReport checkTetMesh(const TetMesh& mesh, const CheckOptions& options = {});
+
+/// The report as aligned human-readable text (what `tetlod check` prints).
+std::string formatMeshReport(const MeshReport& report);
+
+}  // namespace tetlod::lod

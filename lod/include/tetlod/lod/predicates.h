@@ -1,0 +1,16 @@
+// Robust geometric predicates: exact signs for float/double inputs.
+// A floating-point filter answers almost every call; when its error bound cannot decide the sign,
+// the determinant is evaluated exactly with floating-point expansion arithmetic, so the sign
+// returned is always the sign of the exact determinant of the given (double) inputs.
+#pragma once
+
+namespace tetlod::lod {
+
+/// Sign (+1, 0, -1) of det[b - a, c - a, d - a]: +1 when d lies on the side of the triangle
+/// (a, b, c) that its counter-clockwise normal points to. This is TetMesh's positive orientation.
+int orient3d(const double a[3], const double b[3], const double c[3], const double d[3]);
+
+/// Sign (+1, 0, -1) of det[b - a, c - a] in the plane: +1 when (a, b, c) turn counter-clockwise.
+int orient2d(const double a[2], const double b[2], const double c[2]);
+
+}  // namespace tetlod::lod
