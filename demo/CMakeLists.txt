@@ -1,6 +1,7 @@
 file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_executable(tetlod ${sources})
 target_include_directories(tetlod PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_compile_definitions(tetlod PRIVATE TETLOD_VERSION="${PROJECT_VERSION}")
 target_link_libraries(tetlod PRIVATE tetlod::lod tetlod::io CLI11::CLI11 nlohmann_json::nlohmann_json)
 tetlod_set_flags(tetlod)
 install(TARGETS tetlod RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -1,9 +1,32 @@
-// tetlod command-line tool (subcommands are added as the library grows).
-#include <CLI/CLI.hpp>
+// tetlod command-line tool: one binary, one subcommand per job.
+#include <vector>
+
+#include "commands.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"tetlod: layered tetrahedral levels of detail for surgical simulation"};
   app.require_subcommand(1);
-  CLI11_PARSE(app, argc, argv);
-  return 0;
+  app.set_version_flag("--version", std::string("tetlod ") + TETLOD_VERSION);
+  // Bad arguments get one clear line, whatever CLI11 found wrong.
+  app.failure_message([](const CLI::App* failed, const CLI::Error& e) {
+    std::string where = "tetlod";
+    if (failed && failed->get_parent()) where += " " + failed->get_name();
+    return where + ": " + e.what() + " (see " + where + " --help)\n";
+  });
+
+  std::vector<tetlod::cli::Command> commands = {
+      tetlod::cli::addMeshCommand(app),
+      tetlod::cli::addCheckCommand(app),
+      tetlod::cli::addConvertCommand(app),
+  };
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? tetlod::cli::kExitOk : tetlod::cli::kExitError;
+  }
+  for (auto& command : commands) {
+    if (command.app->parsed()) return command.run();
+  }
+  return tetlod::cli::kExitError;
 }
