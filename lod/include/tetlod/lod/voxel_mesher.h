@@ -53,13 +53,17 @@ struct VoxelMeshStats {
   size_t downsampled_voxels = 0;  ///< after downsampling
   size_t critical_blocks_filled = 0;
   size_t manifold_voxels_added = 0;
-  size_t components_found = 0;
+  size_t components_found = 0;   ///< face-connected components after manifold repair
   size_t components_removed = 0;
   size_t component_voxels_removed = 0;
   size_t cavities_filled = 0;
   size_t cavity_voxels_added = 0;
+  /// Enclosed cavities left open (fill_cavities false): each is one inner boundary shell.
+  size_t cavities_kept = 0;
   size_t kept_voxels = 0;  ///< voxels meshed: tets == 6 * kept_voxels
-  size_t layers = 0;       ///< slabs between planes that hold at least one voxel... see planes
+  /// Slices (slabs between planes k and k+1) holding at least one kept voxel. When the kept
+  /// slices are contiguous the mesh has layers + 1 distinct z planes.
+  size_t layers = 0;
   std::array<double, 3> voxel_size{0, 0, 0};  ///< mm, after downsampling
 };
 
