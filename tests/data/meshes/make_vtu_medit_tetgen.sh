@@ -4,7 +4,8 @@
 #
 # Source mesh: Debian's tetgen 1.5 meshing box.poly below (the box [0,2]x[0,1]x[0,1] split at
 # x = 1 into region 1 (x < 1) and region 2 (x > 1); `tetgen -pq1.4Aa0.05`), written as
-# tetgen_box.1.node/.ele (1-based, boundary markers, one region attribute).
+# tetgen_box.1.node/.ele (1-based, boundary markers, one region attribute) and, through
+# tetgen's -g, tetgen_box.1.mesh.
 # That mesh is then written by /usr/bin/python3 with meshio 5 (vtu ascii / binary / binary+zlib
 # / binary+lzma, medit, tetgen) and with VTK 9 (vtkXMLUnstructuredGridWriter in ascii, binary
 # and appended modes, raw or base64 appended data, no compression or zlib with 1 KiB blocks,
@@ -61,9 +62,11 @@ cat > "$tmp/box.poly" <<'POLY'
 1 0.5 0.5 0.5 1 -1
 2 1.5 0.5 0.5 2 -1
 POLY
-tetgen -pq1.4Aa0.05 "$tmp/box.poly" > "$tmp/tetgen.log"
+# -g also writes the mesh as MEDIT .mesh (Triangles, Corners, Edges sections, "Dimension\n3").
+tetgen -pq1.4Aa0.05g "$tmp/box.poly" > "$tmp/tetgen.log"
 cp "$tmp/box.1.node" tetgen_box.1.node
 cp "$tmp/box.1.ele" tetgen_box.1.ele
+cp "$tmp/box.1.mesh" tetgen_box.1.mesh
 
 TMPDIR_GEN="$tmp" /usr/bin/python3 - <<'PY'
 import os
