@@ -37,6 +37,8 @@ struct CheckOptions {
 };
 
 /// A count of problems and the first few elements (tet, vertex or face indices) showing them.
+/// Edge lists (non_manifold_edges, misoriented_edges) hold edge keys: (a << 32) | b with a < b
+/// the two vertex indices (see edgeKey / edgeKeyVertices).
 struct ProblemList {
   size_t count = 0;
   std::vector<uint64_t> first;
@@ -69,11 +71,13 @@ struct MeshReport {
   ProblemList inverted_tets;        ///< negative orientation (exact predicate)
   ProblemList degenerate_tets;      ///< zero volume (exact predicate)
   ProblemList unreferenced_vertices;
-  ProblemList overshared_faces;     ///< faces shared by more than two tets (listed by tet)
+  ProblemList overshared_faces;     ///< faces shared by more than two tets (count of faces;
+                                    ///< `first` lists tets using them)
   ProblemList non_manifold_edges;   ///< boundary edges not used by exactly two boundary faces
   ProblemList non_manifold_vertices;  ///< boundary vertices whose boundary star is not one disk
   ProblemList misoriented_edges;    ///< boundary edges used twice in the same direction
   bool size_mismatch = false;       ///< positions not a multiple of 3, tets not of 4, bad labels
+  bool too_large = false;  ///< more than 2^30 tets or 2^32 vertices: topology was not checked
 
   // Boundary surface.
   size_t boundary_faces = 0;
@@ -110,6 +114,15 @@ struct MeshReport {
   /// One-line reasons the mesh is invalid ("3 inverted tets (first: 12, 40, 77)"), empty if valid.
   std::vector<std::string> problems() const;
 };
+
+/// The key of the undirected edge (a, b) used in edge problem lists.
+inline uint64_t edgeKey(uint32_t a, uint32_t b) {
+  return a < b ? (uint64_t(a) << 32) | b : (uint64_t(b) << 32) | a;
+}
+/// The two vertices (smaller first) of an edge key.
+inline std::array<uint32_t, 2> edgeKeyVertices(uint64_t key) {
+  return {uint32_t(key >> 32), uint32_t(key & 0xffffffffu)};
+}
 
 /// Checks `mesh`, which may come from an untrusted file: never reads out of bounds, never asserts.
 MeshReport checkTetMesh(const TetMesh& mesh, const CheckOptions& options = {});

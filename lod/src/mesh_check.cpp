@@ -1,0 +1,635 @@
+// The tet mesh checker (checkTetMesh), boundary extraction (extractBoundary) and the report text.
+//
+// Method:
+// - Validity per tet: index range, repeated indices, finite coordinates, and orientation with the
+//   exact orient3d predicate (inverted < 0, degenerate == 0).
+// - Face matching without hash maps: faces are bucketed by their smallest vertex with a counting
+//   sort (one uint32 face id = 4 * tet + local face per face), then each small bucket is sorted by
+//   the remaining two vertices packed in one uint64. Runs of length 1 are boundary faces, 2 are
+//   interior faces, 3 or more are over-shared. Tets are joined through shared faces with a
+//   union-find to count components.
+// - Boundary surface: half-edges sorted by packed undirected edge keys give, per edge, its use
+//   count and direction balance (closed / edge-manifold / oriented). A boundary vertex is
+//   manifold when its link (the edges opposite it in its boundary triangles) is one cycle.
+//   Shells are unions of boundary faces through edges; genus per shell from the Euler
+//   characteristic V - E + F = 2 - 2g.
+// - Layers (paper section 2): z values clustered with a chain tolerance; each tet must have its
+//   vertices on two adjacent planes; T0 = 3 upper + 1 lower, T1 = 1 upper + 3 lower, T2 = 2 + 2.
+#include "tetlod/lod/mesh_check.h"
+
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+#include <cstdio>
+#include <numeric>
+#include <memory>
+#include <optional>
+#include <sstream>
+
+#include "mesh_quality.h"
+#include "tetlod/lod/predicates.h"
+
+namespace tetlod::lod {
+
+namespace {
+
+/// Outward faces of a positively oriented tet: face f is opposite local vertex f.
+constexpr int kFaceLocal[4][3] = {{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}};
+constexpr size_t kMaxTets = size_t(1) << 30;  // face ids 4 * tet + f fit in uint32
+
+/// Union-find over dense indices with path halving; roots are the smallest index of a set.
+class DisjointSets {
+ public:
+  explicit DisjointSets(size_t n) : parent_(n) { std::iota(parent_.begin(), parent_.end(), 0u); }
+  uint32_t find(uint32_t x) {
+    while (parent_[x] != x) {
+      parent_[x] = parent_[parent_[x]];
+      x = parent_[x];
+    }
+    return x;
+  }
+  void unite(uint32_t a, uint32_t b) {
+    a = find(a);
+    b = find(b);
+    if (a == b) return;
+    if (a < b) std::swap(a, b);
+    parent_[a] = b;
+  }
+
+ private:
+  std::vector<uint32_t> parent_;
+};
+
+/// The three vertices of local face f of tet t, outward order.
+inline std::array<uint32_t, 3> faceVertices(const uint32_t* tets, uint32_t face_id) {
+  const uint32_t* tv = tets + 4 * size_t(face_id >> 2);
+  const int* local = kFaceLocal[face_id & 3];
+  return {tv[local[0]], tv[local[1]], tv[local[2]]};
+}
+
+struct FaceMatchResult {
+  std::vector<uint32_t> boundary_ids;  ///< face ids used by exactly one tet, increasing
+  size_t overshared_faces = 0;
+  std::vector<uint64_t> overshared_tets;  ///< first tets using over-shared faces
+  size_t components = 0;
+};
+
+/// Matches faces of the tets with usable[t] (all tets when usable is null). Every index of a
+/// usable tet must be < vertex_count.
+FaceMatchResult matchFaces(const uint32_t* tets, size_t tet_count, const uint8_t* usable,
+                           size_t vertex_count, bool want_components, size_t max_listed) {
+  FaceMatchResult result;
+  auto isUsable = [&](size_t t) { return usable == nullptr || usable[t] != 0; };
+  auto faceMin = [](const std::array<uint32_t, 3>& f) { return std::min({f[0], f[1], f[2]}); };
+
+  // Counting sort of face ids by smallest vertex. Face counts fit in uint32 (tets < 2^30).
+  // After the fill, bucket v is [v ? offsets[v - 1] : 0, offsets[v]).
+  std::vector<uint32_t> offsets(vertex_count + 1, 0);
+  for (size_t t = 0; t < tet_count; ++t) {
+    if (!isUsable(t)) continue;
+    for (uint32_t f = 0; f < 4; ++f) ++offsets[faceMin(faceVertices(tets, uint32_t(4 * t + f))) + 1];
+  }
+  for (size_t v = 0; v < vertex_count; ++v) offsets[v + 1] += offsets[v];
+  // Not value-initialised: every slot is written by the fill below (saves a 4-byte-per-face memset).
+  std::unique_ptr<uint32_t[]> ids(new uint32_t[offsets[vertex_count]]);
+  for (size_t t = 0; t < tet_count; ++t) {
+    if (!isUsable(t)) continue;
+    for (uint32_t f = 0; f < 4; ++f) {
+      const uint32_t id = uint32_t(4 * t + f);
+      ids[offsets[faceMin(faceVertices(tets, id))]++] = id;
+    }
+  }
+
+  std::optional<DisjointSets> sets;
+  if (want_components) sets.emplace(tet_count);
+  std::vector<std::pair<uint64_t, uint32_t>> bucket;
+  for (size_t v = 0; v < vertex_count; ++v) {
+    const size_t begin = v ? offsets[v - 1] : 0, end = offsets[v];
+    if (begin == end) continue;
+    bucket.clear();
+    for (size_t i = begin; i < end; ++i) {
+      std::array<uint32_t, 3> f = faceVertices(tets, ids[i]);
+      std::sort(f.begin(), f.end());
+      bucket.emplace_back((uint64_t(f[1]) << 32) | f[2], ids[i]);
+    }
+    std::sort(bucket.begin(), bucket.end());
+    for (size_t i = 0; i < bucket.size();) {
+      size_t j = i + 1;
+      while (j < bucket.size() && bucket[j].first == bucket[i].first) ++j;
+      const size_t run = j - i;
+      if (run == 1) {
+        result.boundary_ids.push_back(bucket[i].second);
+      } else {
+        if (sets)
+          for (size_t k = i + 1; k < j; ++k) sets->unite(bucket[i].second >> 2, bucket[k].second >> 2);
+        if (run > 2) {
+          ++result.overshared_faces;
+          for (size_t k = i; k < j && result.overshared_tets.size() < max_listed; ++k) {
+            const uint64_t tet = bucket[k].second >> 2;
+            if (std::find(result.overshared_tets.begin(), result.overshared_tets.end(), tet) ==
+                result.overshared_tets.end())
+              result.overshared_tets.push_back(tet);
+          }
+        }
+      }
+      i = j;
+    }
+  }
+  std::sort(result.boundary_ids.begin(), result.boundary_ids.end());
+  if (sets) {
+    for (size_t t = 0; t < tet_count; ++t)
+      if (isUsable(t) && sets->find(uint32_t(t)) == t) ++result.components;
+  }
+  return result;
+}
+
+std::vector<BoundaryFace> boundaryFromIds(const uint32_t* tets, const std::vector<uint32_t>& ids) {
+  std::vector<BoundaryFace> faces;
+  faces.reserve(ids.size());
+  for (uint32_t id : ids) {
+    BoundaryFace face;
+    face.v = faceVertices(tets, id);
+    face.tet = id >> 2;
+    face.face = uint8_t(id & 3);
+    faces.push_back(face);
+  }
+  return faces;
+}
+
+/// Closedness, manifoldness, orientation, shells and genus of the boundary surface.
+void analyseBoundary(const std::vector<BoundaryFace>& faces, size_t vertex_count,
+                     size_t max_listed, MeshReport& r) {
+  r.boundary_faces = faces.size();
+  struct HalfEdge {
+    uint64_t key;
+    uint32_t face;
+    uint32_t forward;  // 1 when the face walks from the smaller vertex to the larger
+    bool operator<(const HalfEdge& o) const {
+      return key != o.key ? key < o.key : face < o.face;
+    }
+  };
+  std::vector<HalfEdge> half_edges;
+  half_edges.reserve(3 * faces.size());
+  for (size_t f = 0; f < faces.size(); ++f) {
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t a = faces[f].v[k], b = faces[f].v[(k + 1) % 3];
+      half_edges.push_back({edgeKey(a, b), uint32_t(f), a < b ? 1u : 0u});
+    }
+  }
+  std::sort(half_edges.begin(), half_edges.end());
+
+  DisjointSets shells(faces.size());
+  bool closed = !faces.empty(), edge_manifold = true, oriented = true;
+  std::vector<uint32_t> edge_first_face;  // one face per edge, for shell assignment
+  for (size_t i = 0; i < half_edges.size();) {
+    size_t j = i + 1;
+    size_t forward = half_edges[i].forward;
+    while (j < half_edges.size() && half_edges[j].key == half_edges[i].key) {
+      forward += half_edges[j].forward;
+      shells.unite(half_edges[i].face, half_edges[j].face);
+      ++j;
+    }
+    const size_t uses = j - i;
+    edge_first_face.push_back(half_edges[i].face);
+    if (uses % 2 != 0) closed = false;
+    if (uses != 2) {
+      edge_manifold = false;
+      r.non_manifold_edges.add(half_edges[i].key, max_listed);
+    }
+    if (2 * forward != uses) {
+      oriented = false;
+      r.misoriented_edges.add(half_edges[i].key, max_listed);
+    }
+    i = j;
+  }
+  r.boundary_edges = edge_first_face.size();
+  r.closed = closed;
+  r.edge_manifold = edge_manifold;
+  r.oriented = oriented && !faces.empty();
+
+  // Shell numbering in order of first face.
+  std::vector<uint32_t> shell_of(faces.size());
+  std::vector<int64_t> shell_v, shell_e, shell_f;
+  {
+    std::vector<uint32_t> index_of_root(faces.size(), UINT32_MAX);
+    for (size_t f = 0; f < faces.size(); ++f) {
+      const uint32_t root = shells.find(uint32_t(f));
+      if (index_of_root[root] == UINT32_MAX) {
+        index_of_root[root] = uint32_t(shell_f.size());
+        shell_v.push_back(0);
+        shell_e.push_back(0);
+        shell_f.push_back(0);
+      }
+      shell_of[f] = index_of_root[root];
+      ++shell_f[shell_of[f]];
+    }
+  }
+  for (uint32_t f : edge_first_face) ++shell_e[shell_of[f]];
+
+  // Vertex -> incident boundary faces (CSR), then the link test per vertex.
+  std::vector<uint32_t> vstart(vertex_count + 1, 0);
+  for (const BoundaryFace& f : faces)
+    for (uint32_t v : f.v) ++vstart[v + 1];
+  for (size_t v = 0; v < vertex_count; ++v) vstart[v + 1] += vstart[v];
+  std::vector<uint32_t> incident(vstart[vertex_count]);
+  {
+    std::vector<uint32_t> cursor(vstart.begin(), vstart.end() - 1);
+    for (size_t f = 0; f < faces.size(); ++f)
+      for (uint32_t v : faces[f].v) incident[cursor[v]++] = uint32_t(f);
+  }
+  bool vertex_manifold = true;
+  std::vector<uint32_t> link_vertices, degree, local_parent, vertex_shells;
+  std::vector<std::array<uint32_t, 2>> link_edges;
+  for (size_t v = 0; v < vertex_count; ++v) {
+    const uint32_t begin = vstart[v], end = vstart[v + 1];
+    if (begin == end) continue;
+    ++r.boundary_vertices;
+    link_edges.clear();
+    link_vertices.clear();
+    vertex_shells.clear();
+    for (uint32_t i = begin; i < end; ++i) {
+      const auto& tri = faces[incident[i]].v;
+      const int k = tri[0] == v ? 0 : (tri[1] == v ? 1 : 2);
+      link_edges.push_back({tri[(k + 1) % 3], tri[(k + 2) % 3]});
+      link_vertices.push_back(tri[(k + 1) % 3]);
+      link_vertices.push_back(tri[(k + 2) % 3]);
+      vertex_shells.push_back(shell_of[incident[i]]);
+    }
+    std::sort(vertex_shells.begin(), vertex_shells.end());
+    vertex_shells.erase(std::unique(vertex_shells.begin(), vertex_shells.end()),
+                        vertex_shells.end());
+    for (uint32_t s : vertex_shells) ++shell_v[s];
+
+    std::sort(link_vertices.begin(), link_vertices.end());
+    link_vertices.erase(std::unique(link_vertices.begin(), link_vertices.end()),
+                        link_vertices.end());
+    const size_t m = link_vertices.size();
+    degree.assign(m, 0);
+    local_parent.resize(m);
+    std::iota(local_parent.begin(), local_parent.end(), 0u);
+    auto findLocal = [&](uint32_t x) {
+      while (local_parent[x] != x) x = local_parent[x] = local_parent[local_parent[x]];
+      return x;
+    };
+    size_t pieces = m;
+    for (const auto& e : link_edges) {
+      const auto a = uint32_t(std::lower_bound(link_vertices.begin(), link_vertices.end(), e[0]) -
+                              link_vertices.begin());
+      const auto b = uint32_t(std::lower_bound(link_vertices.begin(), link_vertices.end(), e[1]) -
+                              link_vertices.begin());
+      ++degree[a];
+      ++degree[b];
+      const uint32_t ra = findLocal(a), rb = findLocal(b);
+      if (ra != rb) {
+        local_parent[ra] = rb;
+        --pieces;
+      }
+    }
+    bool one_cycle = pieces == 1 && link_edges.size() == m;
+    for (uint32_t d : degree) one_cycle = one_cycle && d == 2;
+    if (!one_cycle) {
+      vertex_manifold = false;
+      r.non_manifold_vertices.add(v, max_listed);
+    }
+  }
+  r.vertex_manifold = vertex_manifold && !faces.empty();
+
+  r.boundary_components = shell_f.size();
+  r.shell_genus.clear();
+  r.genus = 0;
+  for (size_t s = 0; s < shell_f.size(); ++s) {
+    const int64_t chi = shell_v[s] - shell_e[s] + shell_f[s];
+    const int64_t g = (2 - chi) / 2;
+    r.shell_genus.push_back(g);
+    r.genus += g;
+  }
+}
+
+std::string formatDouble(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.6g", v);
+  return buf;
+}
+
+/// Chain-clusters z values of used vertices into planes and classifies every usable tet.
+void analyseLayers(const TetMesh& mesh, const std::vector<uint8_t>& referenced,
+                   const std::vector<uint8_t>& finite, const std::vector<uint8_t>& usable,
+                   bool all_tets_usable, double tolerance, size_t max_listed, LayerReport& out) {
+  out = LayerReport{};
+  const size_t vertex_count = mesh.vertexCount();
+  std::vector<double> zs;
+  for (size_t v = 0; v < vertex_count; ++v)
+    if (referenced[v] && finite[v]) zs.push_back(mesh.positions[3 * v + 2]);
+  std::sort(zs.begin(), zs.end());
+  std::vector<double> lows, highs;
+  double sum = 0;
+  size_t count = 0;
+  for (size_t i = 0; i < zs.size(); ++i) {
+    if (i == 0 || zs[i] - zs[i - 1] > tolerance) {
+      if (i > 0) out.planes.push_back(sum / double(count));
+      lows.push_back(zs[i]);
+      highs.push_back(zs[i]);
+      sum = 0;
+      count = 0;
+    }
+    highs.back() = zs[i];
+    sum += zs[i];
+    ++count;
+  }
+  if (count > 0) out.planes.push_back(sum / double(count));
+  std::string why_not;
+  for (size_t p = 0; p < lows.size() && why_not.empty(); ++p) {
+    if (highs[p] - lows[p] > tolerance)
+      why_not = "vertex z values from " + formatDouble(lows[p]) + " to " + formatDouble(highs[p]) +
+                " are chained within the tolerance " + formatDouble(tolerance) +
+                " but do not lie on one plane";
+  }
+  // Plane index per used vertex (other vertices are never looked up: usable tets use them).
+  std::vector<uint32_t> plane_of(vertex_count, 0);
+  for (size_t v = 0; v < vertex_count; ++v) {
+    if (!referenced[v] || !finite[v]) continue;
+    const double z = mesh.positions[3 * v + 2];
+    plane_of[v] = uint32_t(std::upper_bound(lows.begin(), lows.end(), z) - lows.begin()) - 1;
+  }
+  out.tets_per_layer.assign(out.planes.size() > 1 ? out.planes.size() - 1 : 0, 0);
+  size_t classified = 0;
+  for (size_t t = 0; t < mesh.tetCount(); ++t) {
+    if (!usable[t]) continue;
+    const uint32_t* tv = &mesh.tets[4 * t];
+    size_t plane[4];
+    for (int k = 0; k < 4; ++k) plane[k] = plane_of[tv[k]];
+    const size_t lo = std::min({plane[0], plane[1], plane[2], plane[3]});
+    const size_t hi = std::max({plane[0], plane[1], plane[2], plane[3]});
+    if (hi != lo + 1) {
+      out.not_spanning_adjacent.add(t, max_listed);
+      if (out.not_spanning_adjacent.count == 1 && why_not.empty()) {
+        std::string list, zlist;
+        for (int k = 0; k < 4; ++k) {
+          list += (k ? ", " : "") + std::to_string(plane[k]);
+          zlist += (k ? ", " : "") + formatDouble(out.planes[plane[k]]);
+        }
+        why_not = "tet " + std::to_string(t) + " has its vertices on planes " + list + " (z = " +
+                  zlist + ")" +
+                  (hi == lo ? ": all on one plane" : ": not two adjacent planes");
+      }
+      continue;
+    }
+    ++classified;
+    ++out.tets_per_layer[lo];
+    int upper = 0;
+    for (int k = 0; k < 4; ++k) upper += plane[k] == hi;
+    if (upper == 3) ++out.t0;
+    else if (upper == 1) ++out.t1;
+    else ++out.t2;
+  }
+  if (why_not.empty() && !all_tets_usable)
+    why_not = "some tets have out-of-range or repeated indices or non-finite coordinates";
+  if (why_not.empty() && classified == 0) why_not = "the mesh has no tets";
+  out.layered = why_not.empty();
+  out.why_not = why_not;
+}
+
+std::string listFirst(const ProblemList& list, bool edges) {
+  std::string s;
+  for (size_t i = 0; i < list.first.size(); ++i) {
+    if (i) s += ", ";
+    if (edges) {
+      const auto e = edgeKeyVertices(list.first[i]);
+      s += std::to_string(e[0]) + "-" + std::to_string(e[1]);
+    } else {
+      s += std::to_string(list.first[i]);
+    }
+  }
+  if (list.count > list.first.size()) s += ", ...";
+  return s;
+}
+
+void addProblem(std::vector<std::string>& out, const ProblemList& list, const char* singular,
+                const char* plural, const char* what_listed, bool edges = false) {
+  if (list.count == 0) return;
+  std::string line = std::to_string(list.count) + " " + (list.count == 1 ? singular : plural);
+  if (!list.first.empty()) line += std::string(" (first") + what_listed + listFirst(list, edges) + ")";
+  out.push_back(line);
+}
+
+}  // namespace
+
+std::vector<BoundaryFace> extractBoundary(const TetMesh& mesh) {
+  const size_t tet_count = mesh.tetCount();
+  assert(tet_count < kMaxTets);
+  const FaceMatchResult match =
+      matchFaces(mesh.tets.data(), tet_count, nullptr, mesh.vertexCount(), false, 0);
+  return boundaryFromIds(mesh.tets.data(), match.boundary_ids);
+}
+
+MeshReport checkTetMesh(const TetMesh& mesh, const CheckOptions& options) {
+  MeshReport r;
+  const size_t vertex_count = mesh.vertexCount();
+  const size_t tet_count = mesh.tetCount();
+  const size_t listed = options.max_listed;
+  r.vertices = vertex_count;
+  r.tets = tet_count;
+  r.size_mismatch = mesh.positions.size() % 3 != 0 || mesh.tets.size() % 4 != 0 ||
+                    (!mesh.tet_labels.empty() && mesh.tet_labels.size() != tet_count);
+  if (tet_count >= kMaxTets || vertex_count > size_t(UINT32_MAX)) {
+    r.too_large = true;
+    return r;
+  }
+
+  // Vertices: finiteness and bounding box.
+  std::vector<uint8_t> finite(vertex_count, 1);
+  bool any_finite = false;
+  for (size_t v = 0; v < vertex_count; ++v) {
+    const float* p = &mesh.positions[3 * v];
+    if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2])) {
+      finite[v] = 0;
+      r.non_finite_vertices.add(v, listed);
+      continue;
+    }
+    for (int k = 0; k < 3; ++k) {
+      if (!any_finite || p[k] < r.bbox_min[k]) r.bbox_min[k] = p[k];
+      if (!any_finite || p[k] > r.bbox_max[k]) r.bbox_max[k] = p[k];
+    }
+    any_finite = true;
+  }
+
+  // Tets: index range, repeated indices, orientation. topo = usable for face matching,
+  // geom = also finite (usable for orientation, metrics and layers).
+  std::vector<uint8_t> referenced(vertex_count, 0), topo(tet_count, 0), geom(tet_count, 0);
+  for (size_t t = 0; t < tet_count; ++t) {
+    const uint32_t* tv = &mesh.tets[4 * t];
+    bool in_range = true;
+    for (int k = 0; k < 4; ++k) {
+      if (tv[k] >= vertex_count) in_range = false;
+      else referenced[tv[k]] = 1;
+    }
+    if (!in_range) {
+      r.out_of_range_tets.add(t, listed);
+      continue;
+    }
+    if (tv[0] == tv[1] || tv[0] == tv[2] || tv[0] == tv[3] || tv[1] == tv[2] || tv[1] == tv[3] ||
+        tv[2] == tv[3]) {
+      r.repeated_index_tets.add(t, listed);
+      continue;
+    }
+    topo[t] = 1;
+    if (!(finite[tv[0]] && finite[tv[1]] && finite[tv[2]] && finite[tv[3]])) continue;
+    geom[t] = 1;
+    double p[4][3];
+    for (int k = 0; k < 4; ++k)
+      for (int c = 0; c < 3; ++c) p[k][c] = mesh.positions[3 * size_t(tv[k]) + c];
+    const int sign = orient3d(p[0], p[1], p[2], p[3]);
+    if (sign < 0) r.inverted_tets.add(t, listed);
+    if (sign == 0) r.degenerate_tets.add(t, listed);
+  }
+  for (size_t v = 0; v < vertex_count; ++v)
+    if (!referenced[v]) r.unreferenced_vertices.add(v, listed);
+
+  // Faces, components, boundary surface.
+  std::vector<BoundaryFace> boundary;
+  {
+    FaceMatchResult match =
+        matchFaces(mesh.tets.data(), tet_count, topo.data(), vertex_count, true, listed);
+    r.overshared_faces.count = match.overshared_faces;
+    r.overshared_faces.first = std::move(match.overshared_tets);
+    r.components = match.components;
+    boundary = boundaryFromIds(mesh.tets.data(), match.boundary_ids);
+  }
+  analyseBoundary(boundary, vertex_count, listed, r);
+
+  // Layers.
+  const double dx = r.bbox_max[0] - r.bbox_min[0], dy = r.bbox_max[1] - r.bbox_min[1],
+               dz = r.bbox_max[2] - r.bbox_min[2];
+  const double diagonal = std::sqrt(dx * dx + dy * dy + dz * dz);
+  const double tolerance = options.plane_tolerance >= 0 ? options.plane_tolerance : 1e-6 * diagonal;
+  const bool all_geom = std::all_of(geom.begin(), geom.end(), [](uint8_t g) { return g != 0; });
+  analyseLayers(mesh, referenced, finite, geom, all_geom, tolerance, listed, r.layers);
+
+  // Metrics. The enclosed volume needs finite boundary vertices.
+  detail::computeTetMetrics(mesh, geom, options.quality, r);
+  bool boundary_finite = true;
+  for (const BoundaryFace& f : boundary)
+    boundary_finite = boundary_finite && finite[f.v[0]] && finite[f.v[1]] && finite[f.v[2]];
+  const double centre[3] = {0.5 * (r.bbox_min[0] + r.bbox_max[0]),
+                            0.5 * (r.bbox_min[1] + r.bbox_max[1]),
+                            0.5 * (r.bbox_min[2] + r.bbox_max[2])};
+  r.boundary_volume = boundary_finite ? detail::enclosedVolume(mesh, boundary, centre)
+                                      : std::nan("");
+  return r;
+}
+
+bool MeshReport::valid() const { return problems().empty(); }
+
+std::vector<std::string> MeshReport::problems() const {
+  std::vector<std::string> out;
+  if (too_large)
+    out.push_back("mesh too large to check (more than 2^30 tets or 2^32 vertices)");
+  if (size_mismatch)
+    out.push_back("array sizes inconsistent (positions not a multiple of 3, tet indices not a "
+                  "multiple of 4, or labels not one per tet)");
+  if (tets == 0 && !too_large) out.push_back("mesh has no tets");
+  addProblem(out, non_finite_vertices, "vertex with a non-finite coordinate",
+             "vertices with non-finite coordinates", " vertices: ");
+  addProblem(out, out_of_range_tets, "tet with an out-of-range index",
+             "tets with out-of-range indices", ": ");
+  addProblem(out, repeated_index_tets, "tet with a repeated index", "tets with repeated indices",
+             ": ");
+  addProblem(out, inverted_tets, "inverted tet", "inverted tets", ": ");
+  addProblem(out, degenerate_tets, "degenerate (zero-volume) tet", "degenerate (zero-volume) tets",
+             ": ");
+  addProblem(out, unreferenced_vertices, "unreferenced vertex", "unreferenced vertices", ": ");
+  addProblem(out, overshared_faces, "face shared by more than two tets",
+             "faces shared by more than two tets", " tets: ");
+  if (tets > 0 && !too_large) {
+    if (boundary_faces == 0) out.push_back("no boundary surface");
+    else if (!closed) out.push_back("boundary surface is not closed");
+    addProblem(out, non_manifold_edges, "non-manifold boundary edge", "non-manifold boundary edges",
+               " edges: ", true);
+    if (!edge_manifold && non_manifold_edges.count == 0 && boundary_faces > 0)
+      out.push_back("boundary surface is not edge-manifold");
+    addProblem(out, non_manifold_vertices, "non-manifold boundary vertex",
+               "non-manifold boundary vertices", " vertices: ");
+    addProblem(out, misoriented_edges, "misoriented boundary edge", "misoriented boundary edges",
+               " edges: ", true);
+  }
+  return out;
+}
+
+namespace {
+
+std::string compactCounts(const std::vector<size_t>& counts, size_t max_shown) {
+  std::string s;
+  const size_t shown = std::min(counts.size(), max_shown);
+  for (size_t i = 0; i < shown; ++i) s += (i ? " " : "") + std::to_string(counts[i]);
+  if (counts.size() > shown) s += " ... (" + std::to_string(counts.size() - shown) + " more)";
+  return s;
+}
+
+}  // namespace
+
+std::string formatMeshReport(const MeshReport& r) {
+  std::ostringstream out;
+  auto row = [&](const std::string& name, const std::string& value) {
+    char buf[40];
+    std::snprintf(buf, sizeof buf, "  %-24s", (name + ":").c_str());
+    out << buf << value << "\n";
+  };
+  auto yes = [](bool b) { return std::string(b ? "yes" : "no"); };
+  out << "Mesh\n";
+  row("vertices", std::to_string(r.vertices));
+  row("tets", std::to_string(r.tets));
+  const std::vector<std::string> problems = r.problems();
+  out << "Validity\n";
+  row("verdict", problems.empty() ? "VALID" : "INVALID (" + std::to_string(problems.size()) +
+                                                  (problems.size() == 1 ? " problem)" : " problems)"));
+  for (const std::string& p : problems) out << "    - " << p << "\n";
+  out << "Boundary\n";
+  row("faces", std::to_string(r.boundary_faces));
+  row("edges", std::to_string(r.boundary_edges));
+  row("vertices", std::to_string(r.boundary_vertices));
+  row("closed", yes(r.closed));
+  row("edge-manifold", yes(r.edge_manifold));
+  row("vertex-manifold", yes(r.vertex_manifold));
+  row("oriented", yes(r.oriented));
+  out << "Topology\n";
+  row("tet components", std::to_string(r.components));
+  row("boundary shells", std::to_string(r.boundary_components));
+  std::string genus = std::to_string(r.genus);
+  if (r.shell_genus.size() > 1) {
+    genus += " (per shell:";
+    for (size_t i = 0; i < r.shell_genus.size() && i < 16; ++i)
+      genus += " " + std::to_string(r.shell_genus[i]);
+    if (r.shell_genus.size() > 16) genus += " ...";
+    genus += ")";
+  }
+  row("genus", genus);
+  out << "Layers\n";
+  const LayerReport& l = r.layers;
+  row("layered", l.layered ? "yes" : "no: " + l.why_not);
+  row("planes", std::to_string(l.planes.size()) +
+                    (l.planes.empty() ? "" : " (z " + formatDouble(l.planes.front()) + " .. " +
+                                                 formatDouble(l.planes.back()) + ")"));
+  if (l.not_spanning_adjacent.count > 0)
+    row("not adjacent-spanning", std::to_string(l.not_spanning_adjacent.count) + " tets (first: " +
+                                     listFirst(l.not_spanning_adjacent, false) + ")");
+  row("T0 / T1 / T2", std::to_string(l.t0) + " / " + std::to_string(l.t1) + " / " +
+                          std::to_string(l.t2));
+  if (!l.tets_per_layer.empty()) row("tets per layer", compactCounts(l.tets_per_layer, 24));
+  out << "Metrics\n";
+  row("bounding box", "(" + formatDouble(r.bbox_min[0]) + ", " + formatDouble(r.bbox_min[1]) +
+                          ", " + formatDouble(r.bbox_min[2]) + ") .. (" +
+                          formatDouble(r.bbox_max[0]) + ", " + formatDouble(r.bbox_max[1]) + ", " +
+                          formatDouble(r.bbox_max[2]) + ")");
+  row("tet volume", formatDouble(r.tet_volume) + " mm^3");
+  row("boundary volume", formatDouble(r.boundary_volume) + " mm^3");
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "min %.2f  p5 %.2f  median %.2f  max %.2f", r.dihedral_min,
+                r.dihedral_p5, r.dihedral_median, r.dihedral_max);
+  row("dihedral angles (deg)", buf);
+  std::snprintf(buf, sizeof buf, "min %.4f  median %.4f", r.radius_ratio_min,
+                r.radius_ratio_median);
+  row("radius ratio", buf);
+  return out.str();
+}
+
+}  // namespace tetlod::lod
