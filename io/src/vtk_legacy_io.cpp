@@ -48,6 +48,10 @@ bool parseValueType(std::string_view name, ValueType* type) {
       {"vtktypeuint64", ValueType::kU64}, {"vtktypeint64", ValueType::kI64},
       {"vtkidtype", ValueType::kI64},     {"float", ValueType::kF32},
       {"double", ValueType::kF64},        {"string", ValueType::kString},
+      {"vtktypeint8", ValueType::kI8},    {"vtktypeuint8", ValueType::kU8},
+      {"vtktypeint16", ValueType::kI16},  {"vtktypeuint16", ValueType::kU16},
+      {"vtktypeint32", ValueType::kI32},  {"vtktypeuint32", ValueType::kU32},
+      {"vtktypefloat32", ValueType::kF32}, {"vtktypefloat64", ValueType::kF64},
       {"utf8_string", ValueType::kString}, {"variant", ValueType::kString},
   };
   for (const Entry& e : kTypes) {
@@ -223,7 +227,7 @@ class VtkReader {
       return Status(StatusCode::kTruncated,
                     binary_ ? path_ + ": byte " + num(text_.offset()) + ": " + what + " announces " +
                                   num(count) + " values but only " + num(remaining) + " bytes remain"
-                            : path_ + ":" + num(text_.line()) + ": " + what + " announces " +
+                            : path_ + ":" + num(keyword_line_) + ": " + what + " announces " +
                                   num(count) + " values but only " + num(remaining - 1) +
                                   " bytes remain");
     }
@@ -247,6 +251,8 @@ class VtkReader {
   int version_major_ = 0;
   Section section_ = Section::kNone;
   uint64_t section_count_ = 0;
+  /// Line of the keyword (or FIELD array header) whose data is being read, for messages.
+  size_t keyword_line_ = 0;
 
   bool have_points_ = false, have_cells_ = false, have_types_ = false;
   std::vector<float> positions_;
@@ -391,6 +397,7 @@ StatusOr<lod::TetMesh> VtkReader::run() {
     std::string key(tok);
     std::transform(key.begin(), key.end(), key.begin(), [](unsigned char c) { return char(std::toupper(c)); });
     const size_t keyword_line = text_.line();
+    keyword_line_ = keyword_line;
     auto args = lineArgs();
     if (key == "POINTS") {
       TETLOD_RETURN_IF_ERROR(readPoints(args));
@@ -461,23 +468,37 @@ Status VtkReader::readPoints(const std::vector<std::string_view>& args) {
   if (n >= uint64_t(UINT32_MAX)) {
     return Status(StatusCode::kUnsupported, path_ + ":" + num(text_.line()) + ": more than 2^32-1 points");
   }
-  const size_t start_line = text_.line();
-  const size_t start_byte = text_.offset();
-  std::vector<double> values;
-  TETLOD_RETURN_IF_ERROR(readReals(type, n * 3, "POINTS", &values));
-  positions_.resize(values.size());
-  for (size_t i = 0; i < values.size(); ++i) {
-    double v = values[i];
-    if (!std::isfinite(v) || std::fabs(v) > double(FLT_MAX)) {
-      return Status(StatusCode::kNonFinite,
-                    binary_ ? path_ + ": byte " + num(start_byte + i * valueSize(type)) + ": point " +
-                                  num(i / 3) + " has the coordinate " + std::to_string(v) +
-                                  " (expected a finite float)"
-                            : path_ + ": POINTS starting at line " + num(start_line) + ": point " +
-                                  num(i / 3) + " has the coordinate " + std::to_string(v) +
-                                  " (expected a finite float)");
+  auto nonFinite = [&](uint64_t i, double v, const std::string& where) {
+    return Status(StatusCode::kNonFinite, path_ + where + ": point " + num(i / 3) +
+                                              " has the coordinate " + std::to_string(v) +
+                                              " (expected a finite float)");
+  };
+  auto fits = [](double v) { return std::isfinite(v) && std::fabs(v) <= double(FLT_MAX); };
+  if (type == ValueType::kString || type == ValueType::kBit) {
+    return Status(StatusCode::kUnsupported,
+                  path_ + ":" + num(keyword_line_) + ": POINTS: bit and string arrays are not supported");
+  }
+  TETLOD_RETURN_IF_ERROR(checkRoom(n * 3, type, "POINTS"));
+  positions_.resize(size_t(n) * 3);
+  if (binary_) {
+    beginBinary();
+    const size_t size = valueSize(type);
+    for (uint64_t i = 0; i < n * 3; ++i) {
+      uint8_t buf[8];
+      const size_t at = bin_.offset();
+      if (!bin_.read(buf, size)) return bin_.truncated("POINTS values");
+      double v = decodeReal(buf, type);
+      if (!fits(v)) return nonFinite(i, v, ": byte " + num(at));
+      positions_[size_t(i)] = float(v);
     }
-    positions_[i] = float(v);
+    endBinary();
+    return Status::ok();
+  }
+  for (uint64_t i = 0; i < n * 3; ++i) {
+    double v;
+    TETLOD_RETURN_IF_ERROR(text_.nextDouble(&v, "a point coordinate"));
+    if (!fits(v)) return nonFinite(i, v, ":" + num(text_.line()));
+    positions_[size_t(i)] = float(v);
   }
   return Status::ok();
 }
@@ -573,11 +594,13 @@ Status VtkReader::readScalars(const std::vector<std::string_view>& args) {
   uint64_t comps = 1;
   if (args.size() >= 3) TETLOD_RETURN_IF_ERROR(parseCount(args[2], "the number of components", &comps));
   if (comps < 1 || comps > 4) return text_.error("SCALARS: expected 1 to 4 components");
+  // vtkDataReader requires the table name line too ("LOOKUP_TABLE default").
   std::string_view next;
-  if (text_.peek(&next) && equalsNoCase(next, "LOOKUP_TABLE")) {
-    text_.next(&next);
-    lineArgs();
+  if (!text_.next(&next)) return text_.endOfFile("'LOOKUP_TABLE' after SCALARS");
+  if (!equalsNoCase(next, "LOOKUP_TABLE")) {
+    return text_.error("expected 'LOOKUP_TABLE' after SCALARS, found '" + std::string(next.substr(0, 40)) + "'");
   }
+  lineArgs();
   int rank = labelRank(args[0]);
   if (section_ == Section::kCell && comps == 1 && rank >= 0 &&
       (labels_rank_ < 0 || rank < labels_rank_) && type != ValueType::kBit) {
@@ -595,6 +618,7 @@ Status VtkReader::readField(const std::vector<std::string_view>& args) {
   for (uint64_t i = 0; i < arrays; ++i) {
     std::string_view name;
     if (!text_.next(&name)) return text_.endOfFile("a FIELD array name");
+    keyword_line_ = text_.line();
     auto a = lineArgs();
     if (name == "NULL_ARRAY") continue;
     if (a.size() < 3) return missing("FIELD array", "numComponents numTuples dataType");
@@ -633,10 +657,13 @@ Status VtkReader::skipMetadata() {
 }
 
 Status VtkReader::finish(lod::TetMesh* mesh) {
+  // VTK writes CELLS 0 0 and CELL_TYPES 0 for a grid without cells, so both are required: a
+  // file cut short before them is reported as truncated, not read as a mesh without tets.
   if (!have_points_) return text_.endOfFile("a POINTS section");
+  if (!have_cells_) return text_.endOfFile("a CELLS section");
+  if (!have_types_) return text_.endOfFile("a CELL_TYPES section");
   const size_t cells = offsets_.empty() ? 0 : offsets_.size() - 1;
   if (types_.size() != cells) {
-    if (!have_types_ && cells > 0) return text_.endOfFile("a CELL_TYPES section");
     return Status(StatusCode::kParseError, path_ + ": CELL_TYPES lists " + num(types_.size()) +
                                                " types for " + num(cells) + " cells");
   }
