@@ -1,0 +1,89 @@
+// Internal: one reader and one writer per surface format, dispatched by surface_io.cpp, and the
+// small text helpers the text readers share (a line reader and a whitespace tokenizer).
+// Readers take the file's name (for messages) and its bytes; writers write through an
+// AtomicFile that the dispatcher opens and commits, after it has validated the mesh.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "io_util.h"
+#include "tetlod/io/surface_io.h"
+#include "tetlod/lod/tet_mesh.h"
+
+namespace tetlod::io::detail {
+
+StatusOr<lod::TriangleMesh> readObj(const std::string& path, const uint8_t* data, size_t size);
+void writeObj(AtomicFile& file, const lod::TriangleMesh& mesh);
+
+/// ASCII or binary, decided by the size rule 84 + 50 * n == file size.
+StatusOr<lod::TriangleMesh> readStl(const std::string& path, const uint8_t* data, size_t size);
+/// Binary STL with per-facet normals computed from the vertices.
+void writeStl(AtomicFile& file, const lod::TriangleMesh& mesh);
+
+StatusOr<lod::TriangleMesh> readOff(const std::string& path, const uint8_t* data, size_t size);
+void writeOff(AtomicFile& file, const lod::TriangleMesh& mesh);
+
+StatusOr<lod::TriangleMesh> readPly(const std::string& path, const uint8_t* data, size_t size);
+/// binary_little_endian, float x y z, faces as 'list uchar uint vertex_indices'.
+void writePly(AtomicFile& file, const lod::TriangleMesh& mesh);
+
+/// Lines of a text buffer with their 1-based numbers; '\r' before '\n' is dropped.
+class LineReader {
+ public:
+  explicit LineReader(std::string_view text, size_t start = 0, size_t first_line = 1)
+      : text_(text), pos_(start), next_line_(first_line) {}
+  /// Next line (without its terminator); false at the end of the text.
+  bool next(std::string_view* line) {
+    if (pos_ >= text_.size()) return false;
+    size_t start = pos_;
+    size_t end = text_.find('\n', start);
+    if (end == std::string_view::npos) end = text_.size();
+    pos_ = end + 1;
+    line_ = next_line_++;
+    size_t stop = end;
+    if (stop > start && text_[stop - 1] == '\r') --stop;
+    *line = text_.substr(start, stop - start);
+    return true;
+  }
+  /// Number of the line last returned by next().
+  size_t line() const { return line_; }
+  /// Bytes not yet returned.
+  size_t remaining() const { return pos_ >= text_.size() ? 0 : text_.size() - pos_; }
+
+ private:
+  std::string_view text_;
+  size_t pos_;
+  size_t next_line_;
+  size_t line_ = 0;
+};
+
+/// Splits `line` at ASCII whitespace into `tokens` (cleared first); text from `comment` on is
+/// dropped when comment != 0.
+inline void splitTokens(std::string_view line, std::vector<std::string_view>* tokens,
+                        char comment = 0) {
+  tokens->clear();
+  if (comment) {
+    size_t c = line.find(comment);
+    if (c != std::string_view::npos) line = line.substr(0, c);
+  }
+  size_t i = 0;
+  auto space = [](char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\f' || c == '\v'; };
+  while (i < line.size()) {
+    while (i < line.size() && space(line[i])) ++i;
+    size_t start = i;
+    while (i < line.size() && !space(line[i])) ++i;
+    if (i > start) tokens->push_back(line.substr(start, i - start));
+  }
+}
+
+/// "'tok'" clipped to 40 characters, for messages.
+inline std::string quoted(std::string_view token) {
+  std::string s(token.substr(0, 40));
+  if (token.size() > 40) s += "...";
+  return "'" + s + "'";
+}
+
+}  // namespace tetlod::io::detail
