@@ -15,7 +15,9 @@
 #include "tetlod/lod/voxel_mesher.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <ctime>
 #include <cstdint>
 #include <cstring>
 #include <limits>
@@ -23,6 +25,10 @@
 #include <sstream>
 
 #include "tetlod/lod/voxel_repair.h"
+
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
 
 namespace tetlod::lod {
 
@@ -186,6 +192,23 @@ constexpr uint8_t kCubeTets[6][4] = {
     {0, 4, 7, 6},  // z, y, x (odd)
 };
 
+// Asks the kernel to back the untouched output buffer with transparent huge pages. Where a page
+// fault is expensive (virtual machines: ~10-30 us per 4 KiB fault measured on the benchmark
+// host), first-touch faults otherwise dominate the meshing time of a large mesh. Only advice:
+// failure or a kernel without THP changes nothing but speed.
+template <typename T>
+void adviseHugePages(std::vector<T>& buffer) {
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+  constexpr uintptr_t kHuge = uintptr_t(2) << 20;
+  const uintptr_t begin = reinterpret_cast<uintptr_t>(buffer.data());
+  const uintptr_t end = begin + buffer.capacity() * sizeof(T);
+  const uintptr_t first = (begin + kHuge - 1) & ~(kHuge - 1), last = end & ~(kHuge - 1);
+  if (last > first) madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);
+#else
+  (void)buffer;
+#endif
+}
+
 // Meshes every voxel of `m` (values 0/1). Fails only when the vertex count exceeds uint32.
 Status buildMesh(const VoxelMask& m, TetMesh& mesh, size_t& layers) {
   const int64_t nx = m.dims[0], ny = m.dims[1], nz = m.dims[2];
@@ -214,6 +237,8 @@ Status buildMesh(const VoxelMask& m, TetMesh& mesh, size_t& layers) {
   mesh.tet_labels.clear();
   mesh.positions.reserve(3 * corners);
   mesh.tets.reserve(24 * voxels);
+  adviseHugePages(mesh.positions);
+  adviseHugePages(mesh.tets);
 
   // Pass 2: number corners plane by plane, emit the voxels of slice k between id planes.
   std::vector<uint32_t> lower(plane, 0), upper(plane, 0);
@@ -374,6 +399,8 @@ StatusOr<VoxelMeshResult> meshVoxels(const VoxelMask& mask, const VoxelMesherOpt
                         std::string(1, "xyz"[axis]) + ")");
     }
   }
+  using Clock = std::chrono::steady_clock;
+  const Clock::time_point start = Clock::now();
   VoxelMeshResult result;
   VoxelMeshStats& stats = result.stats;
   stats.input_voxels = countInside(mask.inside);
@@ -388,9 +415,8 @@ StatusOr<VoxelMeshResult> meshVoxels(const VoxelMask& mask, const VoxelMesherOpt
     result.mask.dims = mask.dims;
     result.mask.spacing = mask.spacing;
     result.mask.origin = mask.origin;
-    result.mask.inside.resize(mask.inside.size());
-    std::transform(mask.inside.begin(), mask.inside.end(), result.mask.inside.begin(),
-                   [](uint8_t x) { return uint8_t(x != 0); });
+    result.mask.inside = mask.inside;
+    for (uint8_t& x : result.mask.inside) x = x != 0;
   }
   VoxelMask& work = result.mask;
   stats.voxel_size = work.spacing;
@@ -420,7 +446,12 @@ StatusOr<VoxelMeshResult> meshVoxels(const VoxelMask& mask, const VoxelMesherOpt
     stats.cavities_kept = cavities.cavities;
   }
   stats.kept_voxels = countInside(work.inside);
+  const Clock::time_point meshing = Clock::now();
+  const std::clock_t meshing_cpu = std::clock();
+  stats.preprocess_seconds = std::chrono::duration<double>(meshing - start).count();
   TETLOD_RETURN_IF_ERROR(buildMesh(work, result.mesh, stats.layers));
+  stats.meshing_seconds = std::chrono::duration<double>(Clock::now() - meshing).count();
+  stats.meshing_cpu_seconds = double(std::clock() - meshing_cpu) / CLOCKS_PER_SEC;
   return result;
 }
 

@@ -10,7 +10,11 @@
 #include <set>
 #include <vector>
 
+#include "mesh_asserts.h"
 #include "random_volumes.h"
+#include "test_support.h"
+#include "tetlod/io/volume_io.h"
+#include "tetlod/lod/mesh_check.h"
 #include "tetlod/lod/voxel_repair.h"
 
 using namespace tetlod;
@@ -20,7 +24,9 @@ using tetlod::test::emptyMask;
 namespace {
 
 // ---------------------------------------------------------------------------------------------
-// An independent mesh checker (orientation, conformity, boundary manifoldness, topology, layers).
+// A mesh checker of this test's own (orientation, conformity, boundary manifoldness, topology,
+// layers), kept next to the shared requireValidTetMesh / checkTetMesh as a second, independent
+// opinion.
 
 struct UnionFind {
   std::vector<uint32_t> parent;
@@ -320,6 +326,25 @@ void requireGoodVoxelMesh(const VoxelMeshResult& r, bool manifold_expected = tru
   REQUIRE(f.planes == slices + runs);
   REQUIRE(f.components == referenceComponents(r.mask, 1, false));
   if (manifold_expected) REQUIRE(referenceCriticalVertices(r.mask) == 0);
+  // The shared checker agrees.
+  if (manifold_expected) test::requireValidTetMesh(r.mesh);
+  CheckOptions options;
+  options.quality = false;
+  const MeshReport report = checkTetMesh(r.mesh, options);
+  REQUIRE(report.components == f.components);
+  REQUIRE(report.boundary_faces == f.boundary_faces);
+  REQUIRE(report.layers.planes.size() == f.planes);
+  if (runs == 1) {
+    REQUIRE(report.layers.layered);
+    REQUIRE(report.layers.tets_per_layer.size() == r.stats.layers);
+    REQUIRE(report.layers.t0 == 2 * kept);
+    REQUIRE(report.layers.t1 == 2 * kept);
+    REQUIRE(report.layers.t2 == 2 * kept);
+  }
+  if (manifold_expected) {
+    REQUIRE(report.boundary_components == f.shells);
+    REQUIRE(report.tet_volume == Approx(f.volume).epsilon(1e-9));
+  }
 }
 
 VoxelMask maskWith(test::Dims dims, std::vector<std::array<int64_t, 3>> voxels,
@@ -798,4 +823,38 @@ TEST_CASE("voxel_mesher: empty inputs and bad factors are errors", "[voxel_meshe
   bad = one;
   bad.spacing[1] = 0;
   REQUIRE(meshVoxels(bad, {}).status().code() == StatusCode::kInvalidArgument);
+}
+
+TEST_CASE("voxel_mesher: the liver CT at 12 x 12 x 5 and 4 x 4 x 5", "[voxel_mesher][data]") {
+  const std::string path = test::fetchedDataPath("liver.inr.gz");
+  if (path.empty()) {
+    WARN("data/liver.inr.gz not fetched (scripts/setup): skipped");
+    return;
+  }
+  auto volume = io::readLabelVolume(path);
+  REQUIRE(volume.isOk());
+  // The error for a label that is not there lists the liver's labels.
+  auto wrong = meshLabelVolume(*volume, {{200}, std::nullopt}, {});
+  REQUIRE_FALSE(wrong.isOk());
+  INFO(wrong.status().message());
+  REQUIRE(wrong.status().message().find("255 (") != std::string::npos);
+  REQUIRE(wrong.status().message().find("127 (") != std::string::npos);
+
+  VoxelMesherOptions options;
+  options.largest_component = true;
+  options.downsample = {12, 12, 5};
+  auto coarse = meshLabelVolume(*volume, {{255}, std::nullopt}, options);
+  REQUIRE(coarse.isOk());
+  REQUIRE(coarse->stats.input_voxels > 3000000);
+  REQUIRE(coarse->stats.layers == 22);
+  REQUIRE(coarse->mesh.tetCount() == Approx(26000).epsilon(0.05));
+  requireGoodVoxelMesh(*coarse);
+
+  options.downsample = {4, 4, 5};
+  auto medium = meshLabelVolume(*volume, {{255}, std::nullopt}, options);
+  REQUIRE(medium.isOk());
+  REQUIRE(medium->stats.layers == 22);
+  REQUIRE(medium->mesh.tetCount() == Approx(237000).epsilon(0.05));
+  test::requireValidTetMesh(medium->mesh);
+  REQUIRE(countCriticalVertices(medium->mask) == 0);
 }

@@ -65,6 +65,9 @@ struct VoxelMeshStats {
   /// slices are contiguous the mesh has layers + 1 distinct z planes.
   size_t layers = 0;
   std::array<double, 3> voxel_size{0, 0, 0};  ///< mm, after downsampling
+  double preprocess_seconds = 0;  ///< wall time of downsampling and the repairs
+  double meshing_seconds = 0;     ///< wall time of building the tet mesh from the final mask
+  double meshing_cpu_seconds = 0; ///< process CPU time (std::clock) of the same step
 };
 
 struct VoxelMeshResult {
