@@ -5,6 +5,7 @@
 // Offset + M * (i*sx, j*sy, k*sz), where consecutive triples of TransformMatrix are the
 // directions of the i, j and k axes (ITK's convention). CompressedData = True stores the voxels
 // as one zlib stream (CompressedDataSize bytes when given).
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <cstring>

@@ -371,8 +371,8 @@ Status writeNifti(const std::string& path, const lod::LabelVolume& volume) {
   }
   std::memcpy(b.data() + kMagicOff, "n+1\0", 4);
   b.insert(b.end(), volume.data.begin(), volume.data.end());
-  if (detail::extensionOf(path).size() > 3 &&
-      detail::extensionOf(path).compare(detail::extensionOf(path).size() - 3, 3, ".gz") == 0) {
+  const std::string ext = detail::extensionOf(path);
+  if (ext.size() >= 3 && ext.compare(ext.size() - 3, 3, ".gz") == 0) {
     std::vector<uint8_t> gz = detail::gzipCompress(b.data(), b.size());
     return detail::writeFileAtomic(path, gz.data(), gz.size());
   }
