@@ -5,10 +5,11 @@
 // volume is read and the label selected, the volume freed, and then the peak resident set is
 // reset (writing "5" to /proc/self/clear_refs resets VmHWM to the current RSS), so "peak" is the
 // high-water mark while meshVoxels runs: the caller's mask, the mesher's working mask, its
-// scratch and the produced mesh. "process peak" is the child's whole-life ru_maxrss (reading
-// and inflating the file included).
+// scratch and the produced mesh. "load peak" is the high-water mark before the reset (reading
+// and inflating the file). On Linux the reset also resets ru_maxrss, so VmHWM is read directly.
 //
 // Usage: bench_voxel_mesher [path/to/liver.inr.gz]
+#include <malloc.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -37,7 +38,7 @@ struct CaseResult {
   double cpu_s = 0;             // user + system CPU time of the meshVoxels call
   double meshing_cpu_s = 0;     // CPU time of the meshing step
   double peak_mib = 0;          // VmHWM during meshVoxels (after the reset)
-  double process_peak_mib = 0;  // ru_maxrss of the child
+  double load_peak_mib = 0;     // VmHWM of the child after reading and selecting
   double baseline_mib = 0;      // RSS just before meshVoxels
   int hwm_reset = 0;            // 1 when clear_refs worked
 };
@@ -90,6 +91,8 @@ CaseResult runCase(const std::string& path, std::array<int, 3> factors) {
     }
     mask = std::move(selected).value();
   }  // the volume is freed here
+  r.load_peak_mib = procStatusMiB("VmHWM");
+  malloc_trim(0);  // give the freed volume and inflate buffers back, so the baseline is live data
   r.hwm_reset = resetPeak();
   r.baseline_mib = procStatusMiB("VmRSS");
   lod::VoxelMesherOptions options;
@@ -118,9 +121,6 @@ CaseResult runCase(const std::string& path, std::array<int, 3> factors) {
   r.preprocess_s = s.preprocess_seconds;
   r.meshing_s = s.meshing_seconds;
   r.meshing_cpu_s = s.meshing_cpu_seconds;
-  struct rusage usage;
-  getrusage(RUSAGE_SELF, &usage);
-  r.process_peak_mib = double(usage.ru_maxrss) / 1024.0;  // KiB on Linux
   return r;
 }
 
@@ -186,7 +186,7 @@ int main(int argc, char** argv) {
   std::printf(
       "| factors | voxels | vertices | tets | layers | repair blocks (voxels) | preprocess (s) "
       "| meshing wall / CPU (s) | M tets/s (wall / CPU) | total wall / CPU (s) | baseline (MiB) | peak (MiB) "
-      "| process peak (MiB) | mesh (MiB) | peak/mesh |\n");
+      "| load peak (MiB) | mesh (MiB) | peak/mesh |\n");
   std::printf("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
   int failures = 0;
   bool reset_ok = true;
@@ -207,12 +207,12 @@ int main(int argc, char** argv) {
         r.meshing_s > 0 ? double(r.tets) / r.meshing_s / 1e6 : 0.0,
         r.meshing_cpu_s > 0 ? double(r.tets) / r.meshing_cpu_s / 1e6 : 0.0, r.total_s, r.cpu_s,
         r.baseline_mib, r.peak_mib,
-        r.process_peak_mib, mesh_mib, r.peak_mib / mesh_mib);
+        r.load_peak_mib, mesh_mib, r.peak_mib / mesh_mib);
     std::fflush(stdout);
   }
   std::printf(
       "\nbaseline: RSS just before meshVoxels (the input mask alive); peak: VmHWM while meshVoxels runs (reset via /proc/self/clear_refs%s), including the "
-      "caller's input mask; process peak: ru_maxrss of the child (file reading included); "
+      "caller's input mask; load peak: VmHWM after reading the file and selecting the label, before the reset; "
       "mesh: 12 B/vertex + 16 B/tet.\n",
       reset_ok ? "" : " FAILED: peak includes loading");
   return failures == 0 ? 0 : 1;

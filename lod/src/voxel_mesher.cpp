@@ -389,7 +389,12 @@ StatusOr<VoxelMask> downsampleMajority(const VoxelMask& mask, std::array<int, 3>
   return out;
 }
 
-StatusOr<VoxelMeshResult> meshVoxels(const VoxelMask& mask, const VoxelMesherOptions& options) {
+namespace {
+
+// meshVoxels for a borrowed mask (owned == nullptr: copied) or one the caller gave away
+// (owned == &mask: reused as the working mask, or freed once downsampled).
+StatusOr<VoxelMeshResult> meshVoxelsImpl(const VoxelMask& mask, VoxelMask* owned,
+                                         const VoxelMesherOptions& options) {
   TETLOD_RETURN_IF_ERROR(checkGrid(mask.dims, mask.inside.size(), 1, "the mask"));
   for (int axis = 0; axis < 3; ++axis) {
     if (!(mask.spacing[axis] > 0) || !std::isfinite(mask.spacing[axis]) ||
@@ -411,6 +416,10 @@ StatusOr<VoxelMeshResult> meshVoxels(const VoxelMask& mask, const VoxelMesherOpt
     StatusOr<VoxelMask> down = downsampleMajority(mask, options.downsample);
     if (!down) return down.status();
     result.mask = std::move(down).value();
+    if (owned) *owned = VoxelMask();
+  } else if (owned) {
+    result.mask = std::move(*owned);
+    for (uint8_t& x : result.mask.inside) x = x != 0;
   } else {
     result.mask.dims = mask.dims;
     result.mask.spacing = mask.spacing;
@@ -455,12 +464,22 @@ StatusOr<VoxelMeshResult> meshVoxels(const VoxelMask& mask, const VoxelMesherOpt
   return result;
 }
 
+}  // namespace
+
+StatusOr<VoxelMeshResult> meshVoxels(const VoxelMask& mask, const VoxelMesherOptions& options) {
+  return meshVoxelsImpl(mask, nullptr, options);
+}
+
+StatusOr<VoxelMeshResult> meshVoxels(VoxelMask&& mask, const VoxelMesherOptions& options) {
+  return meshVoxelsImpl(mask, &mask, options);
+}
+
 StatusOr<VoxelMeshResult> meshLabelVolume(const LabelVolume& volume,
                                           const VoxelSelection& selection,
                                           const VoxelMesherOptions& options) {
   StatusOr<VoxelMask> mask = selectVoxels(volume, selection);
   if (!mask) return mask.status();
-  return meshVoxels(*mask, options);
+  return meshVoxels(std::move(mask).value(), options);
 }
 
 }  // namespace tetlod::lod

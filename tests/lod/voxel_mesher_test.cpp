@@ -400,6 +400,28 @@ TEST_CASE("voxel_mesher: vertices are shared and numbered slice by slice", "[vox
   requireGoodVoxelMesh(*r);
 }
 
+TEST_CASE("voxel_mesher: a mask handed over gives the same mesh as a borrowed one",
+          "[voxel_mesher]") {
+  for (uint64_t seed = 0; seed < 10; ++seed) {
+    VoxelMask m = test::randomVolume(seed);
+    if (test::countInside(m) == 0) continue;
+    m.inside[0] = 7;  // any nonzero value is inside
+    for (int factor : {1, 2}) {
+      VoxelMesherOptions options;
+      options.downsample = {factor, factor, 1};
+      auto borrowed = meshVoxels(m, options);
+      VoxelMask copy = m;
+      auto owned = meshVoxels(std::move(copy), options);
+      REQUIRE(borrowed.isOk() == owned.isOk());
+      if (!borrowed.isOk()) continue;
+      REQUIRE(borrowed->mesh.positions == owned->mesh.positions);
+      REQUIRE(borrowed->mesh.tets == owned->mesh.tets);
+      REQUIRE(borrowed->mask.inside == owned->mask.inside);
+      REQUIRE(borrowed->stats.input_voxels == owned->stats.input_voxels);
+    }
+  }
+}
+
 TEST_CASE("voxel_mesher: neighbouring voxels share faces (conforming)", "[voxel_mesher]") {
   // A 3x2x2 box: 12 voxels, boundary = 2*(3*2 + 3*2 + 2*2) squares = 32 squares = 64 triangles.
   VoxelMask m = emptyMask({3, 2, 2});

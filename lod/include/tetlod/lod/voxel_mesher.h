@@ -83,7 +83,11 @@ struct VoxelMeshResult {
 /// would exceed 2^32 - 1 vertices.
 StatusOr<VoxelMeshResult> meshVoxels(const VoxelMask& mask, const VoxelMesherOptions& options);
 
-/// selectVoxels + meshVoxels.
+/// meshVoxels for a mask the caller no longer needs: its storage becomes the working mask (no
+/// copy of the grid), or is freed right after downsampling. `mask` is left empty or unspecified.
+StatusOr<VoxelMeshResult> meshVoxels(VoxelMask&& mask, const VoxelMesherOptions& options);
+
+/// selectVoxels + meshVoxels (the selected mask is handed over, not copied).
 StatusOr<VoxelMeshResult> meshLabelVolume(const LabelVolume& volume,
                                           const VoxelSelection& selection,
                                           const VoxelMesherOptions& options);
