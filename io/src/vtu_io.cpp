@@ -288,7 +288,7 @@ class PayloadReader {
   /// Upper bound of the bytes still available (exact for raw data).
   uint64_t remainingBound() const {
     if (!is_base64_) return size_ - pos_;
-    return uint64_t(text_.size() - pos_) / 4 * 3 + pending_.size() - pending_pos_ + 3;
+    return uint64_t(text_.size() - pos_) / 4 * 3 + pending_size_ - pending_pos_ + 3;
   }
   /// Offset (bytes for raw, characters for base64) reached, for messages.
   size_t offset() const { return base_offset_ + pos_; }
@@ -303,9 +303,9 @@ class PayloadReader {
     }
     size_t done = 0;
     while (done < n) {
-      if (pending_pos_ < pending_.size()) {
-        size_t take = std::min(n - done, pending_.size() - pending_pos_);
-        std::memcpy(out + done, pending_.data() + pending_pos_, take);
+      if (pending_pos_ < pending_size_) {
+        size_t take = std::min(n - done, pending_size_ - pending_pos_);
+        std::memcpy(out + done, pending_ + pending_pos_, take);
         pending_pos_ += take;
         done += take;
         continue;
@@ -358,11 +358,11 @@ class PayloadReader {
       }
       acc = (acc << 6) | uint32_t(v);
     }
-    pending_.clear();
+    pending_[0] = uint8_t(acc >> 16);
+    pending_[1] = uint8_t(acc >> 8);
+    pending_[2] = uint8_t(acc);
+    pending_size_ = size_t(3 - pad);
     pending_pos_ = 0;
-    pending_.push_back(uint8_t(acc >> 16));
-    if (pad < 2) pending_.push_back(uint8_t(acc >> 8));
-    if (pad < 1) pending_.push_back(uint8_t(acc));
     return 0;
   }
 
@@ -372,7 +372,8 @@ class PayloadReader {
   bool is_base64_ = false;
   size_t pos_ = 0;
   size_t base_offset_ = 0;
-  std::vector<uint8_t> pending_;
+  uint8_t pending_[3] = {};
+  size_t pending_size_ = 0;
   size_t pending_pos_ = 0;
 };
 

@@ -243,3 +243,18 @@ TEST_CASE("medit_io: garbage tokens, unknown keywords and a missing End are erro
   CHECK(r.status().message().find("End") != std::string::npos);
   REQUIRE_FALSE(readMeditText(replacedMedit(kOneTet, "Vertices\n4", "Vertices\n4\n0 0 0 0")).isOk());
 }
+
+TEST_CASE("medit_io: random byte mutations never crash and never give an invalid mesh") {
+  auto bytes = tetlod::test::readBytes(tetlod::test::dataPath("meshes/tetgen_box.1.mesh"));
+  std::string original(bytes.begin(), bytes.end());
+  std::mt19937 rng(5);
+  for (int trial = 0; trial < 300; ++trial) {
+    std::string bad = original;
+    for (int k = 0; k < 3; ++k) {
+      const char pool[] = " \n#-0123456789eE.";
+      bad[rng() % bad.size()] = (rng() % 4 == 0) ? char(rng()) : pool[rng() % (sizeof pool - 1)];
+    }
+    auto r = readMeditText(bad);
+    if (r.isOk()) REQUIRE(tetlod::io::detail::validateReadMesh("mutated.mesh", *r).isOk());
+  }
+}

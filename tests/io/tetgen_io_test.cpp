@@ -242,3 +242,17 @@ TEST_CASE("tetgen_io: garbage tokens and non-integer region attributes are error
   REQUIRE_FALSE(readPair(kNode, replacedTetgen(kEle, "1 1 2 3 4 3", "1 1 2 3 4 1e20")).isOk());
   REQUIRE_FALSE(readPair(kNode, replacedTetgen(kEle, "1 1 2 3 4 3", "1 1 2 3 4 x")).isOk());
 }
+
+TEST_CASE("tetgen_io: random byte mutations never crash and never give an invalid mesh") {
+  std::mt19937 rng(6);
+  for (int trial = 0; trial < 200; ++trial) {
+    std::string node = kNode, ele = kEle;
+    std::string& target = (trial % 2) ? node : ele;
+    for (int k = 0; k < 2; ++k) {
+      const char pool[] = " \n#-0123456789e.";
+      target[rng() % target.size()] = (rng() % 4 == 0) ? char(rng()) : pool[rng() % (sizeof pool - 1)];
+    }
+    auto r = readPair(node, ele);
+    if (r.isOk()) REQUIRE(tetlod::io::detail::validateReadMesh("mutated.ele", *r).isOk());
+  }
+}

@@ -45,7 +45,9 @@ TetMesh randomVtuMesh(uint32_t seed, size_t nv, size_t nt, bool labels) {
 
 void requireSameMesh(const TetMesh& a, const TetMesh& b) {
   REQUIRE(a.positions.size() == b.positions.size());
-  REQUIRE(std::memcmp(a.positions.data(), b.positions.data(), a.positions.size() * sizeof(float)) == 0);
+  if (!a.positions.empty()) {
+    REQUIRE(std::memcmp(a.positions.data(), b.positions.data(), a.positions.size() * sizeof(float)) == 0);
+  }
   REQUIRE(a.tets == b.tets);
   REQUIRE(a.tet_labels == b.tet_labels);
 }
@@ -396,4 +398,106 @@ TEST_CASE("vtu_io: labels come from gmsh:physical or any integer cell array when
   auto r = readText(replaced(text, "type=\"Int32\" Name=\"label\"", "type=\"Float32\" Name=\"label\""));
   REQUIRE(r.isOk());
   REQUIRE(r->tet_labels.empty());
+}
+
+TEST_CASE("vtu_io: random byte mutations never crash and never give an invalid mesh") {
+  TetMesh mesh = randomVtuMesh(12, 20, 15, true);
+  std::vector<std::string> files;
+  for (TetMeshFormat format : kVtuFormats) files.push_back(writtenText(mesh, format, "mutate.vtu"));
+  files.push_back(bytesToString(tetlod::test::readBytes(
+      tetlod::test::dataPath("meshes/vtk_box_tri_binary_u32_zlib.vtu"))));
+  std::mt19937 rng(99);
+  for (const std::string& original : files) {
+    for (int trial = 0; trial < 300; ++trial) {
+      std::string bad = original;
+      int changes = 1 + int(rng() % 4);
+      for (int k = 0; k < changes; ++k) {
+        size_t at = rng() % bad.size();
+        const char pool[] = "<>/=\"_ 0123456789AZaz+-.e\n\xff";
+        bad[at] = (rng() % 2) ? char(rng()) : pool[rng() % (sizeof pool - 1)];
+      }
+      auto r = readText(bad);
+      if (r.isOk()) {
+        REQUIRE(tetlod::io::detail::validateReadMesh("mutated.vtu", *r).isOk());
+        REQUIRE((r->tet_labels.empty() || r->tet_labels.size() == r->tetCount()));
+      }
+    }
+  }
+}
+
+namespace {
+/// Inline binary payload of `data` with UInt32 header words, compressed or not, encoded as one
+/// base64 run (header and data together) or two runs (header, then data).
+std::string inlinePayload(const std::vector<uint8_t>& data, bool zlib, bool one_run) {
+  std::vector<uint8_t> header, body;
+  auto put = [&](uint32_t v) {
+    uint8_t b[4];
+    std::memcpy(b, &v, 4);
+    header.insert(header.end(), b, b + 4);
+  };
+  if (zlib) {
+    // Two blocks of at most 16 bytes, so the last one is partial.
+    const size_t block = 16;
+    size_t nblocks = (data.size() + block - 1) / block;
+    put(uint32_t(nblocks));
+    put(uint32_t(block));
+    put(uint32_t(data.size() % block));
+    for (size_t i = 0; i < nblocks; ++i) {
+      size_t n = std::min(block, data.size() - i * block);
+      auto c = tetlod::io::detail::zlibCompress(data.data() + i * block, n);
+      put(uint32_t(c.size()));
+      body.insert(body.end(), c.begin(), c.end());
+    }
+  } else {
+    put(uint32_t(data.size()));
+    body = data;
+  }
+  if (one_run) {
+    header.insert(header.end(), body.begin(), body.end());
+    return tetlod::io::detail::base64Encode(header.data(), header.size());
+  }
+  return tetlod::io::detail::base64Encode(header.data(), header.size()) + "\n" +
+         tetlod::io::detail::base64Encode(body.data(), body.size());
+}
+
+template <typename T>
+std::vector<uint8_t> rawBytes(const std::vector<T>& v) {
+  std::vector<uint8_t> out(v.size() * sizeof(T));
+  std::memcpy(out.data(), v.data(), out.size());
+  return out;
+}
+}  // namespace
+
+TEST_CASE("vtu_io: inline base64 reads as one run or as separate header and data runs") {
+  const std::vector<float> points = {0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, 0.1f, 0.2f, 0.3f};
+  const std::vector<int32_t> conn = {0, 1, 2, 3, 1, 2, 3, 4};
+  const std::vector<int32_t> offsets = {4, 8};
+  const std::vector<uint8_t> types = {10, 10};
+  const std::vector<int32_t> labels = {-1, 5};
+  for (bool zlib : {false, true}) {
+    for (bool one_run : {false, true}) {
+      INFO("zlib " << zlib << " one run " << one_run);
+      auto array = [&](const char* type, const char* name, const std::vector<uint8_t>& data, int comps) {
+        return std::string("<DataArray type=\"") + type + "\" Name=\"" + name +
+               "\" NumberOfComponents=\"" + std::to_string(comps) + "\" format=\"binary\">\n" +
+               inlinePayload(data, zlib, one_run) + "\n</DataArray>\n";
+      };
+      std::string text =
+          std::string("<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"0.1\" "
+                      "byte_order=\"LittleEndian\"") +
+          (zlib ? " compressor=\"vtkZLibDataCompressor\"" : "") +
+          ">\n<UnstructuredGrid>\n<Piece NumberOfPoints=\"5\" NumberOfCells=\"2\">\n<Points>\n" +
+          array("Float32", "Points", rawBytes(points), 3) + "</Points>\n<Cells>\n" +
+          array("Int32", "connectivity", rawBytes(conn), 1) +
+          array("Int32", "offsets", rawBytes(offsets), 1) + array("UInt8", "types", types, 1) +
+          "</Cells>\n<CellData>\n" + array("Int32", "label", rawBytes(labels), 1) +
+          "</CellData>\n</Piece>\n</UnstructuredGrid>\n</VTKFile>\n";
+      auto mesh = readText(text);
+      INFO((mesh.isOk() ? "" : mesh.status().toString()));
+      REQUIRE(mesh.isOk());
+      REQUIRE(mesh->positions == points);
+      REQUIRE(mesh->tets == std::vector<uint32_t>{0, 1, 2, 3, 1, 2, 3, 4});
+      REQUIRE(mesh->tet_labels == labels);
+    }
+  }
 }
