@@ -486,3 +486,41 @@ TEST_CASE("surface_io: PLY every truncated prefix fails") {
     CHECK_FALSE(parse(ascii.substr(0, n), SurfaceFormat::kPly).isOk());
   }
 }
+
+TEST_CASE("surface_io: seeded random corruption never crashes and keeps results valid") {
+  std::string stl_ascii = "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\n"
+                          "vertex 0 1 0\nendloop\nendfacet\nendsolid t\n";
+  const std::vector<std::pair<std::vector<uint8_t>, SurfaceFormat>> inputs = {
+      {std::vector<uint8_t>(std::begin(kObjCube), std::end(kObjCube) - 1), SurfaceFormat::kObj},
+      {std::vector<uint8_t>(std::begin(kOffCube), std::end(kOffCube) - 1), SurfaceFormat::kOff},
+      {std::vector<uint8_t>(std::begin(kPlyAscii), std::end(kPlyAscii) - 1), SurfaceFormat::kPly},
+      {binaryPly(), SurfaceFormat::kPly},
+      {binaryStl(unitCube(), "solid"), SurfaceFormat::kStl},
+      {std::vector<uint8_t>(stl_ascii.begin(), stl_ascii.end()), SurfaceFormat::kStl}};
+  uint64_t state = 0x2545F4914F6CDD1Dull;
+  auto next = [&]() {
+    state ^= state << 13;
+    state ^= state >> 7;
+    state ^= state << 17;
+    return state;
+  };
+  const uint8_t interesting[] = {0, 0xff, '\n', ' ', '-', '9', '/', '#', 0x80, 0x7f};
+  for (const auto& [bytes, format] : inputs) {
+    for (int trial = 0; trial < 1500; ++trial) {
+      std::vector<uint8_t> b = bytes;
+      int edits = 1 + int(next() % 4);
+      for (int e = 0; e < edits; ++e) {
+        size_t at = size_t(next() % b.size());
+        b[at] = next() % 2 ? interesting[next() % sizeof interesting] : uint8_t(next());
+      }
+      auto r = parseBytes(b, format);
+      if (r.isOk()) {
+        REQUIRE(r->triangleCount() > 0);
+        for (uint32_t v : r->triangles) REQUIRE(v < r->vertexCount());
+        for (float x : r->positions) REQUIRE(std::isfinite(x));
+      } else {
+        CHECK_THAT(r.status().message(), Catch::StartsWith("mem.surf"));
+      }
+    }
+  }
+}
