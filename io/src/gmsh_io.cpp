@@ -72,7 +72,15 @@ int gmshElementNodeCount(int64_t type) {
 /// Element types whose first four nodes are the corners of a tet that we keep.
 bool isTetType(int64_t type) { return type == 4 || type == 11; }
 
-bool fitsFloat(double v) { return std::isfinite(v) && std::fabs(v) <= double(FLT_MAX); }
+/// The float nearest to `v`, when that is finite: values a little above FLT_MAX (such as
+/// "3.4028235e38", the shortest text of FLT_MAX) round down to it; false for NaN, infinities and
+/// values that round to infinity.
+bool toFiniteFloat(double v, float* out) {
+  constexpr double kHalfUlpAboveMax = 10141204801825835211973625643008.0;  // 2^103
+  if (!std::isfinite(v) || !(std::fabs(v) < double(FLT_MAX) + kHalfUlpAboveMax)) return false;
+  *out = std::fabs(v) <= double(FLT_MAX) ? float(v) : std::copysign(FLT_MAX, float(v > 0 ? 1 : -1));
+  return true;
+}
 
 std::string num(uint64_t v) { return std::to_string(v); }
 
@@ -171,12 +179,11 @@ class GmshReader {
   Status textCoord(float* out) {
     double v;
     TETLOD_RETURN_IF_ERROR(text_.nextDouble(&v, "a node coordinate"));
-    if (!fitsFloat(v)) {
+    if (!toFiniteFloat(v, out)) {
       return Status(StatusCode::kNonFinite, path_ + ":" + num(text_.line()) +
                                                 ": node coordinate " + std::to_string(v) +
                                                 " is not finite (or exceeds float range)");
     }
-    *out = float(v);
     return Status::ok();
   }
 
@@ -209,12 +216,11 @@ class GmshReader {
     double v;
     size_t at = bin_.offset();
     if (!bin_.readValue(&v)) return bin_.truncated("a node coordinate (8-byte double)");
-    if (!fitsFloat(v)) {
+    if (!toFiniteFloat(v, out)) {
       return Status(StatusCode::kNonFinite, path_ + ": byte " + num(at) + ": node coordinate " +
                                                 std::to_string(v) +
                                                 " is not finite (or exceeds float range)");
     }
-    *out = float(v);
     return Status::ok();
   }
 
@@ -231,7 +237,9 @@ class GmshReader {
     positions_.insert(positions_.end(), xyz, xyz + 3);
     return Status::ok();
   }
+  /// Records a tet whose element ended at the current position (line or byte, for messages).
   void addTet(const uint64_t nodes[4], uint64_t elem_tag, int64_t physical, int64_t entity) {
+    tet_where_.push_back(binary_ ? bin_.offset() : text_.line());
     tet_nodes_.insert(tet_nodes_.end(), nodes, nodes + 4);
     tet_elem_tags_.push_back(elem_tag);
     tet_physical_.push_back(physical);
@@ -253,6 +261,7 @@ class GmshReader {
   std::vector<uint64_t> node_tags_;
   std::vector<uint64_t> tet_nodes_;  // node tags, 4 per tet, resolved in finish()
   std::vector<uint64_t> tet_elem_tags_;
+  std::vector<size_t> tet_where_;  // line (ASCII) or end byte offset (binary) of each tet
   std::vector<int64_t> tet_physical_;
   std::vector<int64_t> tet_entity_;
 };
@@ -764,6 +773,9 @@ Status GmshReader::readElements41() {
 }
 
 Status GmshReader::finish(lod::TetMesh* mesh) {
+  auto where = [&](size_t t) {
+    return binary_ ? path_ + ": byte " + num(tet_where_[t]) : path_ + ":" + num(tet_where_[t]);
+  };
   TagIndex index;
   uint64_t dup = 0;
   if (!index.build(node_tags_, &dup)) {
@@ -776,8 +788,8 @@ Status GmshReader::finish(lod::TetMesh* mesh) {
     uint32_t v = 0;
     if (!index.find(tet_nodes_[i], &v)) {
       return Status(StatusCode::kOutOfRange,
-                    path_ + ": element " + num(tet_elem_tags_[i / 4]) + " references node tag " +
-                        num(tet_nodes_[i]) + ", which is not in $Nodes");
+                    where(i / 4) + ": element " + num(tet_elem_tags_[i / 4]) + " references node tag " +
+                        num(tet_nodes_[i]) + ", which is not in $Nodes (expected an existing node tag)");
     }
     mesh->tets[i] = v;
   }
@@ -794,7 +806,7 @@ Status GmshReader::finish(lod::TetMesh* mesh) {
     for (size_t t = 0; t < tet_count; ++t) {
       int64_t v = (*source)[t];
       if (v < INT32_MIN || v > INT32_MAX) {
-        return Status(StatusCode::kOutOfRange, path_ + ": element " + num(tet_elem_tags_[t]) +
+        return Status(StatusCode::kOutOfRange, where(t) + ": element " + num(tet_elem_tags_[t]) +
                                                    ": tag " + std::to_string(v) +
                                                    " does not fit a 32-bit label");
       }

@@ -103,7 +103,8 @@ std::optional<TetMeshFormat> tetMeshFormatForPath(const std::string& path) {
 
 StatusOr<lod::TetMesh> readTetMesh(const std::string& path) {
   std::string ext = baseExtension(path);
-  if (ext == ".node" || ext == ".ele") {
+  const std::string plain_ext = detail::extensionOf(path);
+  if (plain_ext == ".node" || plain_ext == ".ele") {
     std::string node, ele;
     tetgenPaths(path, &node, &ele);
     return detail::readTetgen(node, ele);

@@ -161,6 +161,16 @@ bool equalsNoCase(std::string_view a, std::string_view b) {
 
 std::string num(uint64_t v) { return std::to_string(v); }
 
+/// The float nearest to `v`, when that is finite: values a little above FLT_MAX (such as
+/// "3.4028235e38", the shortest text of FLT_MAX) round down to it; false for NaN, infinities and
+/// values that round to infinity.
+bool toFiniteFloat(double v, float* out) {
+  constexpr double kHalfUlpAboveMax = 10141204801825835211973625643008.0;  // 2^103
+  if (!std::isfinite(v) || !(std::fabs(v) < double(FLT_MAX) + kHalfUlpAboveMax)) return false;
+  *out = std::fabs(v) <= double(FLT_MAX) ? float(v) : std::copysign(FLT_MAX, float(v > 0 ? 1 : -1));
+  return true;
+}
+
 class VtkReader {
  public:
   VtkReader(const std::string& path, const std::vector<uint8_t>& bytes)
@@ -473,7 +483,6 @@ Status VtkReader::readPoints(const std::vector<std::string_view>& args) {
                                               " has the coordinate " + std::to_string(v) +
                                               " (expected a finite float)");
   };
-  auto fits = [](double v) { return std::isfinite(v) && std::fabs(v) <= double(FLT_MAX); };
   if (type == ValueType::kString || type == ValueType::kBit) {
     return Status(StatusCode::kUnsupported,
                   path_ + ":" + num(keyword_line_) + ": POINTS: bit and string arrays are not supported");
@@ -488,8 +497,7 @@ Status VtkReader::readPoints(const std::vector<std::string_view>& args) {
       const size_t at = bin_.offset();
       if (!bin_.read(buf, size)) return bin_.truncated("POINTS values");
       double v = decodeReal(buf, type);
-      if (!fits(v)) return nonFinite(i, v, ": byte " + num(at));
-      positions_[size_t(i)] = float(v);
+      if (!toFiniteFloat(v, &positions_[size_t(i)])) return nonFinite(i, v, ": byte " + num(at));
     }
     endBinary();
     return Status::ok();
@@ -497,8 +505,7 @@ Status VtkReader::readPoints(const std::vector<std::string_view>& args) {
   for (uint64_t i = 0; i < n * 3; ++i) {
     double v;
     TETLOD_RETURN_IF_ERROR(text_.nextDouble(&v, "a point coordinate"));
-    if (!fits(v)) return nonFinite(i, v, ":" + num(text_.line()));
-    positions_[size_t(i)] = float(v);
+    if (!toFiniteFloat(v, &positions_[size_t(i)])) return nonFinite(i, v, ":" + num(text_.line()));
   }
   return Status::ok();
 }

@@ -4,6 +4,7 @@
 // every truncated prefix of small ASCII and binary files.
 #include <catch2/catch.hpp>
 
+#include <cfloat>
 #include <cmath>
 #include <cstring>
 #include <map>
@@ -76,7 +77,7 @@ TetMesh randomMesh(uint32_t seed, size_t nv, size_t nt, bool labels) {
     m.positions[0] = 1e-42f;  // subnormal
     m.positions[1] = -0.0f;
     m.positions[2] = 0.1f;
-    m.positions[3] = -3.4e38f;
+    m.positions[3] = -3.4028235e38f;  // -FLT_MAX: its shortest text reads back as a double above FLT_MAX
   }
   std::uniform_int_distribution<uint32_t> vertex(0, uint32_t(nv - 1));
   std::uniform_int_distribution<int32_t> label(-3, 40);
@@ -89,7 +90,7 @@ TetMesh randomMesh(uint32_t seed, size_t nv, size_t nt, bool labels) {
 
 void requireSameBits(const TetMesh& a, const TetMesh& b) {
   REQUIRE(a.positions.size() == b.positions.size());
-  REQUIRE(std::memcmp(a.positions.data(), b.positions.data(), a.positions.size() * 4) == 0);
+  REQUIRE((a.positions.empty() || std::memcmp(a.positions.data(), b.positions.data(), a.positions.size() * 4) == 0));
   REQUIRE(a.tets == b.tets);
   REQUIRE(a.tet_labels == b.tet_labels);
 }
@@ -404,7 +405,7 @@ TEST_CASE("gmsh_io: counts larger than the bytes present are errors without allo
 TEST_CASE("gmsh_io: unknown node tags, duplicate tags and unknown binary types are errors") {
   std::string s = kTetAscii41;
   s.replace(s.find("1 1 2 3 4"), 9, "1 1 2 3 9");
-  requireError(readText(s), StatusCode::kOutOfRange, "node tag 9");
+  requireError(readText(s), StatusCode::kOutOfRange, "t.msh:19: element 1 references node tag 9");
   s = kTetAscii22;
   s.replace(s.find("1 2 3 4\n$End"), 7, "1 2 3 0");
   requireError(readText(s), StatusCode::kOutOfRange, "node tag 0");
@@ -441,6 +442,15 @@ TEST_CASE("gmsh_io: NaN, infinite and out-of-float-range coordinates are errors"
     s.replace(s.find("0 1 0\n"), 5, std::string("0 ") + bad + " 0");
     requireError(readText(s), StatusCode::kNonFinite, "t.msh:");
   }
+  // Just above FLT_MAX but rounding to it is a float; past the rounding midpoint it is not.
+  std::string s = kTetAscii22;
+  s.replace(s.find("3 0 1 0"), 7, "3 0 -3.40282356e38 0");
+  auto r = readText(s);
+  REQUIRE(r.isOk());
+  CHECK(r->positions[7] == -FLT_MAX);
+  s = kTetAscii22;
+  s.replace(s.find("3 0 1 0"), 7, "3 0 3.4028236e38 0");
+  requireError(readText(s), StatusCode::kNonFinite, "t.msh:8:");
   for (TetMeshFormat f : {TetMeshFormat::kGmsh22Binary, TetMeshFormat::kGmsh41Binary}) {
     std::string path = tetlod::test::scratchPath("nan.msh");
     REQUIRE(tetlod::io::writeTetMesh(path, tinyMesh(), f).isOk());

@@ -4,6 +4,7 @@
 // wrong, including every truncated prefix of small ASCII and binary files.
 #include <catch2/catch.hpp>
 
+#include <cfloat>
 #include <cmath>
 #include <cstring>
 #include <map>
@@ -65,7 +66,7 @@ TetMesh randomMesh(uint32_t seed, size_t nv, size_t nt, bool labels) {
   m.positions[0] = 1e-42f;
   m.positions[1] = -0.0f;
   m.positions[2] = 0.1f;
-  m.positions[3] = -3.4e38f;
+  m.positions[3] = -3.4028235e38f;  // -FLT_MAX: its shortest text reads back as a double above FLT_MAX
   std::uniform_int_distribution<uint32_t> vertex(0, uint32_t(nv - 1));
   std::uniform_int_distribution<int32_t> label(INT32_MIN, INT32_MAX);
   for (size_t t = 0; t < nt; ++t) {
@@ -77,7 +78,7 @@ TetMesh randomMesh(uint32_t seed, size_t nv, size_t nt, bool labels) {
 
 void requireSameBits(const TetMesh& a, const TetMesh& b) {
   REQUIRE(a.positions.size() == b.positions.size());
-  REQUIRE(std::memcmp(a.positions.data(), b.positions.data(), a.positions.size() * 4) == 0);
+  REQUIRE((a.positions.empty() || std::memcmp(a.positions.data(), b.positions.data(), a.positions.size() * 4) == 0));
   REQUIRE(a.tets == b.tets);
   REQUIRE(a.tet_labels == b.tet_labels);
 }
@@ -372,6 +373,11 @@ TEST_CASE("vtk_legacy_io: NaN, infinite and out-of-float-range coordinates are e
                     "CELLS 1 5\n4 0 1 2 3\nCELL_TYPES 1\n10\n";
     requireError(readText(s), StatusCode::kNonFinite, "t.vtk:8: point 2");
   }
+  auto r = readText(kHead + "POINTS 4 double\n0 0 0\n1 0 0\n0 3.40282356e38 0\n0 0 1\nCELLS 0 0\nCELL_TYPES 0\n");
+  REQUIRE(r.isOk());
+  CHECK(r->positions[7] == FLT_MAX);
+  requireError(readText(kHead + "POINTS 4 double\n0 0 0\n1 0 0\n0 -3.4028236e38 0\n0 0 1\n"),
+               StatusCode::kNonFinite, "t.vtk:8: point 2");
   std::vector<uint8_t> b = binaryFile({{"POINTS 4 float\n", be<float>({0, 0, 0, 1, 0, 0, 0, NAN, 0, 0, 0, 1})},
                                        {"CELLS 1 5\n", be<int32_t>({4, 0, 1, 2, 3})},
                                        {"CELL_TYPES 1\n", be<int32_t>({10})}});
