@@ -25,7 +25,9 @@ json problemList(const lod::ProblemList& list, bool edges = false) {
   return json{{"count", list.count}, {"first", first}};
 }
 
-json number(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+json number(double v) {
+  return std::isfinite(v) ? json(v) : json(nullptr);
+}
 
 json vec3(const std::array<double, 3>& v) {
   return json::array({number(v[0]), number(v[1]), number(v[2])});

@@ -21,8 +21,8 @@
 #include <cassert>
 #include <cmath>
 #include <cstdio>
-#include <numeric>
 #include <memory>
+#include <numeric>
 #include <optional>
 #include <sstream>
 
@@ -87,10 +87,12 @@ FaceMatchResult matchFaces(const uint32_t* tets, size_t tet_count, const uint8_t
   std::vector<uint32_t> offsets(vertex_count + 1, 0);
   for (size_t t = 0; t < tet_count; ++t) {
     if (!isUsable(t)) continue;
-    for (uint32_t f = 0; f < 4; ++f) ++offsets[faceMin(faceVertices(tets, uint32_t(4 * t + f))) + 1];
+    for (uint32_t f = 0; f < 4; ++f)
+      ++offsets[faceMin(faceVertices(tets, uint32_t(4 * t + f))) + 1];
   }
   for (size_t v = 0; v < vertex_count; ++v) offsets[v + 1] += offsets[v];
-  // Not value-initialised: every slot is written by the fill below (saves a 4-byte-per-face memset).
+  // Not value-initialised: every slot is written by the fill below (saves a 4-byte-per-face
+  // memset).
   std::unique_ptr<uint32_t[]> ids(new uint32_t[offsets[vertex_count]]);
   for (size_t t = 0; t < tet_count; ++t) {
     if (!isUsable(t)) continue;
@@ -121,7 +123,8 @@ FaceMatchResult matchFaces(const uint32_t* tets, size_t tet_count, const uint8_t
         result.boundary_ids.push_back(bucket[i].second);
       } else {
         if (sets)
-          for (size_t k = i + 1; k < j; ++k) sets->unite(bucket[i].second >> 2, bucket[k].second >> 2);
+          for (size_t k = i + 1; k < j; ++k)
+            sets->unite(bucket[i].second >> 2, bucket[k].second >> 2);
         if (run > 2) {
           ++result.overshared_faces;
           for (size_t k = i; k < j && result.overshared_tets.size() < max_listed; ++k) {
@@ -157,16 +160,14 @@ std::vector<BoundaryFace> boundaryFromIds(const uint32_t* tets, const std::vecto
 }
 
 /// Closedness, manifoldness, orientation, shells and genus of the boundary surface.
-void analyseBoundary(const std::vector<BoundaryFace>& faces, size_t vertex_count,
-                     size_t max_listed, MeshReport& r) {
+void analyseBoundary(const std::vector<BoundaryFace>& faces, size_t vertex_count, size_t max_listed,
+                     MeshReport& r) {
   r.boundary_faces = faces.size();
   struct HalfEdge {
     uint64_t key;
     uint32_t face;
     uint32_t forward;  // 1 when the face walks from the smaller vertex to the larger
-    bool operator<(const HalfEdge& o) const {
-      return key != o.key ? key < o.key : face < o.face;
-    }
+    bool operator<(const HalfEdge& o) const { return key != o.key ? key < o.key : face < o.face; }
   };
   std::vector<HalfEdge> half_edges;
   half_edges.reserve(3 * faces.size());
@@ -368,8 +369,8 @@ void analyseLayers(const TetMesh& mesh, const std::vector<uint8_t>& referenced,
           list += (k ? ", " : "") + std::to_string(plane[k]);
           zlist += (k ? ", " : "") + formatDouble(out.planes[plane[k]]);
         }
-        why_not = "tet " + std::to_string(t) + " has its vertices on planes " + list + " (z = " +
-                  zlist + ")" +
+        why_not = "tet " + std::to_string(t) + " has its vertices on planes " + list +
+                  " (z = " + zlist + ")" +
                   (hi == lo ? ": all on one plane" : ": not two adjacent planes");
       }
       continue;
@@ -378,9 +379,12 @@ void analyseLayers(const TetMesh& mesh, const std::vector<uint8_t>& referenced,
     ++out.tets_per_layer[lo];
     int upper = 0;
     for (int k = 0; k < 4; ++k) upper += plane[k] == hi;
-    if (upper == 3) ++out.t0;
-    else if (upper == 1) ++out.t1;
-    else ++out.t2;
+    if (upper == 3)
+      ++out.t0;
+    else if (upper == 1)
+      ++out.t1;
+    else
+      ++out.t2;
   }
   if (why_not.empty() && !all_tets_usable)
     why_not = "some tets have out-of-range or repeated indices or non-finite coordinates";
@@ -408,7 +412,8 @@ void addProblem(std::vector<std::string>& out, const ProblemList& list, const ch
                 const char* plural, const char* what_listed, bool edges = false) {
   if (list.count == 0) return;
   std::string line = std::to_string(list.count) + " " + (list.count == 1 ? singular : plural);
-  if (!list.first.empty()) line += std::string(" (first") + what_listed + listFirst(list, edges) + ")";
+  if (!list.first.empty())
+    line += std::string(" (first") + what_listed + listFirst(list, edges) + ")";
   out.push_back(line);
 }
 
@@ -460,8 +465,10 @@ MeshReport checkTetMesh(const TetMesh& mesh, const CheckOptions& options) {
     const uint32_t* tv = &mesh.tets[4 * t];
     bool in_range = true;
     for (int k = 0; k < 4; ++k) {
-      if (tv[k] >= vertex_count) in_range = false;
-      else referenced[tv[k]] = 1;
+      if (tv[k] >= vertex_count)
+        in_range = false;
+      else
+        referenced[tv[k]] = 1;
     }
     if (!in_range) {
       r.out_of_range_tets.add(t, listed);
@@ -513,20 +520,22 @@ MeshReport checkTetMesh(const TetMesh& mesh, const CheckOptions& options) {
   const double centre[3] = {0.5 * (r.bbox_min[0] + r.bbox_max[0]),
                             0.5 * (r.bbox_min[1] + r.bbox_max[1]),
                             0.5 * (r.bbox_min[2] + r.bbox_max[2])};
-  r.boundary_volume = boundary_finite ? detail::enclosedVolume(mesh, boundary, centre)
-                                      : std::nan("");
+  r.boundary_volume =
+      boundary_finite ? detail::enclosedVolume(mesh, boundary, centre) : std::nan("");
   return r;
 }
 
-bool MeshReport::valid() const { return problems().empty(); }
+bool MeshReport::valid() const {
+  return problems().empty();
+}
 
 std::vector<std::string> MeshReport::problems() const {
   std::vector<std::string> out;
-  if (too_large)
-    out.push_back("mesh too large to check (more than 2^30 tets or 2^32 vertices)");
+  if (too_large) out.push_back("mesh too large to check (more than 2^30 tets or 2^32 vertices)");
   if (size_mismatch)
-    out.push_back("array sizes inconsistent (positions not a multiple of 3, tet indices not a "
-                  "multiple of 4, or labels not one per tet)");
+    out.push_back(
+        "array sizes inconsistent (positions not a multiple of 3, tet indices not a "
+        "multiple of 4, or labels not one per tet)");
   if (tets == 0 && !too_large) out.push_back("mesh has no tets");
   addProblem(out, non_finite_vertices, "vertex with a non-finite coordinate",
              "vertices with non-finite coordinates", " vertices: ");
@@ -541,8 +550,10 @@ std::vector<std::string> MeshReport::problems() const {
   addProblem(out, overshared_faces, "face shared by more than two tets",
              "faces shared by more than two tets", " tets: ");
   if (tets > 0 && !too_large) {
-    if (boundary_faces == 0) out.push_back("no boundary surface");
-    else if (!closed) out.push_back("boundary surface is not closed");
+    if (boundary_faces == 0)
+      out.push_back("no boundary surface");
+    else if (!closed)
+      out.push_back("boundary surface is not closed");
     addProblem(out, non_manifold_edges, "non-manifold boundary edge", "non-manifold boundary edges",
                " edges: ", true);
     if (!edge_manifold && non_manifold_edges.count == 0 && boundary_faces > 0)
@@ -580,8 +591,9 @@ std::string formatMeshReport(const MeshReport& r) {
   row("tets", std::to_string(r.tets));
   const std::vector<std::string> problems = r.problems();
   out << "Validity\n";
-  row("verdict", problems.empty() ? "VALID" : "INVALID (" + std::to_string(problems.size()) +
-                                                  (problems.size() == 1 ? " problem)" : " problems)"));
+  row("verdict", problems.empty() ? "VALID"
+                                  : "INVALID (" + std::to_string(problems.size()) +
+                                        (problems.size() == 1 ? " problem)" : " problems)"));
   for (const std::string& p : problems) out << "    - " << p << "\n";
   out << "Boundary\n";
   row("faces", std::to_string(r.boundary_faces));
@@ -607,13 +619,14 @@ std::string formatMeshReport(const MeshReport& r) {
   const LayerReport& l = r.layers;
   row("layered", l.layered ? "yes" : "no: " + l.why_not);
   row("planes", std::to_string(l.planes.size()) +
-                    (l.planes.empty() ? "" : " (z " + formatDouble(l.planes.front()) + " .. " +
-                                                 formatDouble(l.planes.back()) + ")"));
+                    (l.planes.empty() ? ""
+                                      : " (z " + formatDouble(l.planes.front()) + " .. " +
+                                            formatDouble(l.planes.back()) + ")"));
   if (l.not_spanning_adjacent.count > 0)
     row("not adjacent-spanning", std::to_string(l.not_spanning_adjacent.count) + " tets (first: " +
                                      listFirst(l.not_spanning_adjacent, false) + ")");
-  row("T0 / T1 / T2", std::to_string(l.t0) + " / " + std::to_string(l.t1) + " / " +
-                          std::to_string(l.t2));
+  row("T0 / T1 / T2",
+      std::to_string(l.t0) + " / " + std::to_string(l.t1) + " / " + std::to_string(l.t2));
   if (!l.tets_per_layer.empty()) row("tets per layer", compactCounts(l.tets_per_layer, 24));
   out << "Metrics\n";
   row("bounding box", "(" + formatDouble(r.bbox_min[0]) + ", " + formatDouble(r.bbox_min[1]) +

@@ -23,19 +23,29 @@ namespace {
 struct Vec3 {
   double x, y, z;
 };
-inline Vec3 sub(const Vec3& a, const Vec3& b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+inline Vec3 sub(const Vec3& a, const Vec3& b) {
+  return {a.x - b.x, a.y - b.y, a.z - b.z};
+}
 inline Vec3 cross(const Vec3& a, const Vec3& b) {
   return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
 }
-inline double dot(const Vec3& a, const Vec3& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
-inline Vec3 scale(const Vec3& a, double s) { return {a.x * s, a.y * s, a.z * s}; }
-inline Vec3 add(const Vec3& a, const Vec3& b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
+inline double dot(const Vec3& a, const Vec3& b) {
+  return a.x * b.x + a.y * b.y + a.z * b.z;
+}
+inline Vec3 scale(const Vec3& a, double s) {
+  return {a.x * s, a.y * s, a.z * s};
+}
+inline Vec3 add(const Vec3& a, const Vec3& b) {
+  return {a.x + b.x, a.y + b.y, a.z + b.z};
+}
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr int kFaceLocal[4][3] = {{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}};
 constexpr int kFacePairs[6][2] = {{0, 1}, {0, 2}, {0, 3}, {1, 2}, {1, 3}, {2, 3}};
 
-double degreesFromCos(double c) { return std::acos(std::clamp(c, -1.0, 1.0)) * 180.0 / kPi; }
+double degreesFromCos(double c) {
+  return std::acos(std::clamp(c, -1.0, 1.0)) * 180.0 / kPi;
+}
 
 /// Order-preserving map of a float to uint32 (radix selection on float values).
 inline uint32_t orderedKey(float f) {
@@ -116,10 +126,10 @@ double tetQuality(const float* pos, const uint32_t* tv, bool quality, double cos
   for (int e = 0; e < 6; ++e) {
     const int f = kFacePairs[e][0], g = kFacePairs[e][1];
     // A zero-area face has no normal: count the tet's angles as 0 degrees (the worst).
-    cosines[e] = zero_area ? 1.0
-                           : std::clamp(-dot(normal[f], normal[g]) * inverse_length[f] *
-                                            inverse_length[g],
-                                        -1.0, 1.0);
+    cosines[e] =
+        zero_area ? 1.0
+                  : std::clamp(-dot(normal[f], normal[g]) * inverse_length[f] * inverse_length[g],
+                               -1.0, 1.0);
   }
   ratio = 0;
   if (det != 0 && area2 > 0) {
@@ -198,8 +208,8 @@ void computeTetMetrics(const TetMesh& mesh, const std::vector<uint8_t>& usable, 
   const uint64_t angles = 6 * total.measured;
   Selection select[3];
   select[0].rank = angles - 1 - uint64_t(0.05 * double(angles - 1));  // p5 angle
-  select[1].rank = angles - 1 - (angles - 1) / 2;                      // median angle
-  select[2].rank = (total.measured - 1) / 2;                           // median ratio
+  select[1].rank = angles - 1 - (angles - 1) / 2;                     // median angle
+  select[2].rank = (total.measured - 1) / 2;                          // median ratio
   locate(total.cos_hist, select[0].rank, select[0].high, select[0].rest);
   locate(total.cos_hist, select[1].rank, select[1].high, select[1].rest);
   locate(total.ratio_hist, select[2].rank, select[2].high, select[2].rest);

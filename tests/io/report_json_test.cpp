@@ -1,11 +1,11 @@
 // Tests for io/src/report_json.cpp: the checker report as JSON.
-#include <catch2/catch.hpp>
+#include "tetlod/io/report_json.h"
 
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <nlohmann/json.hpp>
 
 #include "mesh_asserts.h"
-#include "tetlod/io/report_json.h"
 #include "tetlod/lod/mesh_check.h"
 
 using nlohmann::json;
@@ -19,9 +19,9 @@ TEST_CASE("report_json: valid cube report has every section and field") {
   CHECK(doc["problems"].empty());
   CHECK(doc["vertices"] == 27);
   CHECK(doc["tets"] == 48);
-  for (const char* key : {"non_finite_vertices", "out_of_range_tets", "repeated_index_tets",
-                          "inverted_tets", "degenerate_tets", "unreferenced_vertices",
-                          "overshared_faces"}) {
+  for (const char* key :
+       {"non_finite_vertices", "out_of_range_tets", "repeated_index_tets", "inverted_tets",
+        "degenerate_tets", "unreferenced_vertices", "overshared_faces"}) {
     INFO(key);
     CHECK(doc["validity"][key]["count"] == 0);
     CHECK(doc["validity"][key]["first"].is_array());

@@ -1,7 +1,8 @@
 // Tests for lod/src/mesh_check.cpp and lod/src/mesh_quality.cpp: the tet mesh checker.
-#include <catch2/catch.hpp>
+#include "tetlod/lod/mesh_check.h"
 
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -9,7 +10,6 @@
 #include <string>
 
 #include "mesh_asserts.h"
-#include "tetlod/lod/mesh_check.h"
 
 using tetlod::lod::BoundaryFace;
 using tetlod::lod::checkTetMesh;
@@ -105,8 +105,7 @@ TEST_CASE("mesh_check: extractBoundary returns outward faces in (tet, face) orde
     const double n[3] = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2],
                          u[0] * v[1] - u[1] * v[0]};
     double centroid_out = 0;  // (centroid - cube centre) . normal
-    for (int c = 0; c < 3; ++c)
-      centroid_out += ((p[0][c] + p[1][c] + p[2][c]) / 3.0 - 1.5) * n[c];
+    for (int c = 0; c < 3; ++c) centroid_out += ((p[0][c] + p[1][c] + p[2][c]) / 3.0 - 1.5) * n[c];
     CHECK(centroid_out > 0);
     // The face is the tet's face opposite local vertex `face`.
     const uint32_t* tv = &mesh.tets[4 * f.tet];
@@ -172,7 +171,7 @@ TEST_CASE("mesh_check: repeated index is reported without crashing") {
 
 TEST_CASE("mesh_check: out-of-range indices and ragged arrays never read out of bounds") {
   TetMesh mesh = unitCubeMesh(1);
-  mesh.tets[4 * 2 + 3] = 9;           // == vertex count
+  mesh.tets[4 * 2 + 3] = 9;            // == vertex count
   mesh.tets[4 * 4 + 0] = 0xffffffffu;  // far out
   mesh.positions.push_back(1.0f);      // ragged: 28 floats
   mesh.tets.push_back(3);              // ragged: a partial tet

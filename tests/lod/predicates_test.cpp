@@ -1,13 +1,12 @@
 // Tests for lod/src/predicates.cpp: orient3d/orient2d signs against an exact integer reference.
-#include <catch2/catch.hpp>
+#include "tetlod/lod/predicates.h"
 
 #include <array>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdint>
 #include <random>
 #include <vector>
-
-#include "tetlod/lod/predicates.h"
 
 using tetlod::lod::orient2d;
 using tetlod::lod::orient3d;
@@ -18,7 +17,9 @@ using P3 = std::array<float, 3>;
 using P2 = std::array<float, 2>;
 using i128 = __int128;
 
-int sign128(i128 v) { return v > 0 ? 1 : (v < 0 ? -1 : 0); }
+int sign128(i128 v) {
+  return v > 0 ? 1 : (v < 0 ? -1 : 0);
+}
 
 /// Scales all values by one power of two so every one becomes an integer; fails the test if the
 /// integers would not leave room for an exact __int128 determinant (|value| < 2^40).
@@ -44,8 +45,8 @@ std::vector<int64_t> toScaledIntegers(const std::vector<float>& values) {
 }
 
 int referenceOrient3d(const P3& a, const P3& b, const P3& c, const P3& d) {
-  const auto q = toScaledIntegers({a[0], a[1], a[2], b[0], b[1], b[2], c[0], c[1], c[2], d[0],
-                                   d[1], d[2]});
+  const auto q =
+      toScaledIntegers({a[0], a[1], a[2], b[0], b[1], b[2], c[0], c[1], c[2], d[0], d[1], d[2]});
   const i128 ux = q[3] - q[0], uy = q[4] - q[1], uz = q[5] - q[2];
   const i128 vx = q[6] - q[0], vy = q[7] - q[1], vz = q[8] - q[2];
   const i128 wx = q[9] - q[0], wy = q[10] - q[1], wz = q[11] - q[2];

@@ -1,9 +1,8 @@
 // Shared test checkers and small tet mesh builders.
 #include "mesh_asserts.h"
 
-#include <catch2/catch.hpp>
-
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <map>
 #include <string>
 

@@ -50,14 +50,14 @@ struct ProblemList {
 
 /// The layer structure of a mesh whose vertices lie on planes z = const (paper section 2).
 struct LayerReport {
-  bool layered = false;            ///< every vertex on a plane, every tet spans two adjacent planes
-  std::vector<double> planes;      ///< distinct z values, increasing
+  bool layered = false;        ///< every vertex on a plane, every tet spans two adjacent planes
+  std::vector<double> planes;  ///< distinct z values, increasing
   std::vector<size_t> tets_per_layer;  ///< T_i: tets between planes i and i+1
-  size_t t0 = 0;  ///< tets with 3 vertices on the upper plane, 1 on the lower
-  size_t t1 = 0;  ///< 1 upper, 3 lower
-  size_t t2 = 0;  ///< 2 and 2
-  ProblemList not_spanning_adjacent;  ///< tets whose vertices are not on two adjacent planes
-  std::string why_not;             ///< one sentence naming the first tet that breaks the structure
+  size_t t0 = 0;                       ///< tets with 3 vertices on the upper plane, 1 on the lower
+  size_t t1 = 0;                       ///< 1 upper, 3 lower
+  size_t t2 = 0;                       ///< 2 and 2
+  ProblemList not_spanning_adjacent;   ///< tets whose vertices are not on two adjacent planes
+  std::string why_not;  ///< one sentence naming the first tet that breaks the structure
 };
 
 struct MeshReport {
@@ -71,22 +71,22 @@ struct MeshReport {
   ProblemList inverted_tets;        ///< negative orientation (exact predicate)
   ProblemList degenerate_tets;      ///< zero volume (exact predicate)
   ProblemList unreferenced_vertices;
-  ProblemList overshared_faces;     ///< faces shared by more than two tets (count of faces;
-                                    ///< `first` lists tets using them)
-  ProblemList non_manifold_edges;   ///< boundary edges not used by exactly two boundary faces
+  ProblemList overshared_faces;       ///< faces shared by more than two tets (count of faces;
+                                      ///< `first` lists tets using them)
+  ProblemList non_manifold_edges;     ///< boundary edges not used by exactly two boundary faces
   ProblemList non_manifold_vertices;  ///< boundary vertices whose boundary star is not one disk
-  ProblemList misoriented_edges;    ///< boundary edges used twice in the same direction
-  bool size_mismatch = false;       ///< positions not a multiple of 3, tets not of 4, bad labels
+  ProblemList misoriented_edges;      ///< boundary edges not used equally often in each direction
+  bool size_mismatch = false;         ///< positions not a multiple of 3, tets not of 4, bad labels
   bool too_large = false;  ///< more than 2^30 tets or 2^32 vertices: topology was not checked
 
   // Boundary surface.
   size_t boundary_faces = 0;
   size_t boundary_edges = 0;
   size_t boundary_vertices = 0;
-  bool closed = false;          ///< every boundary edge used by an even, nonzero number of faces
-  bool edge_manifold = false;   ///< every boundary edge used by exactly two boundary faces
+  bool closed = false;         ///< every boundary edge used by an even, nonzero number of faces
+  bool edge_manifold = false;  ///< every boundary edge used by exactly two boundary faces
   bool vertex_manifold = false;
-  bool oriented = false;        ///< each boundary edge used once in each direction
+  bool oriented = false;  ///< each boundary edge used once in each direction
 
   // Topology.
   size_t components = 0;           ///< tet components connected through shared faces
