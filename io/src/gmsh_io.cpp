@@ -32,45 +32,81 @@ namespace {
 /// Nodes per Gmsh element type (0 = unknown), for the common linear and high-order types.
 int gmshElementNodeCount(int64_t type) {
   switch (type) {
-    case 1: return 2;    // 2-node line
-    case 2: return 3;    // 3-node triangle
-    case 3: return 4;    // 4-node quadrangle
-    case 4: return 4;    // 4-node tetrahedron
-    case 5: return 8;    // 8-node hexahedron
-    case 6: return 6;    // 6-node prism
-    case 7: return 5;    // 5-node pyramid
-    case 8: return 3;    // 3-node line
-    case 9: return 6;    // 6-node triangle
-    case 10: return 9;   // 9-node quadrangle
-    case 11: return 10;  // 10-node tetrahedron
-    case 12: return 27;  // 27-node hexahedron
-    case 13: return 18;  // 18-node prism
-    case 14: return 14;  // 14-node pyramid
-    case 15: return 1;   // 1-node point
-    case 16: return 8;   // 8-node quadrangle
-    case 17: return 20;  // 20-node hexahedron
-    case 18: return 15;  // 15-node prism
-    case 19: return 13;  // 13-node pyramid
-    case 20: return 9;   // 9-node incomplete triangle
-    case 21: return 10;  // 10-node triangle
-    case 22: return 12;  // 12-node incomplete triangle
-    case 23: return 15;  // 15-node triangle
-    case 24: return 15;  // 15-node incomplete triangle
-    case 25: return 21;  // 21-node triangle
-    case 26: return 4;   // 4-node line
-    case 27: return 5;   // 5-node line
-    case 28: return 6;   // 6-node line
-    case 29: return 20;  // 20-node tetrahedron
-    case 30: return 35;  // 35-node tetrahedron
-    case 31: return 56;  // 56-node tetrahedron
-    case 92: return 64;  // 64-node hexahedron
-    case 93: return 125; // 125-node hexahedron
-    default: return 0;
+    case 1:
+      return 2;  // 2-node line
+    case 2:
+      return 3;  // 3-node triangle
+    case 3:
+      return 4;  // 4-node quadrangle
+    case 4:
+      return 4;  // 4-node tetrahedron
+    case 5:
+      return 8;  // 8-node hexahedron
+    case 6:
+      return 6;  // 6-node prism
+    case 7:
+      return 5;  // 5-node pyramid
+    case 8:
+      return 3;  // 3-node line
+    case 9:
+      return 6;  // 6-node triangle
+    case 10:
+      return 9;  // 9-node quadrangle
+    case 11:
+      return 10;  // 10-node tetrahedron
+    case 12:
+      return 27;  // 27-node hexahedron
+    case 13:
+      return 18;  // 18-node prism
+    case 14:
+      return 14;  // 14-node pyramid
+    case 15:
+      return 1;  // 1-node point
+    case 16:
+      return 8;  // 8-node quadrangle
+    case 17:
+      return 20;  // 20-node hexahedron
+    case 18:
+      return 15;  // 15-node prism
+    case 19:
+      return 13;  // 13-node pyramid
+    case 20:
+      return 9;  // 9-node incomplete triangle
+    case 21:
+      return 10;  // 10-node triangle
+    case 22:
+      return 12;  // 12-node incomplete triangle
+    case 23:
+      return 15;  // 15-node triangle
+    case 24:
+      return 15;  // 15-node incomplete triangle
+    case 25:
+      return 21;  // 21-node triangle
+    case 26:
+      return 4;  // 4-node line
+    case 27:
+      return 5;  // 5-node line
+    case 28:
+      return 6;  // 6-node line
+    case 29:
+      return 20;  // 20-node tetrahedron
+    case 30:
+      return 35;  // 35-node tetrahedron
+    case 31:
+      return 56;  // 56-node tetrahedron
+    case 92:
+      return 64;  // 64-node hexahedron
+    case 93:
+      return 125;  // 125-node hexahedron
+    default:
+      return 0;
   }
 }
 
 /// Element types whose first four nodes are the corners of a tet that we keep.
-bool isTetType(int64_t type) { return type == 4 || type == 11; }
+bool isTetType(int64_t type) {
+  return type == 4 || type == 11;
+}
 
 /// The float nearest to `v`, when that is finite: values a little above FLT_MAX (such as
 /// "3.4028235e38", the shortest text of FLT_MAX) round down to it; false for NaN, infinities and
@@ -82,7 +118,9 @@ bool toFiniteFloat(double v, float* out) {
   return true;
 }
 
-std::string num(uint64_t v) { return std::to_string(v); }
+std::string num(uint64_t v) {
+  return std::to_string(v);
+}
 
 /// Node tag -> index, dense when tags are compact, sorted otherwise.
 class TagIndex {
@@ -160,7 +198,8 @@ class GmshReader {
   Status textCount(uint64_t* value, const char* what) {
     int64_t v;
     TETLOD_RETURN_IF_ERROR(text_.nextInt(&v, what));
-    if (v < 0) return text_.error(std::string("expected ") + what + " >= 0, found " + std::to_string(v));
+    if (v < 0)
+      return text_.error(std::string("expected ") + what + " >= 0, found " + std::to_string(v));
     *value = uint64_t(v);
     return Status::ok();
   }
@@ -170,9 +209,9 @@ class GmshReader {
   Status textCanHold(uint64_t count, uint64_t tokens_each, const char* what) {
     uint64_t remaining = text_.text().size() - text_.offset();
     if (count > 0 && count > (remaining + 1) / (2 * tokens_each)) {
-      return Status(StatusCode::kTruncated,
-                    path_ + ":" + num(text_.line()) + ": announces " + num(count) + " " + what +
-                        " but only " + num(remaining) + " bytes remain");
+      return Status(StatusCode::kTruncated, path_ + ":" + num(text_.line()) + ": announces " +
+                                                num(count) + " " + what + " but only " +
+                                                num(remaining) + " bytes remain");
     }
     return Status::ok();
   }
@@ -180,8 +219,8 @@ class GmshReader {
     double v;
     TETLOD_RETURN_IF_ERROR(text_.nextDouble(&v, "a node coordinate"));
     if (!toFiniteFloat(v, out)) {
-      return Status(StatusCode::kNonFinite, path_ + ":" + num(text_.line()) +
-                                                ": node coordinate " + std::to_string(v) +
+      return Status(StatusCode::kNonFinite, path_ + ":" + num(text_.line()) + ": node coordinate " +
+                                                std::to_string(v) +
                                                 " is not finite (or exceeds float range)");
     }
     return Status::ok();
@@ -205,10 +244,10 @@ class GmshReader {
   }
   Status binCanHold(uint64_t count, uint64_t elem_size, const char* what) {
     if (!bin_.canHold(count, elem_size)) {
-      return Status(StatusCode::kTruncated,
-                    path_ + ": byte " + num(bin_.offset()) + ": announces " + num(count) + " " +
-                        what + " (" + num(elem_size) + " bytes each) but only " +
-                        num(bin_.remaining()) + " bytes remain");
+      return Status(StatusCode::kTruncated, path_ + ": byte " + num(bin_.offset()) +
+                                                ": announces " + num(count) + " " + what + " (" +
+                                                num(elem_size) + " bytes each) but only " +
+                                                num(bin_.remaining()) + " bytes remain");
     }
     return Status::ok();
   }
@@ -269,7 +308,8 @@ class GmshReader {
 StatusOr<lod::TetMesh> GmshReader::run() {
   std::string_view tok;
   if (!text_.peek(&tok)) {
-    return Status(StatusCode::kTruncated, path_ + ": empty file, expected a Gmsh $MeshFormat section");
+    return Status(StatusCode::kTruncated,
+                  path_ + ": empty file, expected a Gmsh $MeshFormat section");
   }
   if (tok == "$NOD" || tok == "$NOE") {
     return Status(StatusCode::kUnsupported,
@@ -321,26 +361,29 @@ Status GmshReader::readMeshFormat() {
   if (!text_.next(&version)) return text_.endOfFile("the MSH version number");
   double v = 0;
   if (!parseDouble(version, &v)) {
-    return text_.error("expected the MSH version number, found '" + std::string(version.substr(0, 40)) + "'");
+    return text_.error("expected the MSH version number, found '" +
+                       std::string(version.substr(0, 40)) + "'");
   }
   if (v >= 2.0 && v < 3.0) {
     major_ = 2;
   } else if (version == "4.1") {
     major_ = 4;
   } else {
-    return Status(StatusCode::kUnsupported,
-                  path_ + ":" + num(text_.line()) + ": MSH version " + std::string(version.substr(0, 40)) +
-                      " is not supported (expected 2.x or 4.1)");
+    return Status(StatusCode::kUnsupported, path_ + ":" + num(text_.line()) + ": MSH version " +
+                                                std::string(version.substr(0, 40)) +
+                                                " is not supported (expected 2.x or 4.1)");
   }
   int64_t file_type = 0, data_size = 0;
   TETLOD_RETURN_IF_ERROR(textInt(&file_type, "the file type (0 = ASCII, 1 = binary)"));
   if (file_type != 0 && file_type != 1) {
-    return text_.error("expected the file type 0 (ASCII) or 1 (binary), found " + std::to_string(file_type));
+    return text_.error("expected the file type 0 (ASCII) or 1 (binary), found " +
+                       std::to_string(file_type));
   }
   TETLOD_RETURN_IF_ERROR(textInt(&data_size, "the data size"));
   if (data_size != 8) {
     return Status(StatusCode::kUnsupported, path_ + ":" + num(text_.line()) + ": data size " +
-                                                std::to_string(data_size) + " is not supported (expected 8)");
+                                                std::to_string(data_size) +
+                                                " is not supported (expected 8)");
   }
   binary_ = file_type == 1;
   if (binary_) {
@@ -349,8 +392,9 @@ Status GmshReader::readMeshFormat() {
     size_t at = bin_.offset();
     TETLOD_RETURN_IF_ERROR(binInt(&one, "the endianness check int 1"));
     if (one == 0x01000000) {
-      return Status(StatusCode::kUnsupported,
-                    path_ + ": byte " + num(at) + ": big-endian binary MSH files are not supported");
+      return Status(
+          StatusCode::kUnsupported,
+          path_ + ": byte " + num(at) + ": big-endian binary MSH files are not supported");
     }
     if (one != 1) {
       return Status(StatusCode::kParseError, path_ + ": byte " + num(at) +
@@ -387,8 +431,8 @@ Status GmshReader::skipSection(std::string_view name) {
 
 Status GmshReader::readEntities() {
   uint64_t counts[4];
-  const char* names[4] = {"the number of points", "the number of curves",
-                          "the number of surfaces", "the number of volumes"};
+  const char* names[4] = {"the number of points", "the number of curves", "the number of surfaces",
+                          "the number of volumes"};
   if (!binary_) {
     for (int i = 0; i < 4; ++i) TETLOD_RETURN_IF_ERROR(textCount(&counts[i], names[i]));
     for (int dim = 0; dim < 4; ++dim) {
@@ -508,9 +552,11 @@ Status GmshReader::readNodes41() {
       TETLOD_RETURN_IF_ERROR(textInt(&entity, "the entity tag of a node block"));
       TETLOD_RETURN_IF_ERROR(textInt(&parametric, "the parametric flag of a node block"));
       TETLOD_RETURN_IF_ERROR(textCount(&n, "the number of nodes in the block"));
-      if (dim < 0 || dim > 3) return text_.error("expected an entity dimension 0..3, found " + std::to_string(dim));
+      if (dim < 0 || dim > 3)
+        return text_.error("expected an entity dimension 0..3, found " + std::to_string(dim));
       if (parametric != 0 && parametric != 1) {
-        return text_.error("expected the parametric flag 0 or 1, found " + std::to_string(parametric));
+        return text_.error("expected the parametric flag 0 or 1, found " +
+                           std::to_string(parametric));
       }
       if (n > count - std::min<uint64_t>(count, node_tags_.size())) {
         return text_.error("node block holds " + num(n) + " nodes, more than the " + num(count) +
@@ -522,7 +568,9 @@ Status GmshReader::readNodes41() {
       for (uint64_t i = 0; i < n; ++i) {
         uint64_t tag = 0;
         TETLOD_RETURN_IF_ERROR(textCount(&tag, "a node tag"));
-        if (tag == 0) return Status(StatusCode::kOutOfRange, path_ + ":" + num(text_.line()) + ": node tag 0 (tags start at 1)");
+        if (tag == 0)
+          return Status(StatusCode::kOutOfRange,
+                        path_ + ":" + num(text_.line()) + ": node tag 0 (tags start at 1)");
         node_tags_.push_back(tag);
       }
       positions_.resize(node_tags_.size() * 3);
@@ -551,9 +599,11 @@ Status GmshReader::readNodes41() {
       TETLOD_RETURN_IF_ERROR(binInt(&dim, "the entity dimension of a node block"));
       TETLOD_RETURN_IF_ERROR(binInt(&entity, "the entity tag of a node block"));
       TETLOD_RETURN_IF_ERROR(binInt(&parametric, "the parametric flag of a node block"));
-      if (dim < 0 || dim > 3) return bin_.error("expected an entity dimension 0..3, found " + std::to_string(dim));
+      if (dim < 0 || dim > 3)
+        return bin_.error("expected an entity dimension 0..3, found " + std::to_string(dim));
       if (parametric != 0 && parametric != 1) {
-        return bin_.error("expected the parametric flag 0 or 1, found " + std::to_string(parametric));
+        return bin_.error("expected the parametric flag 0 or 1, found " +
+                          std::to_string(parametric));
       }
       TETLOD_RETURN_IF_ERROR(binSize(&n, "the number of nodes in the block"));
       if (n > count - std::min<uint64_t>(count, node_tags_.size())) {
@@ -566,14 +616,17 @@ Status GmshReader::readNodes41() {
       for (uint64_t i = 0; i < n; ++i) {
         uint64_t tag = 0;
         TETLOD_RETURN_IF_ERROR(binSize(&tag, "a node tag"));
-        if (tag == 0) return Status(StatusCode::kOutOfRange, path_ + ": byte " + num(bin_.offset() - 8) + ": node tag 0 (tags start at 1)");
+        if (tag == 0)
+          return Status(StatusCode::kOutOfRange, path_ + ": byte " + num(bin_.offset() - 8) +
+                                                     ": node tag 0 (tags start at 1)");
         node_tags_.push_back(tag);
       }
       positions_.resize(node_tags_.size() * 3);
       for (uint64_t i = 0; i < n; ++i) {
         float* xyz = &positions_[3 * (first + size_t(i))];
         for (int k = 0; k < 3; ++k) TETLOD_RETURN_IF_ERROR(binCoord(&xyz[k]));
-        if (!bin_.skip(size_t(coords - 3) * 8)) return bin_.truncated("parametric node coordinates");
+        if (!bin_.skip(size_t(coords - 3) * 8))
+          return bin_.truncated("parametric node coordinates");
       }
     }
     endBinary();
@@ -632,16 +685,16 @@ Status GmshReader::readElements22() {
       TETLOD_RETURN_IF_ERROR(binInt(&n_tags, "the number of tags per element"));
       int n = gmshElementNodeCount(type);
       if (n == 0) {
-        return Status(StatusCode::kUnsupported, path_ + ": byte " + num(bin_.offset() - 12) +
-                                                    ": unknown element type " + std::to_string(type) +
-                                                    " (its node count is needed to skip it)");
+        return Status(StatusCode::kUnsupported,
+                      path_ + ": byte " + num(bin_.offset() - 12) + ": unknown element type " +
+                          std::to_string(type) + " (its node count is needed to skip it)");
       }
       if (n_follow < 0 || n_tags < 0) {
         return bin_.error("negative element or tag count in an element block header");
       }
       if (uint64_t(n_follow) > count - done) {
-        return bin_.error("element block of " + std::to_string(n_follow) + " elements exceeds the " +
-                          num(count) + " announced");
+        return bin_.error("element block of " + std::to_string(n_follow) +
+                          " elements exceeds the " + num(count) + " announced");
       }
       const uint64_t ints = 1 + uint64_t(n_tags) + uint64_t(n);
       TETLOD_RETURN_IF_ERROR(binCanHold(uint64_t(n_follow), 4 * ints, "elements"));
@@ -723,9 +776,9 @@ Status GmshReader::readElements41() {
     }
     if (n == 0) {
       if (bin) {
-        return Status(StatusCode::kUnsupported, path_ + ": byte " + num(bin_.offset() - 20) +
-                                                    ": unknown element type " + std::to_string(type) +
-                                                    " (its node count is needed to skip it)");
+        return Status(StatusCode::kUnsupported,
+                      path_ + ": byte " + num(bin_.offset() - 20) + ": unknown element type " +
+                          std::to_string(type) + " (its node count is needed to skip it)");
       }
       // ASCII: one element per line.
       std::string_view rest;
@@ -767,7 +820,8 @@ Status GmshReader::readElements41() {
   }
   if (bin) endBinary();
   if (done != count) {
-    return text_.error("$Elements announces " + num(count) + " elements but its blocks hold " + num(done));
+    return text_.error("$Elements announces " + num(count) + " elements but its blocks hold " +
+                       num(done));
   }
   return expectEnd("Elements");
 }
@@ -779,7 +833,8 @@ Status GmshReader::finish(lod::TetMesh* mesh) {
   TagIndex index;
   uint64_t dup = 0;
   if (!index.build(node_tags_, &dup)) {
-    return Status(StatusCode::kParseError, path_ + ": node tag " + num(dup) + " appears twice in $Nodes");
+    return Status(StatusCode::kParseError,
+                  path_ + ": node tag " + num(dup) + " appears twice in $Nodes");
   }
   const size_t tet_count = tet_elem_tags_.size();
   mesh->positions = std::move(positions_);
@@ -788,8 +843,9 @@ Status GmshReader::finish(lod::TetMesh* mesh) {
     uint32_t v = 0;
     if (!index.find(tet_nodes_[i], &v)) {
       return Status(StatusCode::kOutOfRange,
-                    where(i / 4) + ": element " + num(tet_elem_tags_[i / 4]) + " references node tag " +
-                        num(tet_nodes_[i]) + ", which is not in $Nodes (expected an existing node tag)");
+                    where(i / 4) + ": element " + num(tet_elem_tags_[i / 4]) +
+                        " references node tag " + num(tet_nodes_[i]) +
+                        ", which is not in $Nodes (expected an existing node tag)");
     }
     mesh->tets[i] = v;
   }
@@ -799,8 +855,9 @@ Status GmshReader::finish(lod::TetMesh* mesh) {
     if (tet_physical_[t] != 0) any_physical = true;
     if (tet_entity_[t] != tet_entity_[0]) several_entities = true;
   }
-  const std::vector<int64_t>* source =
-      any_physical ? &tet_physical_ : several_entities ? &tet_entity_ : nullptr;
+  const std::vector<int64_t>* source = any_physical       ? &tet_physical_
+                                       : several_entities ? &tet_entity_
+                                                          : nullptr;
   if (source) {
     mesh->tet_labels.resize(tet_count);
     for (size_t t = 0; t < tet_count; ++t) {
@@ -820,7 +877,8 @@ Status GmshReader::finish(lod::TetMesh* mesh) {
 
 /// Labels as region ids: per tet, the index of its label among the distinct labels (entity
 /// tags 1..k); `distinct` lists the labels in order of first appearance.
-void regionsOf(const lod::TetMesh& mesh, std::vector<int32_t>* distinct, std::vector<int32_t>* entity) {
+void regionsOf(const lod::TetMesh& mesh, std::vector<int32_t>* distinct,
+               std::vector<int32_t>* entity) {
   distinct->clear();
   entity->assign(mesh.tetCount(), 1);
   if (mesh.tet_labels.empty()) {
@@ -860,8 +918,9 @@ void writeAsciiCoords(AtomicFile& file, const lod::TetMesh& mesh, size_t v) {
 
 Status writeGmsh22(AtomicFile& file, const lod::TetMesh& mesh, bool binary) {
   if (mesh.vertexCount() > size_t(INT32_MAX) - 1 || mesh.tetCount() > size_t(INT32_MAX) - 1) {
-    return Status(StatusCode::kInvalidArgument,
-                  file.path() + ": MSH 2.2 stores tags as 32-bit ints; the mesh is too large (use MSH 4.1)");
+    return Status(
+        StatusCode::kInvalidArgument,
+        file.path() + ": MSH 2.2 stores tags as 32-bit ints; the mesh is too large (use MSH 4.1)");
   }
   std::vector<int32_t> distinct, entity;
   regionsOf(mesh, &distinct, &entity);
@@ -1015,7 +1074,8 @@ Status writeGmsh41(AtomicFile& file, const lod::TetMesh& mesh, bool binary) {
     size_t_value(end - t, "\n");
     for (; t < end; ++t) {
       size_t_value(t + 1, " ");
-      for (int k = 0; k < 4; ++k) size_t_value(uint64_t(mesh.tets[4 * t + size_t(k)]) + 1, k < 3 ? " " : "\n");
+      for (int k = 0; k < 4; ++k)
+        size_t_value(uint64_t(mesh.tets[4 * t + size_t(k)]) + 1, k < 3 ? " " : "\n");
     }
   }
   if (binary) file.write("\n");
@@ -1032,14 +1092,18 @@ StatusOr<lod::TetMesh> readGmsh(const std::string& path, const std::vector<uint8
 
 Status writeGmsh(AtomicFile& file, const lod::TetMesh& mesh, TetMeshFormat format) {
   switch (format) {
-    case TetMeshFormat::kGmsh22Ascii: return writeGmsh22(file, mesh, false);
-    case TetMeshFormat::kGmsh22Binary: return writeGmsh22(file, mesh, true);
-    case TetMeshFormat::kGmsh41Ascii: return writeGmsh41(file, mesh, false);
-    case TetMeshFormat::kGmsh41Binary: return writeGmsh41(file, mesh, true);
+    case TetMeshFormat::kGmsh22Ascii:
+      return writeGmsh22(file, mesh, false);
+    case TetMeshFormat::kGmsh22Binary:
+      return writeGmsh22(file, mesh, true);
+    case TetMeshFormat::kGmsh41Ascii:
+      return writeGmsh41(file, mesh, false);
+    case TetMeshFormat::kGmsh41Binary:
+      return writeGmsh41(file, mesh, true);
     default:
-      return Status(StatusCode::kInvalidArgument,
-                    file.path() + ": writeGmsh called with the non-Gmsh format " +
-                        tetMeshFormatName(format));
+      return Status(
+          StatusCode::kInvalidArgument,
+          file.path() + ": writeGmsh called with the non-Gmsh format " + tetMeshFormatName(format));
   }
 }
 

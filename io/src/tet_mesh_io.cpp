@@ -2,6 +2,8 @@
 // (by extension, by content when the extension is unknown) and writeTetMesh (an AtomicFile per
 // output file, committed only when the per-format writer succeeded), and the checks every reader
 // runs before returning a mesh (validateReadMesh).
+#include "tetlod/io/tet_mesh_io.h"
+
 #include <algorithm>
 #include <cmath>
 #include <string>
@@ -9,7 +11,6 @@
 
 #include "io_util.h"
 #include "tet_mesh_formats.h"
-#include "tetlod/io/tet_mesh_io.h"
 
 namespace tetlod::io {
 
@@ -46,7 +47,8 @@ std::string baseExtension(const std::string& path) {
 /// Node and element paths of a TetGen mesh named by either file or by their common base.
 void tetgenPaths(const std::string& path, std::string* node, std::string* ele) {
   std::string ext = detail::extensionOf(path);
-  std::string base = (ext == ".node" || ext == ".ele") ? path.substr(0, path.size() - ext.size()) : path;
+  std::string base =
+      (ext == ".node" || ext == ".ele") ? path.substr(0, path.size() - ext.size()) : path;
   *node = base + ".node";
   *ele = base + ".ele";
 }
@@ -63,7 +65,8 @@ Reader readerForExtension(const std::string& ext) {
 
 /// Guesses the format from the first bytes, for files with an unknown extension.
 Reader readerForContent(const std::vector<uint8_t>& bytes) {
-  std::string_view head(reinterpret_cast<const char*>(bytes.data()), std::min<size_t>(bytes.size(), 512));
+  std::string_view head(reinterpret_cast<const char*>(bytes.data()),
+                        std::min<size_t>(bytes.size(), 512));
   size_t start = head.find_first_not_of(" \t\r\n");
   if (start == std::string_view::npos) return Reader::kNone;
   head = head.substr(start);
@@ -114,15 +117,21 @@ StatusOr<lod::TetMesh> readTetMesh(const std::string& path) {
   Reader reader = readerForExtension(ext);
   if (reader == Reader::kNone) reader = readerForContent(*bytes);
   switch (reader) {
-    case Reader::kGmsh: return detail::readGmsh(path, *bytes);
-    case Reader::kVtkLegacy: return detail::readVtkLegacy(path, *bytes);
-    case Reader::kVtu: return detail::readVtu(path, *bytes);
-    case Reader::kMedit: return detail::readMedit(path, *bytes);
-    case Reader::kNone: break;
+    case Reader::kGmsh:
+      return detail::readGmsh(path, *bytes);
+    case Reader::kVtkLegacy:
+      return detail::readVtkLegacy(path, *bytes);
+    case Reader::kVtu:
+      return detail::readVtu(path, *bytes);
+    case Reader::kMedit:
+      return detail::readMedit(path, *bytes);
+    case Reader::kNone:
+      break;
   }
   return Status(StatusCode::kUnsupported,
-                path + ": unknown tet mesh format (expected the extension .msh, .vtk, .vtu, .mesh, "
-                       ".node or .ele, or content starting like one of them)");
+                path +
+                    ": unknown tet mesh format (expected the extension .msh, .vtk, .vtu, .mesh, "
+                    ".node or .ele, or content starting like one of them)");
 }
 
 Status writeTetMesh(const std::string& path, const lod::TetMesh& mesh,
@@ -183,13 +192,14 @@ Status validateReadMesh(const std::string& path, const lod::TetMesh& mesh) {
                                                 " floats, not a multiple of 3");
   }
   if (mesh.tets.size() % 4 != 0) {
-    return Status(StatusCode::kInvalidMesh, path + ": tets hold " + std::to_string(mesh.tets.size()) +
-                                                " indices, not a multiple of 4");
+    return Status(
+        StatusCode::kInvalidMesh,
+        path + ": tets hold " + std::to_string(mesh.tets.size()) + " indices, not a multiple of 4");
   }
   if (!mesh.tet_labels.empty() && mesh.tet_labels.size() != mesh.tetCount()) {
-    return Status(StatusCode::kInvalidMesh, path + ": " + std::to_string(mesh.tet_labels.size()) +
-                                                " tet labels for " + std::to_string(mesh.tetCount()) +
-                                                " tets (expected none or one per tet)");
+    return Status(StatusCode::kInvalidMesh,
+                  path + ": " + std::to_string(mesh.tet_labels.size()) + " tet labels for " +
+                      std::to_string(mesh.tetCount()) + " tets (expected none or one per tet)");
   }
   const size_t nv = mesh.vertexCount();
   for (size_t i = 0; i < mesh.positions.size(); ++i) {
@@ -203,8 +213,8 @@ Status validateReadMesh(const std::string& path, const lod::TetMesh& mesh) {
     if (mesh.tets[i] >= nv) {
       return Status(StatusCode::kOutOfRange,
                     path + ": tet " + std::to_string(i / 4) + " references vertex " +
-                        std::to_string(mesh.tets[i]) + ", but there are only " + std::to_string(nv) +
-                        " vertices");
+                        std::to_string(mesh.tets[i]) + ", but there are only " +
+                        std::to_string(nv) + " vertices");
     }
   }
   return Status::ok();

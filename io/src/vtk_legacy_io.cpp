@@ -34,25 +34,39 @@ enum class ValueType { kBit, kU8, kI8, kU16, kI16, kU32, kI32, kU64, kI64, kF32,
 
 bool parseValueType(std::string_view name, ValueType* type) {
   std::string n(name);
-  std::transform(n.begin(), n.end(), n.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  std::transform(n.begin(), n.end(), n.begin(),
+                 [](unsigned char c) { return char(std::tolower(c)); });
   struct Entry {
     const char* name;
     ValueType type;
   };
   static const Entry kTypes[] = {
-      {"bit", ValueType::kBit},           {"unsigned_char", ValueType::kU8},
-      {"char", ValueType::kI8},           {"signed_char", ValueType::kI8},
-      {"unsigned_short", ValueType::kU16}, {"short", ValueType::kI16},
-      {"unsigned_int", ValueType::kU32},  {"int", ValueType::kI32},
-      {"unsigned_long", ValueType::kU64}, {"long", ValueType::kI64},
-      {"vtktypeuint64", ValueType::kU64}, {"vtktypeint64", ValueType::kI64},
-      {"vtkidtype", ValueType::kI64},     {"float", ValueType::kF32},
-      {"double", ValueType::kF64},        {"string", ValueType::kString},
-      {"vtktypeint8", ValueType::kI8},    {"vtktypeuint8", ValueType::kU8},
-      {"vtktypeint16", ValueType::kI16},  {"vtktypeuint16", ValueType::kU16},
-      {"vtktypeint32", ValueType::kI32},  {"vtktypeuint32", ValueType::kU32},
-      {"vtktypefloat32", ValueType::kF32}, {"vtktypefloat64", ValueType::kF64},
-      {"utf8_string", ValueType::kString}, {"variant", ValueType::kString},
+      {"bit", ValueType::kBit},
+      {"unsigned_char", ValueType::kU8},
+      {"char", ValueType::kI8},
+      {"signed_char", ValueType::kI8},
+      {"unsigned_short", ValueType::kU16},
+      {"short", ValueType::kI16},
+      {"unsigned_int", ValueType::kU32},
+      {"int", ValueType::kI32},
+      {"unsigned_long", ValueType::kU64},
+      {"long", ValueType::kI64},
+      {"vtktypeuint64", ValueType::kU64},
+      {"vtktypeint64", ValueType::kI64},
+      {"vtkidtype", ValueType::kI64},
+      {"float", ValueType::kF32},
+      {"double", ValueType::kF64},
+      {"string", ValueType::kString},
+      {"vtktypeint8", ValueType::kI8},
+      {"vtktypeuint8", ValueType::kU8},
+      {"vtktypeint16", ValueType::kI16},
+      {"vtktypeuint16", ValueType::kU16},
+      {"vtktypeint32", ValueType::kI32},
+      {"vtktypeuint32", ValueType::kU32},
+      {"vtktypefloat32", ValueType::kF32},
+      {"vtktypefloat64", ValueType::kF64},
+      {"utf8_string", ValueType::kString},
+      {"variant", ValueType::kString},
   };
   for (const Entry& e : kTypes) {
     if (n == e.name) {
@@ -65,11 +79,23 @@ bool parseValueType(std::string_view name, ValueType* type) {
 
 size_t valueSize(ValueType type) {
   switch (type) {
-    case ValueType::kU8: case ValueType::kI8: return 1;
-    case ValueType::kU16: case ValueType::kI16: return 2;
-    case ValueType::kU32: case ValueType::kI32: case ValueType::kF32: return 4;
-    case ValueType::kU64: case ValueType::kI64: case ValueType::kF64: return 8;
-    case ValueType::kBit: case ValueType::kString: return 0;
+    case ValueType::kU8:
+    case ValueType::kI8:
+      return 1;
+    case ValueType::kU16:
+    case ValueType::kI16:
+      return 2;
+    case ValueType::kU32:
+    case ValueType::kI32:
+    case ValueType::kF32:
+      return 4;
+    case ValueType::kU64:
+    case ValueType::kI64:
+    case ValueType::kF64:
+      return 8;
+    case ValueType::kBit:
+    case ValueType::kString:
+      return 0;
   }
   return 0;
 }
@@ -91,46 +117,74 @@ T loadBigEndian(const uint8_t* p) {
 /// Decodes one big-endian value as a double (exact for every integer below 2^53).
 double decodeReal(const uint8_t* p, ValueType type) {
   switch (type) {
-    case ValueType::kU8: return double(p[0]);
-    case ValueType::kI8: return double(int8_t(p[0]));
-    case ValueType::kU16: return double(loadBigEndian<uint16_t>(p));
-    case ValueType::kI16: return double(loadBigEndian<int16_t>(p));
-    case ValueType::kU32: return double(loadBigEndian<uint32_t>(p));
-    case ValueType::kI32: return double(loadBigEndian<int32_t>(p));
-    case ValueType::kU64: return double(loadBigEndian<uint64_t>(p));
-    case ValueType::kI64: return double(loadBigEndian<int64_t>(p));
-    case ValueType::kF32: return double(loadBigEndian<float>(p));
-    case ValueType::kF64: return loadBigEndian<double>(p);
-    default: return 0.0;
+    case ValueType::kU8:
+      return double(p[0]);
+    case ValueType::kI8:
+      return double(int8_t(p[0]));
+    case ValueType::kU16:
+      return double(loadBigEndian<uint16_t>(p));
+    case ValueType::kI16:
+      return double(loadBigEndian<int16_t>(p));
+    case ValueType::kU32:
+      return double(loadBigEndian<uint32_t>(p));
+    case ValueType::kI32:
+      return double(loadBigEndian<int32_t>(p));
+    case ValueType::kU64:
+      return double(loadBigEndian<uint64_t>(p));
+    case ValueType::kI64:
+      return double(loadBigEndian<int64_t>(p));
+    case ValueType::kF32:
+      return double(loadBigEndian<float>(p));
+    case ValueType::kF64:
+      return loadBigEndian<double>(p);
+    default:
+      return 0.0;
   }
 }
 
 /// Decodes one big-endian integer value; false when it does not fit int64.
 bool decodeInt(const uint8_t* p, ValueType type, int64_t* out) {
   switch (type) {
-    case ValueType::kU8: *out = p[0]; return true;
-    case ValueType::kI8: *out = int8_t(p[0]); return true;
-    case ValueType::kU16: *out = loadBigEndian<uint16_t>(p); return true;
-    case ValueType::kI16: *out = loadBigEndian<int16_t>(p); return true;
-    case ValueType::kU32: *out = loadBigEndian<uint32_t>(p); return true;
-    case ValueType::kI32: *out = loadBigEndian<int32_t>(p); return true;
+    case ValueType::kU8:
+      *out = p[0];
+      return true;
+    case ValueType::kI8:
+      *out = int8_t(p[0]);
+      return true;
+    case ValueType::kU16:
+      *out = loadBigEndian<uint16_t>(p);
+      return true;
+    case ValueType::kI16:
+      *out = loadBigEndian<int16_t>(p);
+      return true;
+    case ValueType::kU32:
+      *out = loadBigEndian<uint32_t>(p);
+      return true;
+    case ValueType::kI32:
+      *out = loadBigEndian<int32_t>(p);
+      return true;
     case ValueType::kU64: {
       uint64_t v = loadBigEndian<uint64_t>(p);
       if (v > uint64_t(INT64_MAX)) return false;
       *out = int64_t(v);
       return true;
     }
-    case ValueType::kI64: *out = loadBigEndian<int64_t>(p); return true;
-    default: return false;
+    case ValueType::kI64:
+      *out = loadBigEndian<int64_t>(p);
+      return true;
+    default:
+      return false;
   }
 }
 
 /// Names of cell arrays that hold region ids, best first (compared case-insensitively).
 int labelRank(std::string_view name) {
-  static const char* kNames[] = {"label",  "labels",  "tet_labels",    "gmsh:physical", "medit:ref",
-                                 "materialids", "material", "cellentityids", "region", "tetgen:ref"};
+  static const char* kNames[] = {"label",     "labels",      "tet_labels", "gmsh:physical",
+                                 "medit:ref", "materialids", "material",   "cellentityids",
+                                 "region",    "tetgen:ref"};
   std::string n(name);
-  std::transform(n.begin(), n.end(), n.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  std::transform(n.begin(), n.end(), n.begin(),
+                 [](unsigned char c) { return char(std::tolower(c)); });
   for (size_t i = 0; i < sizeof kNames / sizeof kNames[0]; ++i) {
     if (n == kNames[i]) return int(i);
   }
@@ -152,14 +206,17 @@ std::vector<std::string_view> splitTokens(std::string_view line) {
 bool equalsNoCase(std::string_view a, std::string_view b) {
   if (a.size() != b.size()) return false;
   for (size_t i = 0; i < a.size(); ++i) {
-    if (std::tolower(static_cast<unsigned char>(a[i])) != std::tolower(static_cast<unsigned char>(b[i]))) {
+    if (std::tolower(static_cast<unsigned char>(a[i])) !=
+        std::tolower(static_cast<unsigned char>(b[i]))) {
       return false;
     }
   }
   return true;
 }
 
-std::string num(uint64_t v) { return std::to_string(v); }
+std::string num(uint64_t v) {
+  return std::to_string(v);
+}
 
 /// The float nearest to `v`, when that is finite: values a little above FLT_MAX (such as
 /// "3.4028235e38", the shortest text of FLT_MAX) round down to it; false for NaN, infinities and
@@ -234,12 +291,12 @@ class VtkReader {
       need_each = 2;  // a digit and a separator
     }
     if (need_each != 0 && count > remaining / need_each) {
-      return Status(StatusCode::kTruncated,
-                    binary_ ? path_ + ": byte " + num(text_.offset()) + ": " + what + " announces " +
-                                  num(count) + " values but only " + num(remaining) + " bytes remain"
-                            : path_ + ":" + num(keyword_line_) + ": " + what + " announces " +
-                                  num(count) + " values but only " + num(remaining - 1) +
-                                  " bytes remain");
+      return Status(
+          StatusCode::kTruncated,
+          binary_ ? path_ + ": byte " + num(text_.offset()) + ": " + what + " announces " +
+                        num(count) + " values but only " + num(remaining) + " bytes remain"
+                  : path_ + ":" + num(keyword_line_) + ": " + what + " announces " + num(count) +
+                        " values but only " + num(remaining - 1) + " bytes remain");
     }
     return Status::ok();
   }
@@ -273,10 +330,11 @@ class VtkReader {
   int labels_rank_ = -1;
 };
 
-Status VtkReader::readReals(ValueType type, uint64_t count, const char* what, std::vector<double>* out) {
+Status VtkReader::readReals(ValueType type, uint64_t count, const char* what,
+                            std::vector<double>* out) {
   if (type == ValueType::kString || type == ValueType::kBit) {
-    return Status(StatusCode::kUnsupported,
-                  path_ + ":" + num(text_.line()) + ": " + what + ": bit and string arrays are not supported here");
+    return Status(StatusCode::kUnsupported, path_ + ":" + num(text_.line()) + ": " + what +
+                                                ": bit and string arrays are not supported here");
   }
   TETLOD_RETURN_IF_ERROR(checkRoom(count, type, what));
   out->clear();
@@ -300,7 +358,8 @@ Status VtkReader::readReals(ValueType type, uint64_t count, const char* what, st
   return Status::ok();
 }
 
-Status VtkReader::readInts(ValueType type, uint64_t count, const char* what, std::vector<int64_t>* out) {
+Status VtkReader::readInts(ValueType type, uint64_t count, const char* what,
+                           std::vector<int64_t>* out) {
   if (!isIntegerType(type)) {
     return text_.error(std::string(what) + ": expected an integer data type");
   }
@@ -315,8 +374,8 @@ Status VtkReader::readInts(ValueType type, uint64_t count, const char* what, std
       if (!bin_.read(buf, size)) return bin_.truncated(std::string(what) + " values");
       int64_t v;
       if (!decodeInt(buf, type, &v)) {
-        return Status(StatusCode::kOutOfRange,
-                      path_ + ": byte " + num(bin_.offset() - size) + ": " + what + " value too large");
+        return Status(StatusCode::kOutOfRange, path_ + ": byte " + num(bin_.offset() - size) +
+                                                   ": " + what + " value too large");
       }
       out->push_back(v);
     }
@@ -333,8 +392,8 @@ Status VtkReader::readInts(ValueType type, uint64_t count, const char* what, std
 
 Status VtkReader::skipValues(ValueType type, uint64_t count, const char* what) {
   if (type == ValueType::kString) {
-    return Status(StatusCode::kUnsupported,
-                  path_ + ":" + num(text_.line()) + ": " + what + ": string arrays are not supported");
+    return Status(StatusCode::kUnsupported, path_ + ":" + num(text_.line()) + ": " + what +
+                                                ": string arrays are not supported");
   }
   TETLOD_RETURN_IF_ERROR(checkRoom(count, type, what));
   if (binary_) {
@@ -354,7 +413,8 @@ Status VtkReader::skipValues(ValueType type, uint64_t count, const char* what) {
 Status VtkReader::readHeader() {
   std::string_view line;
   if (text_.text().empty()) {
-    return Status(StatusCode::kTruncated, path_ + ": empty file, expected '# vtk DataFile Version'");
+    return Status(StatusCode::kTruncated,
+                  path_ + ": empty file, expected '# vtk DataFile Version'");
   }
   text_.nextLine(&line);
   constexpr std::string_view kMagic = "# vtk DataFile Version";
@@ -366,8 +426,8 @@ Status VtkReader::readHeader() {
   std::vector<std::string_view> v = splitTokens(line.substr(kMagic.size()));
   double version = 0;
   if (v.empty() || !parseDouble(v[0], &version)) {
-    return Status(StatusCode::kParseError, path_ + ":1: expected a version number after '" +
-                                               std::string(kMagic) + "'");
+    return Status(StatusCode::kParseError,
+                  path_ + ":1: expected a version number after '" + std::string(kMagic) + "'");
   }
   if (version < 2.0 || version > 5.1 + 1e-9) {
     return Status(StatusCode::kUnsupported, path_ + ":1: VTK legacy version " + std::string(v[0]) +
@@ -393,9 +453,9 @@ Status VtkReader::readHeader() {
   auto args = lineArgs();
   if (args.empty()) return text_.error("DATASET: expected a dataset type");
   if (!equalsNoCase(args[0], "UNSTRUCTURED_GRID")) {
-    return Status(StatusCode::kUnsupported,
-                  path_ + ":" + num(text_.line() - 1) + ": dataset " + std::string(args[0].substr(0, 40)) +
-                      " is not supported (expected UNSTRUCTURED_GRID)");
+    return Status(StatusCode::kUnsupported, path_ + ":" + num(text_.line() - 1) + ": dataset " +
+                                                std::string(args[0].substr(0, 40)) +
+                                                " is not supported (expected UNSTRUCTURED_GRID)");
   }
   return Status::ok();
 }
@@ -405,7 +465,8 @@ StatusOr<lod::TetMesh> VtkReader::run() {
   std::string_view tok;
   while (text_.next(&tok)) {
     std::string key(tok);
-    std::transform(key.begin(), key.end(), key.begin(), [](unsigned char c) { return char(std::toupper(c)); });
+    std::transform(key.begin(), key.end(), key.begin(),
+                   [](unsigned char c) { return char(std::toupper(c)); });
     const size_t keyword_line = text_.line();
     keyword_line_ = keyword_line;
     auto args = lineArgs();
@@ -418,7 +479,8 @@ StatusOr<lod::TetMesh> VtkReader::run() {
     } else if (key == "CELL_DATA" || key == "POINT_DATA") {
       if (args.empty()) return missing(key.c_str(), "a count");
       TETLOD_RETURN_IF_ERROR(parseCount(args[0], "the number of values", &section_count_));
-      if (section_count_ > kMaxCount) return text_.error(key + ": count " + num(section_count_) + " is too large");
+      if (section_count_ > kMaxCount)
+        return text_.error(key + ": count " + num(section_count_) + " is too large");
       section_ = key == "CELL_DATA" ? Section::kCell : Section::kPoint;
     } else if (key == "FIELD") {
       TETLOD_RETURN_IF_ERROR(readField(args));
@@ -432,11 +494,14 @@ StatusOr<lod::TetMesh> VtkReader::run() {
       // VECTORS name type | TEXTURE_COORDINATES name dim type | GLOBAL_IDS name type
       size_t type_arg = key == "TEXTURE_COORDINATES" ? 2 : 1;
       if (args.size() <= type_arg) return missing(key.c_str(), "a name and a data type");
-      uint64_t comps = key == "VECTORS" || key == "NORMALS" ? 3 : key == "TENSORS" ? 9
-                       : key == "TENSORS6" ? 6 : 1;
+      uint64_t comps = key == "VECTORS" || key == "NORMALS" ? 3
+                       : key == "TENSORS"                   ? 9
+                       : key == "TENSORS6"                  ? 6
+                                                            : 1;
       if (key == "TEXTURE_COORDINATES") {
         TETLOD_RETURN_IF_ERROR(parseCount(args[1], "the texture coordinate dimension", &comps));
-        if (comps < 1 || comps > 3) return text_.error("TEXTURE_COORDINATES: expected dimension 1..3");
+        if (comps < 1 || comps > 3)
+          return text_.error("TEXTURE_COORDINATES: expected dimension 1..3");
       }
       ValueType type;
       TETLOD_RETURN_IF_ERROR(parseType(args[type_arg], &type));
@@ -454,12 +519,14 @@ StatusOr<lod::TetMesh> VtkReader::run() {
       uint64_t size;
       TETLOD_RETURN_IF_ERROR(parseCount(args[1], "the lookup table size", &size));
       if (size > (uint64_t(1) << 40)) return text_.error("LOOKUP_TABLE: size too large");
-      TETLOD_RETURN_IF_ERROR(skipValues(binary_ ? ValueType::kU8 : ValueType::kF32, size * 4, "LOOKUP_TABLE"));
+      TETLOD_RETURN_IF_ERROR(
+          skipValues(binary_ ? ValueType::kU8 : ValueType::kF32, size * 4, "LOOKUP_TABLE"));
     } else {
-      return Status(StatusCode::kParseError,
-                    path_ + ":" + num(keyword_line) + ": unexpected keyword '" +
-                        std::string(tok.substr(0, 40)) +
-                        "' (expected POINTS, CELLS, CELL_TYPES, CELL_DATA, POINT_DATA or an attribute)");
+      return Status(
+          StatusCode::kParseError,
+          path_ + ":" + num(keyword_line) + ": unexpected keyword '" +
+              std::string(tok.substr(0, 40)) +
+              "' (expected POINTS, CELLS, CELL_TYPES, CELL_DATA, POINT_DATA or an attribute)");
     }
   }
   lod::TetMesh mesh;
@@ -476,7 +543,8 @@ Status VtkReader::readPoints(const std::vector<std::string_view>& args) {
   TETLOD_RETURN_IF_ERROR(parseCount(args[0], "the number of points", &n));
   TETLOD_RETURN_IF_ERROR(parseType(args[1], &type));
   if (n >= uint64_t(UINT32_MAX)) {
-    return Status(StatusCode::kUnsupported, path_ + ":" + num(text_.line()) + ": more than 2^32-1 points");
+    return Status(StatusCode::kUnsupported,
+                  path_ + ":" + num(text_.line()) + ": more than 2^32-1 points");
   }
   auto nonFinite = [&](uint64_t i, double v, const std::string& where) {
     return Status(StatusCode::kNonFinite, path_ + where + ": point " + num(i / 3) +
@@ -484,8 +552,9 @@ Status VtkReader::readPoints(const std::vector<std::string_view>& args) {
                                               " (expected a finite float)");
   };
   if (type == ValueType::kString || type == ValueType::kBit) {
-    return Status(StatusCode::kUnsupported,
-                  path_ + ":" + num(keyword_line_) + ": POINTS: bit and string arrays are not supported");
+    return Status(
+        StatusCode::kUnsupported,
+        path_ + ":" + num(keyword_line_) + ": POINTS: bit and string arrays are not supported");
   }
   TETLOD_RETURN_IF_ERROR(checkRoom(n * 3, type, "POINTS"));
   positions_.resize(size_t(n) * 3);
@@ -546,14 +615,16 @@ Status VtkReader::readCells(const std::vector<std::string_view>& args) {
       }
     }
     if (uint64_t(offsets_.back()) != b) {
-      return Status(StatusCode::kParseError,
-                    path_ + ": OFFSETS: the last offset is " + std::to_string(offsets_.back()) +
-                        ", expected the connectivity size " + num(b));
+      return Status(StatusCode::kParseError, path_ + ": OFFSETS: the last offset is " +
+                                                 std::to_string(offsets_.back()) +
+                                                 ", expected the connectivity size " + num(b));
     }
     return Status::ok();
   }
   // Count + indices form: n cells, b integers in all (each cell: npts, then npts indices).
-  if (a > b) return text_.error("CELLS: " + num(a) + " cells cannot fit in a list of " + num(b) + " integers");
+  if (a > b)
+    return text_.error("CELLS: " + num(a) + " cells cannot fit in a list of " + num(b) +
+                       " integers");
   std::vector<int64_t> list;
   TETLOD_RETURN_IF_ERROR(readInts(binary_ ? ValueType::kI32 : ValueType::kI64, b, "CELLS", &list));
   offsets_.clear();
@@ -570,7 +641,8 @@ Status VtkReader::readCells(const std::vector<std::string_view>& args) {
     int64_t npts = list[p++];
     if (npts < 0 || uint64_t(npts) > list.size() - p) {
       return Status(StatusCode::kParseError, path_ + ": CELLS: cell " + num(c) + " announces " +
-                                                 std::to_string(npts) + " points, more than the list holds");
+                                                 std::to_string(npts) +
+                                                 " points, more than the list holds");
     }
     connectivity_.insert(connectivity_.end(), list.begin() + std::ptrdiff_t(p),
                          list.begin() + std::ptrdiff_t(p + size_t(npts)));
@@ -599,13 +671,15 @@ Status VtkReader::readScalars(const std::vector<std::string_view>& args) {
   ValueType type;
   TETLOD_RETURN_IF_ERROR(parseType(args[1], &type));
   uint64_t comps = 1;
-  if (args.size() >= 3) TETLOD_RETURN_IF_ERROR(parseCount(args[2], "the number of components", &comps));
+  if (args.size() >= 3)
+    TETLOD_RETURN_IF_ERROR(parseCount(args[2], "the number of components", &comps));
   if (comps < 1 || comps > 4) return text_.error("SCALARS: expected 1 to 4 components");
   // vtkDataReader requires the table name line too ("LOOKUP_TABLE default").
   std::string_view next;
   if (!text_.next(&next)) return text_.endOfFile("'LOOKUP_TABLE' after SCALARS");
   if (!equalsNoCase(next, "LOOKUP_TABLE")) {
-    return text_.error("expected 'LOOKUP_TABLE' after SCALARS, found '" + std::string(next.substr(0, 40)) + "'");
+    return text_.error("expected 'LOOKUP_TABLE' after SCALARS, found '" +
+                       std::string(next.substr(0, 40)) + "'");
   }
   lineArgs();
   int rank = labelRank(args[0]);
@@ -635,10 +709,12 @@ Status VtkReader::readField(const std::vector<std::string_view>& args) {
     TETLOD_RETURN_IF_ERROR(parseCount(a[1], "the number of tuples", &tuples));
     TETLOD_RETURN_IF_ERROR(parseType(a[2], &type));
     if (comps > 1024) return text_.error("FIELD array: expected at most 1024 components");
-    if (tuples > kMaxCount) return text_.error("FIELD array: " + num(tuples) + " tuples is too many");
+    if (tuples > kMaxCount)
+      return text_.error("FIELD array: " + num(tuples) + " tuples is too many");
     int rank = labelRank(name);
     if (section_ == Section::kCell && comps == 1 && tuples == section_count_ && rank >= 0 &&
-        (labels_rank_ < 0 || rank < labels_rank_) && type != ValueType::kBit && type != ValueType::kString) {
+        (labels_rank_ < 0 || rank < labels_rank_) && type != ValueType::kBit &&
+        type != ValueType::kString) {
       labels_rank_ = rank;
       TETLOD_RETURN_IF_ERROR(readReals(type, tuples, "FIELD array", &labels_));
     } else {
@@ -683,16 +759,16 @@ Status VtkReader::finish(lod::TetMesh* mesh) {
     const int64_t npts = offsets_[c + 1] - offsets_[c];
     const int64_t want = type == kVtkTetra ? 4 : 10;
     if (npts != want) {
-      return Status(StatusCode::kParseError, path_ + ": cell " + num(c) + " of type " +
-                                                 std::to_string(type) + " has " + std::to_string(npts) +
-                                                 " points, expected " + std::to_string(want));
+      return Status(StatusCode::kParseError,
+                    path_ + ": cell " + num(c) + " of type " + std::to_string(type) + " has " +
+                        std::to_string(npts) + " points, expected " + std::to_string(want));
     }
     for (int k = 0; k < 4; ++k) {
       int64_t v = connectivity_[size_t(offsets_[c]) + size_t(k)];
       if (v < 0 || uint64_t(v) >= nv) {
         return Status(StatusCode::kOutOfRange, path_ + ": cell " + num(c) + " references point " +
-                                                   std::to_string(v) + ", but there are " + num(nv) +
-                                                   " points");
+                                                   std::to_string(v) + ", but there are " +
+                                                   num(nv) + " points");
       }
       mesh->tets.push_back(uint32_t(v));
     }
@@ -706,7 +782,8 @@ Status VtkReader::finish(lod::TetMesh* mesh) {
     bool integral = true;
     for (size_t c : tet_cells) {
       double v = labels_[c];
-      if (!(v == std::floor(v) && v >= double(INT32_MIN) && v <= double(INT32_MAX))) integral = false;
+      if (!(v == std::floor(v) && v >= double(INT32_MIN) && v <= double(INT32_MAX)))
+        integral = false;
     }
     if (integral && !tet_cells.empty()) {
       mesh->tet_labels.reserve(tet_cells.size());
@@ -735,15 +812,17 @@ StatusOr<lod::TetMesh> readVtkLegacy(const std::string& path, const std::vector<
 
 Status writeVtkLegacy(AtomicFile& file, const lod::TetMesh& mesh, TetMeshFormat format) {
   if (format != TetMeshFormat::kVtkAscii && format != TetMeshFormat::kVtkBinary) {
-    return Status(StatusCode::kInvalidArgument, file.path() + ": writeVtkLegacy called with the format " +
-                                                    tetMeshFormatName(format));
+    return Status(
+        StatusCode::kInvalidArgument,
+        file.path() + ": writeVtkLegacy called with the format " + tetMeshFormatName(format));
   }
   const bool binary = format == TetMeshFormat::kVtkBinary;
   const size_t nv = mesh.vertexCount(), nt = mesh.tetCount();
   if (nv > size_t(INT32_MAX) || nt > size_t(INT32_MAX) / 5) {
     return Status(StatusCode::kInvalidArgument,
-                  file.path() + ": VTK legacy 4.2 stores cells as 32-bit ints; the mesh is too large "
-                                "(use .vtu)");
+                  file.path() +
+                      ": VTK legacy 4.2 stores cells as 32-bit ints; the mesh is too large "
+                      "(use .vtu)");
   }
   file.write("# vtk DataFile Version 4.2\ntetlod tet mesh\n");
   file.write(binary ? "BINARY\n" : "ASCII\n");
@@ -770,7 +849,8 @@ Status writeVtkLegacy(AtomicFile& file, const lod::TetMesh& mesh, TetMeshFormat 
   for (size_t t = 0; t < nt; ++t) {
     if (binary) {
       writeBigEndian<int32_t>(file, 4);
-      for (int k = 0; k < 4; ++k) writeBigEndian<int32_t>(file, int32_t(mesh.tets[4 * t + size_t(k)]));
+      for (int k = 0; k < 4; ++k)
+        writeBigEndian<int32_t>(file, int32_t(mesh.tets[4 * t + size_t(k)]));
     } else {
       file.write("4");
       for (int k = 0; k < 4; ++k) {

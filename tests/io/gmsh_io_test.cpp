@@ -3,7 +3,6 @@
 // sparse node tags and parametric nodes, and one test per way a file can be wrong, including
 // every truncated prefix of small ASCII and binary files.
 #include <catch2/catch.hpp>
-
 #include <cfloat>
 #include <cmath>
 #include <cstring>
@@ -35,7 +34,8 @@ double signedVolume(const TetMesh& m, size_t t) {
     w[i] = double(d[i]) - a[i];
   }
   return (u[0] * (v[1] * w[2] - v[2] * w[1]) - u[1] * (v[0] * w[2] - v[2] * w[0]) +
-          u[2] * (v[0] * w[1] - v[1] * w[0])) / 6.0;
+          u[2] * (v[0] * w[1] - v[1] * w[0])) /
+         6.0;
 }
 
 std::map<int32_t, size_t> labelCounts(const TetMesh& m) {
@@ -77,7 +77,8 @@ TetMesh randomMesh(uint32_t seed, size_t nv, size_t nt, bool labels) {
     m.positions[0] = 1e-42f;  // subnormal
     m.positions[1] = -0.0f;
     m.positions[2] = 0.1f;
-    m.positions[3] = -3.4028235e38f;  // -FLT_MAX: its shortest text reads back as a double above FLT_MAX
+    m.positions[3] =
+        -3.4028235e38f;  // -FLT_MAX: its shortest text reads back as a double above FLT_MAX
   }
   std::uniform_int_distribution<uint32_t> vertex(0, uint32_t(nv - 1));
   std::uniform_int_distribution<int32_t> label(-3, 40);
@@ -90,12 +91,15 @@ TetMesh randomMesh(uint32_t seed, size_t nv, size_t nt, bool labels) {
 
 void requireSameBits(const TetMesh& a, const TetMesh& b) {
   REQUIRE(a.positions.size() == b.positions.size());
-  REQUIRE((a.positions.empty() || std::memcmp(a.positions.data(), b.positions.data(), a.positions.size() * 4) == 0));
+  REQUIRE((a.positions.empty() ||
+           std::memcmp(a.positions.data(), b.positions.data(), a.positions.size() * 4) == 0));
   REQUIRE(a.tets == b.tets);
   REQUIRE(a.tet_labels == b.tet_labels);
 }
 
-std::string extFor(TetMeshFormat) { return ".msh"; }
+std::string extFor(TetMeshFormat) {
+  return ".msh";
+}
 
 TetMesh tinyMesh() {
   TetMesh m;
@@ -105,15 +109,20 @@ TetMesh tinyMesh() {
   return m;
 }
 
-std::string text(const std::vector<uint8_t>& b) { return std::string(b.begin(), b.end()); }
-std::vector<uint8_t> bytesOf(const std::string& s) { return std::vector<uint8_t>(s.begin(), s.end()); }
+std::string text(const std::vector<uint8_t>& b) {
+  return std::string(b.begin(), b.end());
+}
+std::vector<uint8_t> bytesOf(const std::string& s) {
+  return std::vector<uint8_t>(s.begin(), s.end());
+}
 
 tetlod::StatusOr<TetMesh> readText(const std::string& s, const std::string& name = "t.msh") {
   return tetlod::io::detail::readGmsh(name, bytesOf(s));
 }
 
 /// Expects an error whose message names the file and `where` (a line or byte position).
-void requireError(const tetlod::StatusOr<TetMesh>& r, StatusCode code, const std::string& where = "") {
+void requireError(const tetlod::StatusOr<TetMesh>& r, StatusCode code,
+                  const std::string& where = "") {
   REQUIRE_FALSE(r.isOk());
   INFO(r.status().toString());
   CHECK(r.status().code() == code);
@@ -145,8 +154,9 @@ TEST_CASE("gmsh_io: reads files written by gmsh 4.8 (2.2 and 4.1, ASCII and bina
 }
 
 TEST_CASE("gmsh_io: reads files written by meshio (gmsh22 and gmsh 4.1, ASCII and binary)") {
-  for (const char* name : {"two_boxes_meshio_gmsh22_ascii.msh", "two_boxes_meshio_gmsh22_binary.msh",
-                           "two_boxes_meshio_gmsh41_ascii.msh", "two_boxes_meshio_gmsh41_binary.msh"}) {
+  for (const char* name :
+       {"two_boxes_meshio_gmsh22_ascii.msh", "two_boxes_meshio_gmsh22_binary.msh",
+        "two_boxes_meshio_gmsh41_ascii.msh", "two_boxes_meshio_gmsh41_binary.msh"}) {
     INFO(name);
     auto r = tetlod::io::readTetMesh(tetlod::test::dataPath(std::string("meshes/") + name));
     INFO(r.status().toString());
@@ -156,7 +166,8 @@ TEST_CASE("gmsh_io: reads files written by meshio (gmsh22 and gmsh 4.1, ASCII an
 }
 
 TEST_CASE("gmsh_io: second-order tets (type 11) keep their corners") {
-  for (const char* name : {"two_boxes_gmsh22_order2_ascii.msh", "two_boxes_gmsh41_order2_binary.msh"}) {
+  for (const char* name :
+       {"two_boxes_gmsh22_order2_ascii.msh", "two_boxes_gmsh41_order2_binary.msh"}) {
     INFO(name);
     auto r = tetlod::io::readTetMesh(tetlod::test::dataPath(std::string("meshes/") + name));
     INFO(r.status().toString());
@@ -170,8 +181,8 @@ TEST_CASE("gmsh_io: round trip through every Gmsh writer is bit-exact and keeps 
     TetMesh mesh = randomMesh(labels ? 11 : 12, 300, 500, labels);
     for (TetMeshFormat f : kGmshFormats) {
       INFO(tetlod::io::tetMeshFormatName(f) << " labels=" << labels);
-      std::string path = tetlod::test::scratchPath(std::string("rt_") + tetlod::io::tetMeshFormatName(f) +
-                                                   (labels ? "_l" : "") + extFor(f));
+      std::string path = tetlod::test::scratchPath(
+          std::string("rt_") + tetlod::io::tetMeshFormatName(f) + (labels ? "_l" : "") + extFor(f));
       auto w = tetlod::io::writeTetMesh(path, mesh, f);
       INFO(w.toString());
       REQUIRE(w.isOk());
@@ -191,7 +202,8 @@ TEST_CASE("gmsh_io: empty meshes and single-label meshes round trip") {
   one.tet_labels = {42, 42};
   for (TetMeshFormat f : kGmshFormats) {
     for (const TetMesh* m : {&empty, &points, &one}) {
-      std::string path = tetlod::test::scratchPath(std::string("small_") + tetlod::io::tetMeshFormatName(f) + ".msh");
+      std::string path = tetlod::test::scratchPath(std::string("small_") +
+                                                   tetlod::io::tetMeshFormatName(f) + ".msh");
       REQUIRE(tetlod::io::writeTetMesh(path, *m, f).isOk());
       auto r = tetlod::io::readTetMesh(path);
       INFO(tetlod::io::tetMeshFormatName(f) << ": " << r.status().toString());
@@ -265,28 +277,69 @@ TEST_CASE("gmsh_io: 4.1 parametric nodes, $Entities physical tags and skipped se
 
   // The same nodes in binary: a parametric surface block must skip u v exactly.
   std::vector<uint8_t> b = bytesOf("$MeshFormat\n4.1 1 8\n");
-  auto put = [&](const void* p, size_t n) { b.insert(b.end(), (const uint8_t*)p, (const uint8_t*)p + n); };
+  auto put = [&](const void* p, size_t n) {
+    b.insert(b.end(), (const uint8_t*)p, (const uint8_t*)p + n);
+  };
   auto i32 = [&](int32_t v) { put(&v, 4); };
   auto u64 = [&](uint64_t v) { put(&v, 8); };
   auto f64 = [&](double v) { put(&v, 8); };
   auto str = [&](const std::string& s) { put(s.data(), s.size()); };
   i32(1);
   str("\n$EndMeshFormat\n$Nodes\n");
-  u64(2); u64(4); u64(1); u64(4);
-  i32(2); i32(1); i32(1); u64(2);
-  u64(1); u64(2);
-  f64(0); f64(0); f64(0); f64(0.5); f64(0.5);
-  f64(1); f64(0); f64(0); f64(0.1); f64(0.2);
-  i32(3); i32(1); i32(0); u64(2);
-  u64(3); u64(4);
-  f64(0); f64(1); f64(0);
-  f64(0); f64(0); f64(1);
+  u64(2);
+  u64(4);
+  u64(1);
+  u64(4);
+  i32(2);
+  i32(1);
+  i32(1);
+  u64(2);
+  u64(1);
+  u64(2);
+  f64(0);
+  f64(0);
+  f64(0);
+  f64(0.5);
+  f64(0.5);
+  f64(1);
+  f64(0);
+  f64(0);
+  f64(0.1);
+  f64(0.2);
+  i32(3);
+  i32(1);
+  i32(0);
+  u64(2);
+  u64(3);
+  u64(4);
+  f64(0);
+  f64(1);
+  f64(0);
+  f64(0);
+  f64(0);
+  f64(1);
   str("\n$EndNodes\n$Elements\n");
-  u64(2); u64(2); u64(1); u64(2);
-  i32(2); i32(1); i32(2); u64(1);  // a triangle, skipped
-  u64(1); u64(1); u64(2); u64(3);
-  i32(3); i32(1); i32(4); u64(1);
-  u64(2); u64(1); u64(2); u64(3); u64(4);
+  u64(2);
+  u64(2);
+  u64(1);
+  u64(2);
+  i32(2);
+  i32(1);
+  i32(2);
+  u64(1);  // a triangle, skipped
+  u64(1);
+  u64(1);
+  u64(2);
+  u64(3);
+  i32(3);
+  i32(1);
+  i32(4);
+  u64(1);
+  u64(2);
+  u64(1);
+  u64(2);
+  u64(3);
+  u64(4);
   str("\n$EndElements\n");
   auto rb = tetlod::io::detail::readGmsh("t.msh", b);
   INFO(rb.status().toString());
@@ -307,22 +360,30 @@ TEST_CASE("gmsh_io: empty file, wrong magic and unsupported versions are errors"
   requireError(readText("$MeshFormat\n1.0 0 8\n$EndMeshFormat\n"), StatusCode::kUnsupported);
   requireError(readText("$MeshFormat\nfour 0 8\n$EndMeshFormat\n"), StatusCode::kParseError, ":2:");
   requireError(readText("$MeshFormat\n4.1 2 8\n$EndMeshFormat\n"), StatusCode::kParseError, ":2:");
-  requireError(readText("$MeshFormat\n4.1 0 4\n$EndMeshFormat\n"), StatusCode::kUnsupported, "data size");
+  requireError(readText("$MeshFormat\n4.1 0 4\n$EndMeshFormat\n"), StatusCode::kUnsupported,
+               "data size");
   // Binary endianness check int: byte-swapped (big-endian writer) and garbage.
-  std::string be = std::string("$MeshFormat\n4.1 1 8\n") + std::string("\0\0\0\1", 4) + "\n$EndMeshFormat\n";
+  std::string be =
+      std::string("$MeshFormat\n4.1 1 8\n") + std::string("\0\0\0\1", 4) + "\n$EndMeshFormat\n";
   requireError(readText(be), StatusCode::kUnsupported, "byte 20");
-  std::string bad = std::string("$MeshFormat\n2.2 1 8\n") + std::string("\7\0\0\0", 4) + "\n$EndMeshFormat\n";
+  std::string bad =
+      std::string("$MeshFormat\n2.2 1 8\n") + std::string("\7\0\0\0", 4) + "\n$EndMeshFormat\n";
   requireError(readText(bad), StatusCode::kParseError, "byte 20");
   // Sections missing or out of place.
-  requireError(readText("$MeshFormat\n4.1 0 8\n$EndMeshFormat\n"), StatusCode::kTruncated, "$Nodes");
-  requireError(readText("$MeshFormat\n4.1 0 8\n$EndMeshFormat\nNodes\n"), StatusCode::kParseError, ":4:");
-  requireError(readText("$MeshFormat\n4.1 0 8\n$EndMeshFormat\n$Foo\n1 2 3\n"), StatusCode::kTruncated, "$EndFoo");
-  requireError(readText(std::string(kTetAscii41) + "$Nodes\n0 0 0 0\n$EndNodes\n"), StatusCode::kParseError, "second");
+  requireError(readText("$MeshFormat\n4.1 0 8\n$EndMeshFormat\n"), StatusCode::kTruncated,
+               "$Nodes");
+  requireError(readText("$MeshFormat\n4.1 0 8\n$EndMeshFormat\nNodes\n"), StatusCode::kParseError,
+               ":4:");
+  requireError(readText("$MeshFormat\n4.1 0 8\n$EndMeshFormat\n$Foo\n1 2 3\n"),
+               StatusCode::kTruncated, "$EndFoo");
+  requireError(readText(std::string(kTetAscii41) + "$Nodes\n0 0 0 0\n$EndNodes\n"),
+               StatusCode::kParseError, "second");
 }
 
 TEST_CASE("gmsh_io: every truncated prefix of a small file is an error, never a crash") {
   for (TetMeshFormat f : kGmshFormats) {
-    std::string path = tetlod::test::scratchPath(std::string("trunc_") + tetlod::io::tetMeshFormatName(f) + ".msh");
+    std::string path = tetlod::test::scratchPath(std::string("trunc_") +
+                                                 tetlod::io::tetMeshFormatName(f) + ".msh");
     REQUIRE(tetlod::io::writeTetMesh(path, tinyMesh(), f).isOk());
     std::vector<uint8_t> full = tetlod::test::readBytes(path);
     std::string s = text(full);
@@ -342,7 +403,8 @@ TEST_CASE("gmsh_io: every truncated prefix of a small file is an error, never a 
     }
   }
   // Prefixes of the gmsh-made binary file, sampled.
-  std::vector<uint8_t> full = tetlod::test::readBytes(tetlod::test::dataPath("meshes/two_boxes_gmsh41_binary.msh"));
+  std::vector<uint8_t> full =
+      tetlod::test::readBytes(tetlod::test::dataPath("meshes/two_boxes_gmsh41_binary.msh"));
   REQUIRE(full.size() > 1000);
   for (size_t n = 0; n + 16 < full.size(); n += 37) {
     std::vector<uint8_t> prefix(full.begin(), full.begin() + std::ptrdiff_t(n));
@@ -354,13 +416,18 @@ TEST_CASE("gmsh_io: counts larger than the bytes present are errors without allo
   const std::string head41 = "$MeshFormat\n4.1 0 8\n$EndMeshFormat\n";
   const std::string head22 = "$MeshFormat\n2.2 0 8\n$EndMeshFormat\n";
   // 2^40 nodes announced in a file of a few bytes.
-  requireError(readText(head41 + "$Nodes\n1 1099511627776 1 1099511627776\n3 1 0 1099511627776\n1\n"),
-               StatusCode::kTruncated, "1099511627776");
-  requireError(readText(head22 + "$Nodes\n1099511627776\n1 0 0 0\n$EndNodes\n"), StatusCode::kTruncated, ":5:");
-  requireError(readText(head22 + "$Nodes\n0\n$EndNodes\n$Elements\n1099511627776\n"), StatusCode::kTruncated);
-  requireError(readText(head41 + "$Entities\n0 0 0 1099511627776\n$EndEntities\n"), StatusCode::kTruncated);
+  requireError(
+      readText(head41 + "$Nodes\n1 1099511627776 1 1099511627776\n3 1 0 1099511627776\n1\n"),
+      StatusCode::kTruncated, "1099511627776");
+  requireError(readText(head22 + "$Nodes\n1099511627776\n1 0 0 0\n$EndNodes\n"),
+               StatusCode::kTruncated, ":5:");
+  requireError(readText(head22 + "$Nodes\n0\n$EndNodes\n$Elements\n1099511627776\n"),
+               StatusCode::kTruncated);
+  requireError(readText(head41 + "$Entities\n0 0 0 1099511627776\n$EndEntities\n"),
+               StatusCode::kTruncated);
   // A node block claiming more nodes than its section header.
-  requireError(readText(head41 + "$Nodes\n1 1 1 1\n3 1 0 5\n1\n2\n3\n4\n5\n0 0 0\n0 0 0\n0 0 0\n0 0 0\n0 0 0\n$EndNodes\n"),
+  requireError(readText(head41 + "$Nodes\n1 1 1 1\n3 1 0 5\n1\n2\n3\n4\n5\n0 0 0\n0 0 0\n0 0 0\n0 "
+                                 "0 0\n0 0 0\n$EndNodes\n"),
                StatusCode::kParseError, "announced");
 
   // Binary: 2^40 nodes, 2^61 elements (8-byte overflow bait), 2^31-1 elements per 2.2 block.
@@ -430,7 +497,8 @@ TEST_CASE("gmsh_io: unknown node tags, duplicate tags and unknown binary types a
   size_t at = bs.find("$Elements\n") + 10 + 32 + 8;  // header (4 size_t), dim + entity, then type
   int32_t type = 77;
   std::memcpy(&b[at], &type, 4);
-  requireError(tetlod::io::detail::readGmsh("t.msh", b), StatusCode::kUnsupported, "unknown element type 77");
+  requireError(tetlod::io::detail::readGmsh("t.msh", b), StatusCode::kUnsupported,
+               "unknown element type 77");
 }
 
 TEST_CASE("gmsh_io: NaN, infinite and out-of-float-range coordinates are errors") {
@@ -461,7 +529,8 @@ TEST_CASE("gmsh_io: NaN, infinite and out-of-float-range coordinates are errors"
     size_t at = bs.rfind(std::string(reinterpret_cast<const char*>(&y), 8));
     REQUIRE(at != std::string::npos);
     std::memcpy(&b[at], &nan, 8);
-    requireError(tetlod::io::detail::readGmsh("t.msh", b), StatusCode::kNonFinite, "byte " + std::to_string(at));
+    requireError(tetlod::io::detail::readGmsh("t.msh", b), StatusCode::kNonFinite,
+                 "byte " + std::to_string(at));
   }
 }
 
@@ -475,4 +544,31 @@ TEST_CASE("gmsh_io: malformed numbers and counts name the line") {
   s = kTetAscii41;
   s.replace(s.find("$Elements\n1 1 1 1"), 17, "$Elements\n1 2 1 2");
   requireError(readText(s), StatusCode::kParseError, "announces 2 elements");
+}
+
+TEST_CASE("gmsh_io: seeded random corruption never crashes") {
+  std::mt19937 rng(1234);
+  for (const char* name : {"two_boxes_gmsh22_ascii.msh", "two_boxes_gmsh22_binary.msh",
+                           "two_boxes_gmsh41_ascii.msh", "two_boxes_gmsh41_binary.msh"}) {
+    const std::vector<uint8_t> full =
+        tetlod::test::readBytes(tetlod::test::dataPath(std::string("meshes/") + name));
+    REQUIRE(!full.empty());
+    std::uniform_int_distribution<size_t> pos(0, full.size() - 1);
+    std::uniform_int_distribution<int> byte(0, 255);
+    const uint8_t interesting[] = {'0', '9', '-', ' ', '\n', '$', 0x00, 0xff, 0x7f, 0x80};
+    for (int trial = 0; trial < 300; ++trial) {
+      std::vector<uint8_t> b = full;
+      int edits = 1 + trial % 4;
+      for (int e = 0; e < edits; ++e) {
+        b[pos(rng)] =
+            trial % 2 ? uint8_t(byte(rng)) : interesting[size_t(byte(rng)) % sizeof interesting];
+      }
+      auto r = tetlod::io::detail::readGmsh("t.msh", b);
+      if (r.isOk()) {
+        CHECK(tetlod::io::detail::validateReadMesh("t.msh", *r).isOk());
+      } else {
+        CHECK(r.status().message().find("t.msh") != std::string::npos);
+      }
+    }
+  }
 }

@@ -2,14 +2,15 @@
 // by extension and by content, bit-exact round trips through every writer and reader, the checks
 // of validateReadMesh, and that a failed write leaves no partial output (no file, no temporary,
 // an existing file untouched).
-#include <catch2/catch.hpp>
+#include "tetlod/io/tet_mesh_io.h"
 
 #include <sys/resource.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include <csignal>
+#include <catch2/catch.hpp>
 #include <cmath>
+#include <csignal>
 #include <cstring>
 #include <random>
 #include <string>
@@ -17,7 +18,6 @@
 
 #include "../../io/src/tet_mesh_formats.h"
 #include "test_support.h"
-#include "tetlod/io/tet_mesh_io.h"
 
 using tetlod::StatusCode;
 using tetlod::io::TetMeshFormat;
@@ -26,9 +26,9 @@ using tetlod::lod::TetMesh;
 namespace {
 
 const TetMeshFormat kAllFormats[] = {
-    TetMeshFormat::kGmsh22Ascii,   TetMeshFormat::kGmsh22Binary,     TetMeshFormat::kGmsh41Ascii,
-    TetMeshFormat::kGmsh41Binary,  TetMeshFormat::kVtkAscii,         TetMeshFormat::kVtkBinary,
-    TetMeshFormat::kVtuAscii,      TetMeshFormat::kVtuBase64,        TetMeshFormat::kVtuBase64Zlib,
+    TetMeshFormat::kGmsh22Ascii,    TetMeshFormat::kGmsh22Binary,    TetMeshFormat::kGmsh41Ascii,
+    TetMeshFormat::kGmsh41Binary,   TetMeshFormat::kVtkAscii,        TetMeshFormat::kVtkBinary,
+    TetMeshFormat::kVtuAscii,       TetMeshFormat::kVtuBase64,       TetMeshFormat::kVtuBase64Zlib,
     TetMeshFormat::kVtuAppendedRaw, TetMeshFormat::kVtuAppendedZlib, TetMeshFormat::kMedit,
     TetMeshFormat::kTetgen};
 
@@ -37,12 +37,17 @@ std::string extensionFor(TetMeshFormat f) {
     case TetMeshFormat::kGmsh22Ascii:
     case TetMeshFormat::kGmsh22Binary:
     case TetMeshFormat::kGmsh41Ascii:
-    case TetMeshFormat::kGmsh41Binary: return ".msh";
+    case TetMeshFormat::kGmsh41Binary:
+      return ".msh";
     case TetMeshFormat::kVtkAscii:
-    case TetMeshFormat::kVtkBinary: return ".vtk";
-    case TetMeshFormat::kMedit: return ".mesh";
-    case TetMeshFormat::kTetgen: return ".node";
-    default: return ".vtu";
+    case TetMeshFormat::kVtkBinary:
+      return ".vtk";
+    case TetMeshFormat::kMedit:
+      return ".mesh";
+    case TetMeshFormat::kTetgen:
+      return ".node";
+    default:
+      return ".vtu";
   }
 }
 
@@ -81,7 +86,8 @@ TetMesh tinyMesh() {
 
 void requireSameBits(const TetMesh& a, const TetMesh& b) {
   REQUIRE(a.positions.size() == b.positions.size());
-  REQUIRE((a.positions.empty() || std::memcmp(a.positions.data(), b.positions.data(), a.positions.size() * 4) == 0));
+  REQUIRE((a.positions.empty() ||
+           std::memcmp(a.positions.data(), b.positions.data(), a.positions.size() * 4) == 0));
   REQUIRE(a.tets == b.tets);
   REQUIRE(a.tet_labels == b.tet_labels);
 }
@@ -132,7 +138,8 @@ TEST_CASE("tet_mesh_io: every format name parses back; unknown names are rejecte
     CHECK(*back == f);
   }
   CHECK(std::string(tetlod::io::tetMeshFormatName(TetMeshFormat::kGmsh41Binary)) == "msh41-binary");
-  CHECK(std::string(tetlod::io::tetMeshFormatName(TetMeshFormat::kVtuAppendedZlib)) == "vtu-appended-zlib");
+  CHECK(std::string(tetlod::io::tetMeshFormatName(TetMeshFormat::kVtuAppendedZlib)) ==
+        "vtu-appended-zlib");
   CHECK_FALSE(tetlod::io::tetMeshFormatFromName("").has_value());
   CHECK_FALSE(tetlod::io::tetMeshFormatFromName("msh").has_value());
   CHECK_FALSE(tetlod::io::tetMeshFormatFromName("MSH41-BINARY").has_value());
@@ -157,8 +164,9 @@ TEST_CASE("tet_mesh_io: round trip through every writer and reader is bit-exact 
     TetMesh mesh = randomMesh(labels ? 31 : 32, 200, 300, labels);
     for (TetMeshFormat f : kAllFormats) {
       INFO(tetlod::io::tetMeshFormatName(f) << " labels=" << labels);
-      std::string path = tetlod::test::scratchPath(std::string("every_") + tetlod::io::tetMeshFormatName(f) +
-                                                   (labels ? "_l" : "") + extensionFor(f));
+      std::string path =
+          tetlod::test::scratchPath(std::string("every_") + tetlod::io::tetMeshFormatName(f) +
+                                    (labels ? "_l" : "") + extensionFor(f));
       auto w = tetlod::io::writeTetMesh(path, mesh, f);
       INFO(w.toString());
       REQUIRE(w.isOk());
@@ -170,7 +178,8 @@ TEST_CASE("tet_mesh_io: round trip through every writer and reader is bit-exact 
   }
 }
 
-TEST_CASE("tet_mesh_io: default formats round trip and TetGen is named by either file or the base") {
+TEST_CASE(
+    "tet_mesh_io: default formats round trip and TetGen is named by either file or the base") {
   TetMesh mesh = tinyMesh();
   for (const char* ext : {".msh", ".vtk", ".vtu", ".mesh"}) {
     std::string path = tetlod::test::scratchPath(std::string("default") + ext);
@@ -199,10 +208,12 @@ TEST_CASE("tet_mesh_io: default formats round trip and TetGen is named by either
 
 TEST_CASE("tet_mesh_io: unknown extensions are read by content; gzip content is inflated") {
   TetMesh mesh = tinyMesh();
-  for (TetMeshFormat f : {TetMeshFormat::kGmsh22Ascii, TetMeshFormat::kGmsh41Binary, TetMeshFormat::kVtkBinary,
-                          TetMeshFormat::kVtuAppendedRaw, TetMeshFormat::kMedit}) {
+  for (TetMeshFormat f :
+       {TetMeshFormat::kGmsh22Ascii, TetMeshFormat::kGmsh41Binary, TetMeshFormat::kVtkBinary,
+        TetMeshFormat::kVtuAppendedRaw, TetMeshFormat::kMedit}) {
     INFO(tetlod::io::tetMeshFormatName(f));
-    std::string path = tetlod::test::scratchPath(std::string("content_") + tetlod::io::tetMeshFormatName(f) + ".dat");
+    std::string path = tetlod::test::scratchPath(std::string("content_") +
+                                                 tetlod::io::tetMeshFormatName(f) + ".dat");
     REQUIRE(tetlod::io::writeTetMesh(path, mesh, f).isOk());
     auto r = tetlod::io::readTetMesh(path);
     INFO(r.status().toString());
@@ -211,8 +222,9 @@ TEST_CASE("tet_mesh_io: unknown extensions are read by content; gzip content is 
     // The same bytes gzip-compressed, named .<ext>.gz, and with a plain extension.
     auto bytes = tetlod::test::readBytes(path);
     auto gz = tetlod::io::detail::gzipCompress(bytes.data(), bytes.size());
-    for (std::string name : {std::string("gz_") + tetlod::io::tetMeshFormatName(f) + extensionFor(f) + ".gz",
-                             std::string("gz_") + tetlod::io::tetMeshFormatName(f) + extensionFor(f)}) {
+    for (std::string name :
+         {std::string("gz_") + tetlod::io::tetMeshFormatName(f) + extensionFor(f) + ".gz",
+          std::string("gz_") + tetlod::io::tetMeshFormatName(f) + extensionFor(f)}) {
       std::string gz_path = tetlod::test::scratchPath(name);
       tetlod::test::writeBytes(gz_path, gz);
       auto rz = tetlod::io::readTetMesh(gz_path);
@@ -238,7 +250,8 @@ TEST_CASE("tet_mesh_io: missing files, unknown formats and bad content are clear
 
   // The extension decides: a VTK file named .msh is reported by the Gmsh reader.
   std::string wrong = tetlod::test::scratchPath("wrong.msh");
-  tetlod::test::writeText(wrong, "# vtk DataFile Version 4.2\nt\nASCII\nDATASET UNSTRUCTURED_GRID\n");
+  tetlod::test::writeText(wrong,
+                          "# vtk DataFile Version 4.2\nt\nASCII\nDATASET UNSTRUCTURED_GRID\n");
   r = tetlod::io::readTetMesh(wrong);
   REQUIRE_FALSE(r.isOk());
   CHECK(r.status().code() == StatusCode::kParseError);

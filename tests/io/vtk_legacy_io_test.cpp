@@ -3,7 +3,6 @@
 // round trips, attribute sections that must be skipped, and one test per way a file can be
 // wrong, including every truncated prefix of small ASCII and binary files.
 #include <catch2/catch.hpp>
-
 #include <cfloat>
 #include <cmath>
 #include <cstring>
@@ -32,7 +31,8 @@ double signedVolume(const TetMesh& m, size_t t) {
     w[i] = double(d[i]) - a[i];
   }
   return (u[0] * (v[1] * w[2] - v[2] * w[1]) - u[1] * (v[0] * w[2] - v[2] * w[0]) +
-          u[2] * (v[0] * w[1] - v[1] * w[0])) / 6.0;
+          u[2] * (v[0] * w[1] - v[1] * w[0])) /
+         6.0;
 }
 
 void requireTwoBoxes(const TetMesh& m, size_t points, size_t tets) {
@@ -66,7 +66,8 @@ TetMesh randomMesh(uint32_t seed, size_t nv, size_t nt, bool labels) {
   m.positions[0] = 1e-42f;
   m.positions[1] = -0.0f;
   m.positions[2] = 0.1f;
-  m.positions[3] = -3.4028235e38f;  // -FLT_MAX: its shortest text reads back as a double above FLT_MAX
+  m.positions[3] =
+      -3.4028235e38f;  // -FLT_MAX: its shortest text reads back as a double above FLT_MAX
   std::uniform_int_distribution<uint32_t> vertex(0, uint32_t(nv - 1));
   std::uniform_int_distribution<int32_t> label(INT32_MIN, INT32_MAX);
   for (size_t t = 0; t < nt; ++t) {
@@ -78,7 +79,8 @@ TetMesh randomMesh(uint32_t seed, size_t nv, size_t nt, bool labels) {
 
 void requireSameBits(const TetMesh& a, const TetMesh& b) {
   REQUIRE(a.positions.size() == b.positions.size());
-  REQUIRE((a.positions.empty() || std::memcmp(a.positions.data(), b.positions.data(), a.positions.size() * 4) == 0));
+  REQUIRE((a.positions.empty() ||
+           std::memcmp(a.positions.data(), b.positions.data(), a.positions.size() * 4) == 0));
   REQUIRE(a.tets == b.tets);
   REQUIRE(a.tet_labels == b.tet_labels);
 }
@@ -91,14 +93,19 @@ TetMesh tinyMesh() {
   return m;
 }
 
-std::vector<uint8_t> bytesOf(const std::string& s) { return std::vector<uint8_t>(s.begin(), s.end()); }
-std::string text(const std::vector<uint8_t>& b) { return std::string(b.begin(), b.end()); }
+std::vector<uint8_t> bytesOf(const std::string& s) {
+  return std::vector<uint8_t>(s.begin(), s.end());
+}
+std::string text(const std::vector<uint8_t>& b) {
+  return std::string(b.begin(), b.end());
+}
 
 tetlod::StatusOr<TetMesh> readText(const std::string& s) {
   return tetlod::io::detail::readVtkLegacy("t.vtk", bytesOf(s));
 }
 
-void requireError(const tetlod::StatusOr<TetMesh>& r, StatusCode code, const std::string& where = "") {
+void requireError(const tetlod::StatusOr<TetMesh>& r, StatusCode code,
+                  const std::string& where = "") {
   REQUIRE_FALSE(r.isOk());
   INFO(r.status().toString());
   CHECK(r.status().code() == code);
@@ -111,8 +118,10 @@ const std::string kPoints = "POINTS 4 float\n0 0 0 1 0 0 0 1 0 0 0 1\n";
 const std::string kTet = kHead + kPoints + "CELLS 1 5\n4 0 1 2 3\nCELL_TYPES 1\n10\n";
 
 /// A big-endian binary file with the given sections after the header.
-std::vector<uint8_t> binaryFile(const std::vector<std::pair<std::string, std::vector<uint8_t>>>& parts) {
-  std::vector<uint8_t> b = bytesOf("# vtk DataFile Version 4.2\nt\nBINARY\nDATASET UNSTRUCTURED_GRID\n");
+std::vector<uint8_t> binaryFile(
+    const std::vector<std::pair<std::string, std::vector<uint8_t>>>& parts) {
+  std::vector<uint8_t> b =
+      bytesOf("# vtk DataFile Version 4.2\nt\nBINARY\nDATASET UNSTRUCTURED_GRID\n");
   for (const auto& [line, data] : parts) {
     b.insert(b.end(), line.begin(), line.end());
     b.insert(b.end(), data.begin(), data.end());
@@ -154,7 +163,8 @@ TEST_CASE("vtk_legacy_io: reads VTK 9's version 4.2 files with cell scalars 'lab
 }
 
 TEST_CASE("vtk_legacy_io: quadratic tets (type 24) keep their corners") {
-  auto r = tetlod::io::readTetMesh(tetlod::test::dataPath("meshes/two_boxes_meshio_order2_ascii.vtk"));
+  auto r =
+      tetlod::io::readTetMesh(tetlod::test::dataPath("meshes/two_boxes_meshio_order2_ascii.vtk"));
   INFO(r.status().toString());
   REQUIRE(r.isOk());
   requireTwoBoxes(*r, 113, 48);
@@ -165,7 +175,8 @@ TEST_CASE("vtk_legacy_io: round trip through both writers is bit-exact and keeps
     TetMesh mesh = randomMesh(labels ? 21 : 22, 250, 400, labels);
     for (TetMeshFormat f : {TetMeshFormat::kVtkAscii, TetMeshFormat::kVtkBinary}) {
       INFO(tetlod::io::tetMeshFormatName(f) << " labels=" << labels);
-      std::string path = tetlod::test::scratchPath(std::string("rt_") + tetlod::io::tetMeshFormatName(f) + ".vtk");
+      std::string path =
+          tetlod::test::scratchPath(std::string("rt_") + tetlod::io::tetMeshFormatName(f) + ".vtk");
       auto w = tetlod::io::writeTetMesh(path, mesh, f);
       INFO(w.toString());
       REQUIRE(w.isOk());
@@ -194,7 +205,8 @@ TEST_CASE("vtk_legacy_io: default .vtk output is version 4.2 binary") {
   CHECK(s.find("SCALARS label int 1\nLOOKUP_TABLE default\n") != std::string::npos);
 }
 
-TEST_CASE("vtk_legacy_io: mixed cells and every attribute section are skipped; labels chosen by name") {
+TEST_CASE(
+    "vtk_legacy_io: mixed cells and every attribute section are skipped; labels chosen by name") {
   std::string tensors;  // 5 points x 9 components
   for (int i = 0; i < 45; ++i) tensors += "0 ";
   const std::string file =
@@ -212,7 +224,9 @@ TEST_CASE("vtk_legacy_io: mixed cells and every attribute section are skipped; l
       "SCALARS label int 1\nLOOKUP_TABLE default\n9 9 9 9 9\n"
       "NORMALS n double\n0 0 1 0 0 1 0 0 1 0 0 1 0 0 1\n"
       "TEXTURE_COORDINATES uv 2 float\n0 0 1 0 0 1 1 1 0.5 0.5\n"
-      "TENSORS t float\n" + tensors + "\n"
+      "TENSORS t float\n" +
+      tensors +
+      "\n"
       "FIELD FieldData 2\ntemp 1 5 float\n1 2 3 4 5\nMETADATA\nINFORMATION 0\n\n"
       "names 2 5 int\n1 2 3 4 5 6 7 8 9 10\n"
       "LOOKUP_TABLE my 2\n0 0 0 1 1 1 1 1\n";
@@ -225,7 +239,9 @@ TEST_CASE("vtk_legacy_io: mixed cells and every attribute section are skipped; l
   CHECK(r->tet_labels == std::vector<int32_t>{2, 3});
 
   // "label" beats "gmsh:physical"; a non-integral label array gives no labels.
-  std::string both = kTet + "CELL_DATA 1\nFIELD f 1\ngmsh:physical 1 1 int\n7\nSCALARS label int\nLOOKUP_TABLE default\n4\n";
+  std::string both = kTet +
+                     "CELL_DATA 1\nFIELD f 1\ngmsh:physical 1 1 int\n7\nSCALARS label "
+                     "int\nLOOKUP_TABLE default\n4\n";
   r = readText(both);
   REQUIRE(r.isOk());
   CHECK(r->tet_labels == std::vector<int32_t>{4});
@@ -235,7 +251,8 @@ TEST_CASE("vtk_legacy_io: mixed cells and every attribute section are skipped; l
 }
 
 TEST_CASE("vtk_legacy_io: hand-made binary files with 5.1 cells and int64 labels") {
-  std::vector<uint8_t> b = bytesOf("# vtk DataFile Version 5.1\nt\nBINARY\nDATASET UNSTRUCTURED_GRID\n");
+  std::vector<uint8_t> b =
+      bytesOf("# vtk DataFile Version 5.1\nt\nBINARY\nDATASET UNSTRUCTURED_GRID\n");
   auto add = [&](const std::string& line, const std::vector<uint8_t>& data) {
     b.insert(b.end(), line.begin(), line.end());
     b.insert(b.end(), data.begin(), data.end());
@@ -260,20 +277,29 @@ TEST_CASE("vtk_legacy_io: empty file, wrong magic, unsupported versions and data
   requireError(readText(""), StatusCode::kTruncated, "empty");
   requireError(readText("$MeshFormat\n"), StatusCode::kParseError, "t.vtk:1:");
   requireError(readText("# vtk DataFile Version\n"), StatusCode::kParseError, "t.vtk:1:");
-  requireError(readText("# vtk DataFile Version 1.0\nt\nASCII\nDATASET UNSTRUCTURED_GRID\n"), StatusCode::kUnsupported, "1.0");
-  requireError(readText("# vtk DataFile Version 6.0\nt\nASCII\nDATASET UNSTRUCTURED_GRID\n"), StatusCode::kUnsupported, "6.0");
-  requireError(readText("# vtk DataFile Version 3.0\nt\nASCII\nDATASET STRUCTURED_POINTS\nDIMENSIONS 2 2 2\n"),
-               StatusCode::kUnsupported, "STRUCTURED_POINTS");
-  requireError(readText("# vtk DataFile Version 3.0\nt\nASCII\nDATASET POLYDATA\n"), StatusCode::kUnsupported, "POLYDATA");
-  requireError(readText("# vtk DataFile Version 3.0\nt\nTEXT\nDATASET UNSTRUCTURED_GRID\n"), StatusCode::kParseError, "t.vtk:3:");
-  requireError(readText("# vtk DataFile Version 3.0\nt\nASCII\nDATA UNSTRUCTURED_GRID\n"), StatusCode::kParseError, "t.vtk:4:");
+  requireError(readText("# vtk DataFile Version 1.0\nt\nASCII\nDATASET UNSTRUCTURED_GRID\n"),
+               StatusCode::kUnsupported, "1.0");
+  requireError(readText("# vtk DataFile Version 6.0\nt\nASCII\nDATASET UNSTRUCTURED_GRID\n"),
+               StatusCode::kUnsupported, "6.0");
+  requireError(
+      readText(
+          "# vtk DataFile Version 3.0\nt\nASCII\nDATASET STRUCTURED_POINTS\nDIMENSIONS 2 2 2\n"),
+      StatusCode::kUnsupported, "STRUCTURED_POINTS");
+  requireError(readText("# vtk DataFile Version 3.0\nt\nASCII\nDATASET POLYDATA\n"),
+               StatusCode::kUnsupported, "POLYDATA");
+  requireError(readText("# vtk DataFile Version 3.0\nt\nTEXT\nDATASET UNSTRUCTURED_GRID\n"),
+               StatusCode::kParseError, "t.vtk:3:");
+  requireError(readText("# vtk DataFile Version 3.0\nt\nASCII\nDATA UNSTRUCTURED_GRID\n"),
+               StatusCode::kParseError, "t.vtk:4:");
   requireError(readText("# vtk DataFile Version 3.0\nt\n"), StatusCode::kTruncated);
   requireError(readText(kHead), StatusCode::kTruncated, "POINTS");
   requireError(readText(kTet + "BOGUS 1\n"), StatusCode::kParseError, "t.vtk:11:");
-  requireError(readText(kTet + "POINTS 1 float\n0 0 0\n"), StatusCode::kParseError, "second POINTS");
+  requireError(readText(kTet + "POINTS 1 float\n0 0 0\n"), StatusCode::kParseError,
+               "second POINTS");
   requireError(readText(kHead + "POINTS 4 float3\n"), StatusCode::kParseError, "data type");
   requireError(readText(kHead + "POINTS 4 string\n"), StatusCode::kUnsupported);
-  requireError(readText(kTet + "CELL_DATA 1\nSCALARS label int\n1\n"), StatusCode::kParseError, "LOOKUP_TABLE");
+  requireError(readText(kTet + "CELL_DATA 1\nSCALARS label int\n1\n"), StatusCode::kParseError,
+               "LOOKUP_TABLE");
 }
 
 TEST_CASE("vtk_legacy_io: every truncated prefix of a small file is an error or the same mesh") {
@@ -306,7 +332,8 @@ TEST_CASE("vtk_legacy_io: every truncated prefix of a small file is an error or 
     requireSameBits(tinyMesh(), *r);
   }
   for (const char* name : {"two_boxes_meshio_binary.vtk", "two_boxes_meshio_ascii.vtk"}) {
-    std::vector<uint8_t> full = tetlod::test::readBytes(tetlod::test::dataPath(std::string("meshes/") + name));
+    std::vector<uint8_t> full =
+        tetlod::test::readBytes(tetlod::test::dataPath(std::string("meshes/") + name));
     size_t cell_data = text(full).find("CELL_DATA");
     REQUIRE(cell_data != std::string::npos);
     for (size_t n = 0; n + 8 < cell_data; n += 29) {
@@ -318,21 +345,28 @@ TEST_CASE("vtk_legacy_io: every truncated prefix of a small file is an error or 
 
 TEST_CASE("vtk_legacy_io: counts larger than the bytes present are errors without allocating") {
   requireError(readText(kHead + "POINTS 4294967296 float\n"), StatusCode::kUnsupported, "2^32");
-  requireError(readText(kHead + "POINTS 1000000000 float\n0 0 0\n"), StatusCode::kTruncated, "t.vtk:5:");
-  requireError(readText(kHead + kPoints + "CELLS 2 1099511627776\n4 0 1 2 3\n"), StatusCode::kTruncated);
-  requireError(readText(kHead + kPoints + "CELLS 1099511627776 10\n4 0 1 2 3\n"), StatusCode::kParseError);
+  requireError(readText(kHead + "POINTS 1000000000 float\n0 0 0\n"), StatusCode::kTruncated,
+               "t.vtk:5:");
+  requireError(readText(kHead + kPoints + "CELLS 2 1099511627776\n4 0 1 2 3\n"),
+               StatusCode::kTruncated);
+  requireError(readText(kHead + kPoints + "CELLS 1099511627776 10\n4 0 1 2 3\n"),
+               StatusCode::kParseError);
   requireError(readText(kTet.substr(0, kTet.find("CELL_TYPES")) + "CELL_TYPES 1099511627776\n10\n"),
                StatusCode::kTruncated);
-  requireError(readText(kTet + "CELL_DATA 1125899906842624\n"), StatusCode::kParseError, "too large");
-  requireError(readText(kTet + "CELL_DATA 1\nFIELD f 1\nx 1000 1099511627775 double\n"), StatusCode::kTruncated, "t.vtk:13:");
-  requireError(readText(kTet + "CELL_DATA 1\nFIELD f 1\nx 1 1099511627775 double\n1\n"), StatusCode::kTruncated);
+  requireError(readText(kTet + "CELL_DATA 1125899906842624\n"), StatusCode::kParseError,
+               "too large");
+  requireError(readText(kTet + "CELL_DATA 1\nFIELD f 1\nx 1000 1099511627775 double\n"),
+               StatusCode::kTruncated, "t.vtk:13:");
+  requireError(readText(kTet + "CELL_DATA 1\nFIELD f 1\nx 1 1099511627775 double\n1\n"),
+               StatusCode::kTruncated);
   requireError(readText(kTet + "LOOKUP_TABLE t 1099511627775\n"), StatusCode::kTruncated);
-  requireError(readText("# vtk DataFile Version 5.1\nt\nASCII\nDATASET UNSTRUCTURED_GRID\n" + kPoints +
-                        "CELLS 1099511627776 4\nOFFSETS vtktypeint64\n0 4\n"),
+  requireError(readText("# vtk DataFile Version 5.1\nt\nASCII\nDATASET UNSTRUCTURED_GRID\n" +
+                        kPoints + "CELLS 1099511627776 4\nOFFSETS vtktypeint64\n0 4\n"),
                StatusCode::kTruncated);
   // Binary: 2^30 points of 8 bytes in a file of a few bytes.
   auto b = binaryFile({{"POINTS 1073741824 double\n", be<double>({0, 0, 0})}});
-  const size_t header = std::strlen("# vtk DataFile Version 4.2\nt\nBINARY\nDATASET UNSTRUCTURED_GRID\n");
+  const size_t header =
+      std::strlen("# vtk DataFile Version 4.2\nt\nBINARY\nDATASET UNSTRUCTURED_GRID\n");
   requireError(tetlod::io::detail::readVtkLegacy("t.vtk", b), StatusCode::kTruncated,
                "byte " + std::to_string(header + std::strlen("POINTS 1073741824 double\n")));
   b = binaryFile({{"POINTS 4 float\n", be<float>({0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1})},
@@ -342,26 +376,42 @@ TEST_CASE("vtk_legacy_io: counts larger than the bytes present are errors withou
 
 TEST_CASE("vtk_legacy_io: bad cells, indices out of range and mismatched counts are errors") {
   const std::string cells = kHead + kPoints;
-  requireError(readText(cells + "CELLS 1 5\n4 0 1 2 4\nCELL_TYPES 1\n10\n"), StatusCode::kOutOfRange, "point 4");
-  requireError(readText(cells + "CELLS 1 5\n4 0 1 2 -1\nCELL_TYPES 1\n10\n"), StatusCode::kOutOfRange, "point -1");
-  requireError(readText(cells + "CELLS 1 4\n3 0 1 2\nCELL_TYPES 1\n10\n"), StatusCode::kParseError, "expected 4");
-  requireError(readText(cells + "CELLS 1 5\n9 0 1 2 3\nCELL_TYPES 1\n10\n"), StatusCode::kParseError, "announces 9");
-  requireError(readText(cells + "CELLS 1 6\n4 0 1 2 3 3\nCELL_TYPES 1\n10\n"), StatusCode::kParseError, "announces 6");
-  requireError(readText(cells + "CELLS 1 5\n4 0 1 2 3\nCELL_TYPES 2\n10 10\n"), StatusCode::kParseError, "2 types for 1");
+  requireError(readText(cells + "CELLS 1 5\n4 0 1 2 4\nCELL_TYPES 1\n10\n"),
+               StatusCode::kOutOfRange, "point 4");
+  requireError(readText(cells + "CELLS 1 5\n4 0 1 2 -1\nCELL_TYPES 1\n10\n"),
+               StatusCode::kOutOfRange, "point -1");
+  requireError(readText(cells + "CELLS 1 4\n3 0 1 2\nCELL_TYPES 1\n10\n"), StatusCode::kParseError,
+               "expected 4");
+  requireError(readText(cells + "CELLS 1 5\n9 0 1 2 3\nCELL_TYPES 1\n10\n"),
+               StatusCode::kParseError, "announces 9");
+  requireError(readText(cells + "CELLS 1 6\n4 0 1 2 3 3\nCELL_TYPES 1\n10\n"),
+               StatusCode::kParseError, "announces 6");
+  requireError(readText(cells + "CELLS 1 5\n4 0 1 2 3\nCELL_TYPES 2\n10 10\n"),
+               StatusCode::kParseError, "2 types for 1");
   requireError(readText(cells + "CELLS 1 5\n4 0 1 2 3\n"), StatusCode::kTruncated, "CELL_TYPES");
-  requireError(readText(cells + "CELLS 1 5\n4 0 1.5 2 3\nCELL_TYPES 1\n10\n"), StatusCode::kParseError, "t.vtk:8:");
-  requireError(readText(kTet + "CELL_DATA 2\nSCALARS label int\nLOOKUP_TABLE default\n1 2\n"), StatusCode::kParseError, "2 values for 1");
-  const std::string v51 = "# vtk DataFile Version 5.1\nt\nASCII\nDATASET UNSTRUCTURED_GRID\n" + kPoints;
-  requireError(readText(v51 + "CELLS 2 4\nOFFSETS vtktypeint64\n1 4\nCONNECTIVITY vtktypeint64\n0 1 2 3\nCELL_TYPES 1\n10\n"),
+  requireError(readText(cells + "CELLS 1 5\n4 0 1.5 2 3\nCELL_TYPES 1\n10\n"),
+               StatusCode::kParseError, "t.vtk:8:");
+  requireError(readText(kTet + "CELL_DATA 2\nSCALARS label int\nLOOKUP_TABLE default\n1 2\n"),
+               StatusCode::kParseError, "2 values for 1");
+  const std::string v51 =
+      "# vtk DataFile Version 5.1\nt\nASCII\nDATASET UNSTRUCTURED_GRID\n" + kPoints;
+  requireError(readText(v51 + "CELLS 2 4\nOFFSETS vtktypeint64\n1 4\nCONNECTIVITY vtktypeint64\n0 "
+                              "1 2 3\nCELL_TYPES 1\n10\n"),
                StatusCode::kParseError, "first offset");
-  requireError(readText(v51 + "CELLS 3 4\nOFFSETS vtktypeint64\n0 4 2\nCONNECTIVITY vtktypeint64\n0 1 2 3\nCELL_TYPES 2\n10 10\n"),
+  requireError(readText(v51 + "CELLS 3 4\nOFFSETS vtktypeint64\n0 4 2\nCONNECTIVITY "
+                              "vtktypeint64\n0 1 2 3\nCELL_TYPES 2\n10 10\n"),
                StatusCode::kParseError, "smaller");
-  requireError(readText(v51 + "CELLS 2 4\nOFFSETS vtktypeint64\n0 5\nCONNECTIVITY vtktypeint64\n0 1 2 3\nCELL_TYPES 1\n10\n"),
+  requireError(readText(v51 + "CELLS 2 4\nOFFSETS vtktypeint64\n0 5\nCONNECTIVITY vtktypeint64\n0 "
+                              "1 2 3\nCELL_TYPES 1\n10\n"),
                StatusCode::kParseError, "last offset");
-  requireError(readText(v51 + "CELLS 2 4\nOFFSETS vtktypeint64\n0 4\nCONNECT vtktypeint64\n0 1 2 3\n"),
-               StatusCode::kParseError, "CONNECTIVITY");
-  requireError(readText(v51 + "CELLS 2 4\nOFFSETS float\n0 4\n"), StatusCode::kParseError, "integer");
-  auto r = readText(v51 + "CELLS 2 4\nOFFSETS vtktypeint64\n0 4\nCONNECTIVITY vtktypeint64\n0 1 2 3\nCELL_TYPES 1\n10\n");
+  requireError(
+      readText(v51 + "CELLS 2 4\nOFFSETS vtktypeint64\n0 4\nCONNECT vtktypeint64\n0 1 2 3\n"),
+      StatusCode::kParseError, "CONNECTIVITY");
+  requireError(readText(v51 + "CELLS 2 4\nOFFSETS float\n0 4\n"), StatusCode::kParseError,
+               "integer");
+  auto r = readText(v51 +
+                    "CELLS 2 4\nOFFSETS vtktypeint64\n0 4\nCONNECTIVITY vtktypeint64\n0 1 2 "
+                    "3\nCELL_TYPES 1\n10\n");
   INFO(r.status().toString());
   REQUIRE(r.isOk());
   CHECK(r->tetCount() == 1);
@@ -373,20 +423,50 @@ TEST_CASE("vtk_legacy_io: NaN, infinite and out-of-float-range coordinates are e
                     "CELLS 1 5\n4 0 1 2 3\nCELL_TYPES 1\n10\n";
     requireError(readText(s), StatusCode::kNonFinite, "t.vtk:8: point 2");
   }
-  auto r = readText(kHead + "POINTS 4 double\n0 0 0\n1 0 0\n0 3.40282356e38 0\n0 0 1\nCELLS 0 0\nCELL_TYPES 0\n");
+  auto r = readText(
+      kHead + "POINTS 4 double\n0 0 0\n1 0 0\n0 3.40282356e38 0\n0 0 1\nCELLS 0 0\nCELL_TYPES 0\n");
   REQUIRE(r.isOk());
   CHECK(r->positions[7] == FLT_MAX);
   requireError(readText(kHead + "POINTS 4 double\n0 0 0\n1 0 0\n0 -3.4028236e38 0\n0 0 1\n"),
                StatusCode::kNonFinite, "t.vtk:8: point 2");
-  std::vector<uint8_t> b = binaryFile({{"POINTS 4 float\n", be<float>({0, 0, 0, 1, 0, 0, 0, NAN, 0, 0, 0, 1})},
-                                       {"CELLS 1 5\n", be<int32_t>({4, 0, 1, 2, 3})},
-                                       {"CELL_TYPES 1\n", be<int32_t>({10})}});
+  std::vector<uint8_t> b =
+      binaryFile({{"POINTS 4 float\n", be<float>({0, 0, 0, 1, 0, 0, 0, NAN, 0, 0, 0, 1})},
+                  {"CELLS 1 5\n", be<int32_t>({4, 0, 1, 2, 3})},
+                  {"CELL_TYPES 1\n", be<int32_t>({10})}});
   // Header + "POINTS 4 float\n" + 7 floats before the NaN.
-  const size_t header = std::strlen("# vtk DataFile Version 4.2\nt\nBINARY\nDATASET UNSTRUCTURED_GRID\n");
+  const size_t header =
+      std::strlen("# vtk DataFile Version 4.2\nt\nBINARY\nDATASET UNSTRUCTURED_GRID\n");
   requireError(tetlod::io::detail::readVtkLegacy("t.vtk", b), StatusCode::kNonFinite,
                "byte " + std::to_string(header + 15 + 28) + ": point 2");
   b = binaryFile({{"POINTS 4 double\n", be<double>({0, 0, 0, 1, 0, 0, 0, 1e300, 0, 0, 0, 1})},
                   {"CELLS 1 5\n", be<int32_t>({4, 0, 1, 2, 3})},
                   {"CELL_TYPES 1\n", be<int32_t>({10})}});
   requireError(tetlod::io::detail::readVtkLegacy("t.vtk", b), StatusCode::kNonFinite, "point 2");
+}
+
+TEST_CASE("vtk_legacy_io: seeded random corruption never crashes") {
+  std::mt19937 rng(4321);
+  for (const char* name : {"two_boxes_meshio_ascii.vtk", "two_boxes_meshio_binary.vtk",
+                           "two_boxes_vtk42_ascii.vtk", "two_boxes_vtk42_binary.vtk"}) {
+    const std::vector<uint8_t> full =
+        tetlod::test::readBytes(tetlod::test::dataPath(std::string("meshes/") + name));
+    REQUIRE(!full.empty());
+    std::uniform_int_distribution<size_t> pos(0, full.size() - 1);
+    std::uniform_int_distribution<int> byte(0, 255);
+    const uint8_t interesting[] = {'0', '9', '-', ' ', '\n', 0x00, 0xff, 0x7f, 0x80};
+    for (int trial = 0; trial < 300; ++trial) {
+      std::vector<uint8_t> b = full;
+      int edits = 1 + trial % 4;
+      for (int e = 0; e < edits; ++e) {
+        b[pos(rng)] =
+            trial % 2 ? uint8_t(byte(rng)) : interesting[size_t(byte(rng)) % sizeof interesting];
+      }
+      auto r = tetlod::io::detail::readVtkLegacy("t.vtk", b);
+      if (r.isOk()) {
+        CHECK(tetlod::io::detail::validateReadMesh("t.vtk", *r).isOk());
+      } else {
+        CHECK(r.status().message().find("t.vtk") != std::string::npos);
+      }
+    }
+  }
 }
