@@ -26,7 +26,8 @@ int runCheck(const CheckArgs& args) {
   if (args.json) {
     std::printf("%s\n", io::meshReportToJson(report).c_str());
   } else {
-    std::printf("mesh       %s\n%s", args.input.c_str(), lod::formatMeshReport(report).c_str());
+    std::printf("File\n  path:                   %s\n%s", args.input.c_str(),
+                lod::formatMeshReport(report).c_str());
   }
   return report.valid() ? kExitOk : kExitInvalid;
 }

@@ -1,0 +1,200 @@
+// Tests of the tetlod command-line tool, run as a separate process as a user would.
+#include <sys/wait.h>
+
+#include <catch2/catch.hpp>
+#include <cstdlib>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "test_support.h"
+#include "tetlod/io/tet_mesh_io.h"
+#include "tetlod/io/volume_io.h"
+#include "tetlod/lod/label_volume.h"
+
+using namespace tetlod;
+
+namespace {
+
+struct Run {
+  int exit_code = -1;
+  std::string out;
+  std::string err;
+};
+
+Run runCli(const std::string& args) {
+  static int counter = 0;
+  std::string base = test::scratchPath("cli_" + std::to_string(counter++));
+  std::string cmd = std::string("'") + TETLOD_CLI + "' " + args + " >'" + base + ".out' 2>'" +
+                    base + ".err' </dev/null";
+  int raw = std::system(cmd.c_str());
+  Run r;
+  r.exit_code = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+  auto out = test::readBytes(base + ".out");
+  auto err = test::readBytes(base + ".err");
+  r.out.assign(out.begin(), out.end());
+  r.err.assign(err.begin(), err.end());
+  return r;
+}
+
+size_t lineCount(const std::string& s) {
+  size_t n = 0;
+  for (char c : s) n += c == '\n';
+  return n;
+}
+
+// A 6x5x4 uint8 volume: an L-shaped block of label 3 and a single voxel of label 7.
+std::string writeSmallVolume(const std::string& name) {
+  lod::LabelVolume v;
+  v.dims = {6, 5, 4};
+  v.spacing = {0.5, 0.5, 1.25};
+  v.origin = {10, -3, 2};
+  v.type = lod::VoxelType::kUInt8;
+  v.data.assign(v.voxelCount(), 0);
+  for (int k = 1; k < 3; ++k)
+    for (int j = 1; j < 4; ++j)
+      for (int i = 1; i < 5; ++i)
+        if (!(i > 2 && j > 2)) v.data[v.index(i, j, k)] = 3;
+  v.data[v.index(5, 4, 3)] = 7;
+  std::string path = test::scratchPath(name);
+  REQUIRE(io::writeLabelVolume(path, v).isOk());
+  return path;
+}
+
+std::string q(const std::string& s) { return "'" + s + "'"; }
+
+}  // namespace
+
+TEST_CASE("cli: --help and --version succeed") {
+  Run help = runCli("--help");
+  CHECK(help.exit_code == 0);
+  CHECK(help.out.find("mesh") != std::string::npos);
+  CHECK(help.out.find("check") != std::string::npos);
+  CHECK(help.out.find("convert") != std::string::npos);
+  for (const char* sub : {"mesh", "check", "convert"}) {
+    Run r = runCli(std::string(sub) + " --help");
+    CHECK(r.exit_code == 0);
+    CHECK_FALSE(r.out.empty());
+  }
+  CHECK(runCli("--version").exit_code == 0);
+}
+
+TEST_CASE("cli: bad arguments give one line on stderr and exit 2") {
+  for (const char* args : {"", "frobnicate", "mesh", "mesh in.nii", "check", "convert a.vtu",
+                           "mesh in.nii -o out.vtu --label 1 --threshold 2",
+                           "check --max-listed -3 m.vtu"}) {
+    INFO("args: " << args);
+    Run r = runCli(args);
+    CHECK(r.exit_code == 2);
+    CHECK(lineCount(r.err) == 1);
+    CHECK(r.err.rfind("tetlod", 0) == 0);
+  }
+}
+
+TEST_CASE("cli: mesh, check and convert a small volume") {
+  std::string vol = writeSmallVolume("small.nii.gz");
+  std::string vtu = test::scratchPath("small.vtu");
+  Run m = runCli("mesh " + q(vol) + " --label 3 -o " + q(vtu));
+  INFO(m.err);
+  REQUIRE(m.exit_code == 0);
+  CHECK(m.out.find("120 tets") != std::string::npos);  // 20 voxels x 6 tets
+  REQUIRE(test::fileExists(vtu));
+
+  Run c = runCli("check " + q(vtu));
+  CHECK(c.exit_code == 0);
+  CHECK(c.out.find("VALID") != std::string::npos);
+
+  Run j = runCli("check --json " + q(vtu));
+  REQUIRE(j.exit_code == 0);
+  auto doc = nlohmann::json::parse(j.out);
+  CHECK(doc.at("valid").get<bool>());
+  CHECK(doc.at("tets").get<int>() == 120);
+
+  std::string msh = test::scratchPath("small.msh");
+  Run cv = runCli("convert " + q(vtu) + " " + q(msh));
+  REQUIRE(cv.exit_code == 0);
+  auto back = io::readTetMesh(msh);
+  REQUIRE(back.isOk());
+  CHECK(back->tetCount() == 120);
+  CHECK(runCli("check " + q(msh)).exit_code == 0);
+
+  // Both labels, largest component only: the single voxel of label 7 touches nothing.
+  Run both = runCli("mesh " + q(vol) + " --label 3,7 --largest-component --check -o " +
+                    q(test::scratchPath("both.mesh")));
+  CHECK(both.exit_code == 0);
+  CHECK(both.out.find("120 tets") != std::string::npos);
+}
+
+TEST_CASE("cli: user errors name the file and leave no output behind") {
+  std::string vol = writeSmallVolume("errors.nii");
+  std::string out = test::scratchPath("errors_out.vtu");
+
+  Run missing = runCli("mesh " + q(test::scratchPath("nope.nii")) + " --label 1 -o " + q(out));
+  CHECK(missing.exit_code == 2);
+  CHECK(missing.err.find("nope.nii") != std::string::npos);
+  CHECK(lineCount(missing.err) == 1);
+
+  Run wrong_label = runCli("mesh " + q(vol) + " --label 42 -o " + q(out));
+  CHECK(wrong_label.exit_code == 2);
+  CHECK(wrong_label.err.find("42") != std::string::npos);
+  CHECK(lineCount(wrong_label.err) == 1);
+
+  Run no_selection = runCli("mesh " + q(vol) + " -o " + q(out));
+  CHECK(no_selection.exit_code == 2);
+
+  Run bad_factor = runCli("mesh " + q(vol) + " --label 3 --downsample 2,0,1 -o " + q(out));
+  CHECK(bad_factor.exit_code == 2);
+  CHECK(bad_factor.err.find("--downsample") != std::string::npos);
+
+  Run bad_ext = runCli("mesh " + q(vol) + " --label 3 -o " + q(test::scratchPath("x.xyz")));
+  CHECK(bad_ext.exit_code == 2);
+
+  Run bad_dir = runCli("mesh " + q(vol) + " --label 3 -o " +
+                       q(test::scratchPath("no/such/dir/out.vtu")));
+  CHECK(bad_dir.exit_code == 2);
+  CHECK(lineCount(bad_dir.err) == 1);
+
+  CHECK_FALSE(test::fileExists(out));
+  for (const auto& name : test::listDir(test::scratchDir())) {
+    INFO(name);
+    CHECK(name.find(".tmp") == std::string::npos);
+  }
+
+  std::string garbage = test::scratchPath("garbage.msh");
+  test::writeText(garbage, "$MeshFormat\n9.9 0 8\n$EndMeshFormat\n");
+  Run bad_mesh = runCli("check " + q(garbage));
+  CHECK(bad_mesh.exit_code == 2);
+  CHECK(bad_mesh.err.find("garbage.msh") != std::string::npos);
+}
+
+TEST_CASE("cli: check exits 1 on an invalid mesh") {
+  lod::TetMesh mesh;
+  mesh.positions = {0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1};
+  mesh.tets = {0, 2, 1, 3};  // negative orientation
+  std::string path = test::scratchPath("inverted.vtk");
+  REQUIRE(io::writeTetMesh(path, mesh).isOk());
+  Run r = runCli("check " + q(path));
+  CHECK(r.exit_code == 1);
+  CHECK(r.out.find("inverted") != std::string::npos);
+}
+
+TEST_CASE("cli: mesh a closed surface on slice planes") {
+  // An axis-aligned box 4 x 3 x 2 mm as an OBJ, outward triangles.
+  std::string obj = test::scratchPath("box.obj");
+  test::writeText(obj,
+                  "v 0 0 0\nv 4 0 0\nv 4 3 0\nv 0 3 0\nv 0 0 2\nv 4 0 2\nv 4 3 2\nv 0 3 2\n"
+                  "f 1 3 2\nf 1 4 3\nf 5 6 7\nf 5 7 8\nf 1 2 6\nf 1 6 5\n"
+                  "f 2 3 7\nf 2 7 6\nf 3 4 8\nf 3 8 7\nf 4 1 5\nf 4 5 8\n");
+  std::string out = test::scratchPath("box.vtu");
+  Run no_spacing = runCli("mesh " + q(obj) + " -o " + q(out));
+  CHECK(no_spacing.exit_code == 2);
+  CHECK(no_spacing.err.find("--slice-spacing") != std::string::npos);
+
+  Run r = runCli("mesh " + q(obj) + " --slice-spacing 0.5 --voxel-size 0.5 -o " + q(out));
+  INFO(r.err);
+  REQUIRE(r.exit_code == 0);
+  auto mesh = io::readTetMesh(out);
+  REQUIRE(mesh.isOk());
+  // Voxel centres strictly inside the box: 8 x 6 x 4 voxels of 0.5 mm.
+  CHECK(mesh->tetCount() == 6u * 8 * 6 * 4);
+  CHECK(runCli("check " + q(out)).exit_code == 0);
+}
