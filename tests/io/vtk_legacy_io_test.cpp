@@ -152,8 +152,9 @@ TEST_CASE("vtk_legacy_io: reads meshio's VTK 5.1 files (OFFSETS/CONNECTIVITY), A
   }
 }
 
-TEST_CASE("vtk_legacy_io: reads VTK 9's version 4.2 files with cell scalars 'label'") {
-  for (const char* name : {"two_boxes_vtk42_ascii.vtk", "two_boxes_vtk42_binary.vtk"}) {
+TEST_CASE("vtk_legacy_io: reads VTK 9's own 4.2 and 5.1 files with cell scalars 'label'") {
+  for (const char* name :
+       {"two_boxes_vtk42_ascii.vtk", "two_boxes_vtk42_binary.vtk", "two_boxes_vtk51_binary.vtk"}) {
     INFO(name);
     auto r = tetlod::io::readTetMesh(tetlod::test::dataPath(std::string("meshes/") + name));
     INFO(r.status().toString());

@@ -59,7 +59,8 @@ meshio.write("two_boxes_meshio_order2_ascii.vtk",
                          cell_data={"gmsh:physical": q.cell_data["gmsh:physical"]}),
              file_format="vtk", binary=False)
 
-# VTK 4.2 legacy (count + indices CELLS) through VTK's own writer, with an int cell array "label".
+# VTK's own legacy writer: 4.2 (count + indices CELLS) and 5.1 (OFFSETS/CONNECTIVITY), with an
+# int cell array "label".
 r = vtk.vtkUnstructuredGridReader()
 r.SetFileName("two_boxes_meshio_binary.vtk")
 r.Update()
@@ -72,11 +73,13 @@ for i in range(grid.GetNumberOfCells()):
 grid.GetCellData().RemoveArray("gmsh:physical")
 grid.GetCellData().RemoveArray("gmsh:geometrical")
 grid.GetCellData().SetScalars(label)
-for mode, name in [("ascii", "two_boxes_vtk42_ascii.vtk"), ("binary", "two_boxes_vtk42_binary.vtk")]:
+for mode, version, name in [("ascii", 42, "two_boxes_vtk42_ascii.vtk"),
+                            ("binary", 42, "two_boxes_vtk42_binary.vtk"),
+                            ("binary", 51, "two_boxes_vtk51_binary.vtk")]:
     w = vtk.vtkUnstructuredGridWriter()
     w.SetFileName(name)
     w.SetInputData(grid)
-    w.SetFileVersion(42)
+    w.SetFileVersion(version)
     if mode == "ascii":
         w.SetFileTypeToASCII()
     else:
