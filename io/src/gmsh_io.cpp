@@ -29,78 +29,22 @@ namespace tetlod::io::detail {
 
 namespace {
 
-/// Nodes per Gmsh element type (0 = unknown), for the common linear and high-order types.
+// clang-format off
+/// Nodes per Gmsh element type 1..31 (0 = unknown), from the manual's list of element types.
+constexpr int kNodesPerType[32] = {
+    0,  2,  3,  4,  4,  8,  6,  5,   // -, line, tri, quad, tet, hex, prism, pyramid
+    3,  6,  9,  10, 27, 18, 14, 1,   // line3, tri6, quad9, tet10, hex27, prism18, pyramid14, point
+    8,  20, 15, 13, 9,  10, 12, 15,  // quad8, hex20, prism15, pyramid13, tri9, tri10, tri12, tri15
+    15, 21, 4,  5,  6,  20, 35, 56,  // tri15 incomplete, tri21, line4/5/6, tet20/35/56
+};
+// clang-format on
+
+/// Nodes per element of a Gmsh element type, 0 when the type is unknown.
 int gmshElementNodeCount(int64_t type) {
-  switch (type) {
-    case 1:
-      return 2;  // 2-node line
-    case 2:
-      return 3;  // 3-node triangle
-    case 3:
-      return 4;  // 4-node quadrangle
-    case 4:
-      return 4;  // 4-node tetrahedron
-    case 5:
-      return 8;  // 8-node hexahedron
-    case 6:
-      return 6;  // 6-node prism
-    case 7:
-      return 5;  // 5-node pyramid
-    case 8:
-      return 3;  // 3-node line
-    case 9:
-      return 6;  // 6-node triangle
-    case 10:
-      return 9;  // 9-node quadrangle
-    case 11:
-      return 10;  // 10-node tetrahedron
-    case 12:
-      return 27;  // 27-node hexahedron
-    case 13:
-      return 18;  // 18-node prism
-    case 14:
-      return 14;  // 14-node pyramid
-    case 15:
-      return 1;  // 1-node point
-    case 16:
-      return 8;  // 8-node quadrangle
-    case 17:
-      return 20;  // 20-node hexahedron
-    case 18:
-      return 15;  // 15-node prism
-    case 19:
-      return 13;  // 13-node pyramid
-    case 20:
-      return 9;  // 9-node incomplete triangle
-    case 21:
-      return 10;  // 10-node triangle
-    case 22:
-      return 12;  // 12-node incomplete triangle
-    case 23:
-      return 15;  // 15-node triangle
-    case 24:
-      return 15;  // 15-node incomplete triangle
-    case 25:
-      return 21;  // 21-node triangle
-    case 26:
-      return 4;  // 4-node line
-    case 27:
-      return 5;  // 5-node line
-    case 28:
-      return 6;  // 6-node line
-    case 29:
-      return 20;  // 20-node tetrahedron
-    case 30:
-      return 35;  // 35-node tetrahedron
-    case 31:
-      return 56;  // 56-node tetrahedron
-    case 92:
-      return 64;  // 64-node hexahedron
-    case 93:
-      return 125;  // 125-node hexahedron
-    default:
-      return 0;
-  }
+  if (type >= 0 && type < 32) return kNodesPerType[type];
+  if (type == 92) return 64;   // 64-node hexahedron
+  if (type == 93) return 125;  // 125-node hexahedron
+  return 0;
 }
 
 /// Element types whose first four nodes are the corners of a tet that we keep.
