@@ -59,7 +59,7 @@ Reader readerForExtension(const std::string& ext) {
   if (ext == ".msh") return Reader::kGmsh;
   if (ext == ".vtk") return Reader::kVtkLegacy;
   if (ext == ".vtu") return Reader::kVtu;
-  if (ext == ".mesh") return Reader::kMedit;
+  if (ext == ".mesh" || ext == ".meshb") return Reader::kMedit;  // readMedit rejects binary .meshb clearly
   return Reader::kNone;
 }
 

@@ -183,6 +183,14 @@ TEST_CASE("medit_io: binary .meshb content is rejected with a clear message") {
   CHECK(r.status().message().find(".meshb") != std::string::npos);
   std::vector<uint8_t> big_endian = {0, 0, 0, 1, 0, 0, 0, 2};
   REQUIRE_FALSE(tetlod::io::detail::readMedit("cube.meshb", big_endian).isOk());
+
+  // Through the public reader, a .meshb path reaches the same message.
+  std::string path = tetlod::test::scratchPath("cube.meshb");
+  tetlod::test::writeBytes(path, meshb);
+  auto via_path = tetlod::io::readTetMesh(path);
+  REQUIRE_FALSE(via_path.isOk());
+  CHECK(via_path.status().code() == StatusCode::kUnsupported);
+  CHECK(via_path.status().message().find("cube.meshb") != std::string::npos);
 }
 
 TEST_CASE("medit_io: every truncated prefix of a valid file is an error") {
