@@ -186,8 +186,8 @@ int main(int argc, char** argv) {
   std::printf(
       "| factors | voxels | vertices | tets | layers | repair blocks (voxels) | preprocess (s) "
       "| meshing wall / CPU (s) | M tets/s (wall / CPU) | total wall / CPU (s) | baseline (MiB) | peak (MiB) "
-      "| load peak (MiB) | mesh (MiB) | peak/mesh |\n");
-  std::printf("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+      "| load peak (MiB) | mesh (MiB) | peak/mesh | (peak - baseline)/mesh | tets/s total (M) |\n");
+  std::printf("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
   int failures = 0;
   bool reset_ok = true;
   for (const auto& f : cases) {
@@ -201,19 +201,22 @@ int main(int argc, char** argv) {
     const double mesh_mib = (12.0 * double(r.vertices) + 16.0 * double(r.tets)) / 1048576.0;
     std::printf(
         "| %d x %d x %d | %zu | %zu | %zu | %zu | %zu (%zu) | %.3f | %.3f / %.3f | %.1f / %.1f | %.3f / %.3f "
-        "| %.1f | %.1f | %.1f | %.1f | %.2f |\n",
+        "| %.1f | %.1f | %.1f | %.1f | %.2f | %.2f | %.1f |\n",
         f[0], f[1], f[2], r.voxels, r.vertices, r.tets, r.layers, r.blocks_filled,
         r.voxels_added, r.preprocess_s, r.meshing_s, r.meshing_cpu_s,
         r.meshing_s > 0 ? double(r.tets) / r.meshing_s / 1e6 : 0.0,
         r.meshing_cpu_s > 0 ? double(r.tets) / r.meshing_cpu_s / 1e6 : 0.0, r.total_s, r.cpu_s,
         r.baseline_mib, r.peak_mib,
-        r.load_peak_mib, mesh_mib, r.peak_mib / mesh_mib);
+        r.load_peak_mib, mesh_mib, r.peak_mib / mesh_mib, (r.peak_mib - r.baseline_mib) / mesh_mib,
+        r.total_s > 0 ? double(r.tets) / r.total_s / 1e6 : 0.0);
     std::fflush(stdout);
   }
   std::printf(
       "\nbaseline: RSS just before meshVoxels (the input mask alive); peak: VmHWM while meshVoxels runs (reset via /proc/self/clear_refs%s), including the "
       "caller's input mask; load peak: VmHWM after reading the file and selecting the label, before the reset; "
-      "mesh: 12 B/vertex + 16 B/tet.\n",
+      "mesh: 12 B/vertex + 16 B/tet; (peak - baseline)/mesh: what meshVoxels needs beyond its input, "
+      "per byte of output (target < 2); tets/s total: tets / (preprocess + meshing) on one thread "
+      "(target >= 10 M).\n",
       reset_ok ? "" : " FAILED: peak includes loading");
   return failures == 0 ? 0 : 1;
 }

@@ -91,7 +91,7 @@ int runMesh(const MeshArgs& args) {
                                 ": unknown mesh extension (use .msh, .vtk, .vtu, .mesh or .node)");
   }
 
-  double t0 = nowSeconds();
+  double t_read = 0;  // seconds spent reading (and voxelizing) the input
   StatusOr<lod::VoxelMeshResult> result = Status(StatusCode::kInternal, "not run");
   if (surface) {
     if (!args.slice_spacing || !args.voxel_size) {
@@ -102,6 +102,7 @@ int runMesh(const MeshArgs& args) {
       return reportError(cmd, "--label and --threshold apply to volumes, not to the surface " +
                                   args.input);
     }
+    double t0 = nowSeconds();
     auto surf = io::readSurfaceMesh(args.input);
     if (!surf) return reportError(cmd, surf.status());
     lod::SurfaceVoxelizerOptions vox;
@@ -109,6 +110,7 @@ int runMesh(const MeshArgs& args) {
     vox.voxel_size = *args.voxel_size;
     auto mask = lod::voxelizeSurface(*surf, vox);
     if (!mask) return reportError(cmd, mask.status().withContext(args.input));
+    t_read = nowSeconds() - t0;
     std::printf("input      %s: %s vertices, %s triangles\n", args.input.c_str(),
                 groupDigits(surf->vertexCount()).c_str(),
                 groupDigits(surf->triangleCount()).c_str());
@@ -135,8 +137,10 @@ int runMesh(const MeshArgs& args) {
       return reportError(cmd, "choose the voxels of " + args.input +
                                   " with --label N[,N...] or --threshold T");
     }
+    double t0 = nowSeconds();
     auto volume = io::readLabelVolume(args.input);
     if (!volume) return reportError(cmd, volume.status());
+    t_read = nowSeconds() - t0;
     std::printf("input      %s: %lld x %lld x %lld %s, spacing %s x %s x %s mm\n",
                 args.input.c_str(), (long long)volume->dims[0], (long long)volume->dims[1],
                 (long long)volume->dims[2], lod::voxelTypeName(volume->type),
@@ -145,7 +149,7 @@ int runMesh(const MeshArgs& args) {
     result = lod::meshLabelVolume(*volume, selection, options);
     if (!result) return reportError(cmd, result.status().withContext(args.input));
   }
-  double t1 = nowSeconds();
+  const double t_mesh = result->stats.preprocess_seconds + result->stats.meshing_seconds;
 
   const lod::VoxelMeshStats& s = result->stats;
   const lod::TetMesh& mesh = result->mesh;
@@ -165,9 +169,9 @@ int runMesh(const MeshArgs& args) {
   std::printf("cavities   %s filled (+%s voxels)%s\n", groupDigits(s.cavities_filled).c_str(),
               groupDigits(s.cavity_voxels_added).c_str(),
               args.keep_cavities ? " (cavities kept as inner shells)" : "");
-  std::printf("mesh       %s voxels -> %s vertices, %s tets, %s layers (%.3f s)\n",
+  std::printf("mesh       %s voxels -> %s vertices, %s tets, %s layers (read %.3f s, mesh %.3f s)\n",
               groupDigits(s.kept_voxels).c_str(), groupDigits(mesh.vertexCount()).c_str(),
-              groupDigits(mesh.tetCount()).c_str(), groupDigits(s.layers).c_str(), t1 - t0);
+              groupDigits(mesh.tetCount()).c_str(), groupDigits(s.layers).c_str(), t_read, t_mesh);
 
   int status = kExitOk;
   if (args.check) {
