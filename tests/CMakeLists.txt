@@ -34,3 +34,11 @@ if(TARGET tetlod_demo_tests)
   add_dependencies(tetlod_demo_tests tetlod)
   target_compile_definitions(tetlod_demo_tests PRIVATE TETLOD_CLI="$<TARGET_FILE:tetlod>")
 endif()
+
+# The installed CMake package works for a consumer (not with sanitizers: the installed static
+# libraries would need the sanitizer runtime in the consumer too).
+if(NOT TETLOD_SANITIZE)
+  add_test(NAME package/find_package_consumer
+    COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+      -DWORK_DIR=${PROJECT_BINARY_DIR}/package_test -P ${CMAKE_CURRENT_SOURCE_DIR}/package/package_test.cmake)
+endif()
