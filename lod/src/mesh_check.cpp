@@ -1,4 +1,5 @@
-// The tet mesh checker (checkTetMesh), boundary extraction (extractBoundary) and the report text.
+// The tet mesh checker (checkTetMesh), boundary extraction (extractBoundary), plane clustering
+// (clusterPlanes) and the report text.
 //
 // Method:
 // - Validity per tet: index range, repeated indices, finite coordinates, and orientation with the
@@ -321,36 +322,21 @@ void analyseLayers(const TetMesh& mesh, const std::vector<uint8_t>& referenced,
   std::vector<double> zs;
   for (size_t v = 0; v < vertex_count; ++v)
     if (referenced[v] && finite[v]) zs.push_back(mesh.positions[3 * v + 2]);
-  std::sort(zs.begin(), zs.end());
-  std::vector<double> lows, highs;
-  double sum = 0;
-  size_t count = 0;
-  for (size_t i = 0; i < zs.size(); ++i) {
-    if (i == 0 || zs[i] - zs[i - 1] > tolerance) {
-      if (i > 0) out.planes.push_back(sum / double(count));
-      lows.push_back(zs[i]);
-      highs.push_back(zs[i]);
-      sum = 0;
-      count = 0;
-    }
-    highs.back() = zs[i];
-    sum += zs[i];
-    ++count;
-  }
-  if (count > 0) out.planes.push_back(sum / double(count));
+  PlaneClusters clusters = clusterPlanes(std::move(zs), tolerance);
+  out.planes = clusters.planes;
   std::string why_not;
-  for (size_t p = 0; p < lows.size() && why_not.empty(); ++p) {
-    if (highs[p] - lows[p] > tolerance)
-      why_not = "vertex z values from " + formatDouble(lows[p]) + " to " + formatDouble(highs[p]) +
-                " are chained within the tolerance " + formatDouble(tolerance) +
-                " but do not lie on one plane";
+  for (size_t p = 0; p < clusters.lows.size() && why_not.empty(); ++p) {
+    if (clusters.highs[p] - clusters.lows[p] > tolerance)
+      why_not = "vertex z values from " + formatDouble(clusters.lows[p]) + " to " +
+                formatDouble(clusters.highs[p]) + " are chained within the tolerance " +
+                formatDouble(tolerance) + " but do not lie on one plane";
   }
   // Plane index per used vertex (other vertices are never looked up: usable tets use them).
   std::vector<uint32_t> plane_of(vertex_count, 0);
   for (size_t v = 0; v < vertex_count; ++v) {
     if (!referenced[v] || !finite[v]) continue;
     const double z = mesh.positions[3 * v + 2];
-    plane_of[v] = uint32_t(std::upper_bound(lows.begin(), lows.end(), z) - lows.begin()) - 1;
+    plane_of[v] = uint32_t(clusters.clusterOf(z));
   }
   out.tets_per_layer.assign(out.planes.size() > 1 ? out.planes.size() - 1 : 0, 0);
   size_t classified = 0;
@@ -418,6 +404,33 @@ void addProblem(std::vector<std::string>& out, const ProblemList& list, const ch
 }
 
 }  // namespace
+
+size_t PlaneClusters::clusterOf(double z) const {
+  assert(!lows.empty());
+  const size_t above = size_t(std::upper_bound(lows.begin(), lows.end(), z) - lows.begin());
+  return above == 0 ? 0 : above - 1;
+}
+
+PlaneClusters clusterPlanes(std::vector<double> zs, double tolerance) {
+  PlaneClusters out;
+  std::sort(zs.begin(), zs.end());
+  double sum = 0;
+  size_t count = 0;
+  for (size_t i = 0; i < zs.size(); ++i) {
+    if (i == 0 || zs[i] - zs[i - 1] > tolerance) {
+      if (i > 0) out.planes.push_back(sum / double(count));
+      out.lows.push_back(zs[i]);
+      out.highs.push_back(zs[i]);
+      sum = 0;
+      count = 0;
+    }
+    out.highs.back() = zs[i];
+    sum += zs[i];
+    ++count;
+  }
+  if (count > 0) out.planes.push_back(sum / double(count));
+  return out;
+}
 
 std::vector<BoundaryFace> extractBoundary(const TetMesh& mesh) {
   const size_t tet_count = mesh.tetCount();

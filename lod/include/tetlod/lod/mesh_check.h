@@ -48,6 +48,23 @@ struct ProblemList {
   }
 };
 
+/// Planes z = const found in a set of z values by chain clustering (the slice planes of the
+/// paper's layered models, section 2).
+struct PlaneClusters {
+  std::vector<double> planes;  ///< mean z of each cluster, increasing
+  std::vector<double> lows;    ///< smallest z of each cluster
+  std::vector<double> highs;   ///< largest z of each cluster
+  /// Index of the cluster holding `z`, a value that was clustered (for any other z: the last
+  /// cluster whose low is <= z, 0 below the first). Precondition: planes not empty.
+  size_t clusterOf(double z) const;
+};
+
+/// Sorts `zs` and starts a new cluster wherever two consecutive values differ by more than
+/// `tolerance` (mm). A cluster wider than the tolerance (highs - lows > tolerance) is a chain of
+/// close values, not one plane: callers decide whether that is acceptable (checkTetMesh: not
+/// layered). Precondition: finite values, tolerance >= 0.
+PlaneClusters clusterPlanes(std::vector<double> zs, double tolerance);
+
 /// The layer structure of a mesh whose vertices lie on planes z = const (paper section 2).
 struct LayerReport {
   bool layered = false;        ///< every vertex on a plane, every tet spans two adjacent planes
