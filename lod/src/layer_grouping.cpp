@@ -38,9 +38,9 @@ size_t layersPerSlab(double rate) {
 
 StatusOr<LayerGrouping> groupLayers(double rate, const std::vector<size_t>& tets_per_layer) {
   if (!(rate >= 0 && rate < 1))
-    return Status(StatusCode::kInvalidArgument,
-                  "reduction rate " + formatRate(rate) +
-                      " is not in [0, 1) (0.9 keeps 10 % of the tets)");
+    return Status(
+        StatusCode::kInvalidArgument,
+        "reduction rate " + formatRate(rate) + " is not in [0, 1) (0.9 keeps 10 % of the tets)");
   if (tets_per_layer.empty())
     return Status(StatusCode::kInvalidArgument,
                   "layer count L_T = 0: a layered model needs at least one layer");

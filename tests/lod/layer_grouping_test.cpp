@@ -56,8 +56,8 @@ TEST_CASE("layer_grouping: Table 1 layer counts for the 23-layer pelvis") {
   // The pelvis of the paper: 16104 tets in 23 layers. Spread them unevenly over the layers.
   std::vector<size_t> tets_per_layer(23);
   for (size_t i = 0; i < 23; ++i) tets_per_layer[i] = 600 + 20 * i;
-  tets_per_layer[22] += 16104 - std::accumulate(tets_per_layer.begin(), tets_per_layer.end(),
-                                                size_t(0));
+  tets_per_layer[22] +=
+      16104 - std::accumulate(tets_per_layer.begin(), tets_per_layer.end(), size_t(0));
   REQUIRE(std::accumulate(tets_per_layer.begin(), tets_per_layer.end(), size_t(0)) == 16104);
 
   struct Row {
@@ -97,11 +97,11 @@ TEST_CASE("layer_grouping: Table 1 layer counts for the 23-layer pelvis") {
 
 TEST_CASE("layer_grouping: M rounds (1 - r)^(-1/2) to the nearest integer, at least 1") {
   CHECK(layersPerSlab(0.0) == 1);
-  CHECK(layersPerSlab(0.5) == 1);     // 1.414
-  CHECK(layersPerSlab(0.55) == 1);    // 1.491
-  CHECK(layersPerSlab(0.56) == 2);    // 1.508
-  CHECK(layersPerSlab(0.8) == 2);     // 2.236
-  CHECK(layersPerSlab(0.85) == 3);    // 2.582
+  CHECK(layersPerSlab(0.5) == 1);   // 1.414
+  CHECK(layersPerSlab(0.55) == 1);  // 1.491
+  CHECK(layersPerSlab(0.56) == 2);  // 1.508
+  CHECK(layersPerSlab(0.8) == 2);   // 2.236
+  CHECK(layersPerSlab(0.85) == 3);  // 2.582
   CHECK(layersPerSlab(0.9999) == 100);
   // The largest double below 1: M about 9.5e7, no overflow.
   const double almost_one = std::nextafter(1.0, 0.0);
@@ -128,8 +128,7 @@ TEST_CASE("layer_grouping: grouping covers every layer once for many layer count
       REQUIRE(g->layers_per_slab == m);
       REQUIRE(g->slabs == (lt + m - 1) / m);
       requireConsistentGrouping(*g, tets_per_layer);
-      for (size_t s = 0; s + 1 < g->kept_planes.size(); ++s)
-        REQUIRE(g->kept_planes[s] == s * m);
+      for (size_t s = 0; s + 1 < g->kept_planes.size(); ++s) REQUIRE(g->kept_planes[s] == s * m);
     }
   }
 }
