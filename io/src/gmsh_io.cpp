@@ -52,16 +52,6 @@ bool isTetType(int64_t type) {
   return type == 4 || type == 11;
 }
 
-/// The float nearest to `v`, when that is finite: values a little above FLT_MAX (such as
-/// "3.4028235e38", the shortest text of FLT_MAX) round down to it; false for NaN, infinities and
-/// values that round to infinity.
-bool toFiniteFloat(double v, float* out) {
-  constexpr double kHalfUlpAboveMax = 10141204801825835211973625643008.0;  // 2^103
-  if (!std::isfinite(v) || !(std::fabs(v) < double(FLT_MAX) + kHalfUlpAboveMax)) return false;
-  *out = std::fabs(v) <= double(FLT_MAX) ? float(v) : std::copysign(FLT_MAX, float(v > 0 ? 1 : -1));
-  return true;
-}
-
 std::string num(uint64_t v) {
   return std::to_string(v);
 }
@@ -853,10 +843,8 @@ void writeHeader(AtomicFile& file, const char* version, bool binary) {
 }
 
 void writeAsciiCoords(AtomicFile& file, const lod::TetMesh& mesh, size_t v) {
-  for (int k = 0; k < 3; ++k) {
-    file.write(" ");
-    file.writeFloat(mesh.positions[3 * v + size_t(k)]);
-  }
+  file.write(" ");
+  writeCoords(file, &mesh.positions[3 * v]);
   file.write("\n");
 }
 
@@ -987,11 +975,7 @@ Status writeGmsh41(AtomicFile& file, const lod::TetMesh& mesh, bool binary) {
       if (binary) {
         for (int k = 0; k < 3; ++k) file.writeLE<double>(mesh.positions[3 * v + size_t(k)]);
       } else {
-        file.writeFloat(mesh.positions[3 * v]);
-        file.write(" ");
-        file.writeFloat(mesh.positions[3 * v + 1]);
-        file.write(" ");
-        file.writeFloat(mesh.positions[3 * v + 2]);
+        writeCoords(file, &mesh.positions[3 * v]);
         file.write("\n");
       }
     }

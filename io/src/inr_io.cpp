@@ -3,7 +3,6 @@
 // ZDIM, VDIM, TYPE, PIXSIZE, SCALE, CPU, VX, VY, VZ, TX, TY, TZ), '#' comment lines and newline
 // padding, closed by "##}\n" so that the header is a multiple of 256 bytes; then the voxels,
 // x fastest, in the byte order CPU names (decm/alpha/pc little endian, sun/sgi/hp big endian).
-#include <charconv>
 #include <cmath>
 #include <cstring>
 #include <string_view>
@@ -30,15 +29,9 @@ struct InrHeader {
   uint64_t data_bytes = 0;
 };
 
-std::string at(const std::string& name, size_t offset, std::string_view key) {
-  return name + ": byte " + std::to_string(offset) + " (" + std::string(key) + ")";
-}
-
-std::string_view trim(std::string_view s) {
-  while (!s.empty() && (s.front() == ' ' || s.front() == '\t' || s.front() == '\r')) s.remove_prefix(1);
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) s.remove_suffix(1);
-  return s;
-}
+using detail::headerField;
+using detail::shortestText;
+using detail::trimBlanks;
 
 Status parseHeader(const std::vector<uint8_t>& b, const std::string& name, InrHeader* h) {
   if (b.empty()) {
@@ -68,9 +61,9 @@ Status parseHeader(const std::vector<uint8_t>& b, const std::string& name, InrHe
   }
   h->header_bytes = end + kEnd.size();
   if (h->header_bytes % kBlock != 0) {
-    return Status(StatusCode::kParseError,
-                  at(name, end, "##}") + ": header is " + std::to_string(h->header_bytes) +
-                      " bytes, expected a multiple of 256");
+    return Status(StatusCode::kParseError, headerField(name, end, "##}") + ": header is " +
+                                               std::to_string(h->header_bytes) +
+                                               " bytes, expected a multiple of 256");
   }
   bool have[3] = {false, false, false};
   bool have_type = false, have_pixsize = false;
@@ -82,7 +75,7 @@ Status parseHeader(const std::vector<uint8_t>& b, const std::string& name, InrHe
     const std::string_view raw = text.substr(pos, eol - pos);
     const size_t line_off = pos;
     pos = eol + 1;
-    const std::string_view line = trim(raw);
+    const std::string_view line = trimBlanks(raw);
     if (line.empty() || line.front() == '#') continue;
     const size_t eq = line.find('=');
     if (eq == std::string_view::npos) {
@@ -90,11 +83,11 @@ Status parseHeader(const std::vector<uint8_t>& b, const std::string& name, InrHe
                     name + ": byte " + std::to_string(line_off) + ": header line '" +
                         std::string(line.substr(0, 40)) + "', expected KEY=VALUE");
     }
-    const std::string_view key = trim(line.substr(0, eq));
-    const std::string_view value = trim(line.substr(eq + 1));
+    const std::string_view key = trimBlanks(line.substr(0, eq));
+    const std::string_view value = trimBlanks(line.substr(eq + 1));
     auto intValue = [&](int64_t* out) -> Status {
       if (!detail::parseInt(value, out)) {
-        return Status(StatusCode::kParseError, at(name, line_off, key) + ": '" +
+        return Status(StatusCode::kParseError, headerField(name, line_off, key) + ": '" +
                                                    std::string(value.substr(0, 40)) +
                                                    "', expected an integer");
       }
@@ -102,7 +95,7 @@ Status parseHeader(const std::vector<uint8_t>& b, const std::string& name, InrHe
     };
     auto realValue = [&](double* out) -> Status {
       if (!detail::parseDouble(value, out) || !std::isfinite(*out)) {
-        return Status(StatusCode::kParseError, at(name, line_off, key) + ": '" +
+        return Status(StatusCode::kParseError, headerField(name, line_off, key) + ": '" +
                                                    std::string(value.substr(0, 40)) +
                                                    "', expected a finite number");
       }
@@ -116,7 +109,7 @@ Status parseHeader(const std::vector<uint8_t>& b, const std::string& name, InrHe
       if (key == kDimKeys[a]) {
         TETLOD_RETURN_IF_ERROR(intValue(&h->dims[a]));
         if (h->dims[a] < 1) {
-          return Status(StatusCode::kParseError, at(name, line_off, key) + ": " +
+          return Status(StatusCode::kParseError, headerField(name, line_off, key) + ": " +
                                                      std::to_string(h->dims[a]) +
                                                      ", expected >= 1");
         }
@@ -125,7 +118,7 @@ Status parseHeader(const std::vector<uint8_t>& b, const std::string& name, InrHe
       } else if (key == kSpacingKeys[a]) {
         TETLOD_RETURN_IF_ERROR(realValue(&h->spacing[a]));
         if (!(h->spacing[a] > 0)) {
-          return Status(StatusCode::kParseError, at(name, line_off, key) + ": spacing '" +
+          return Status(StatusCode::kParseError, headerField(name, line_off, key) + ": spacing '" +
                                                      std::string(value) + "', expected > 0");
         }
         known = true;
@@ -140,21 +133,21 @@ Status parseHeader(const std::vector<uint8_t>& b, const std::string& name, InrHe
       TETLOD_RETURN_IF_ERROR(intValue(&vdim));
       if (vdim != 1) {
         return Status(StatusCode::kUnsupported,
-                      at(name, line_off, key) + ": " + std::to_string(vdim) +
+                      headerField(name, line_off, key) + ": " + std::to_string(vdim) +
                           " values per voxel, expected VDIM=1 (vector images are unsupported)");
       }
     } else if (key == "TYPE") {
       if (value != "unsigned fixed" && value != "signed fixed" && value != "float") {
         return Status(StatusCode::kUnsupported,
-                      at(name, line_off, key) + ": '" + std::string(value.substr(0, 40)) +
+                      headerField(name, line_off, key) + ": '" + std::string(value.substr(0, 40)) +
                           "', expected 'unsigned fixed', 'signed fixed' or 'float'");
       }
       type_text = std::string(value);
       have_type = true;
     } else if (key == "PIXSIZE") {
       const std::string_view digits = value.substr(0, value.find(' '));
-      if (!detail::parseInt(digits, &bits) || trim(value.substr(digits.size())) != "bits") {
-        return Status(StatusCode::kParseError, at(name, line_off, key) + ": '" +
+      if (!detail::parseInt(digits, &bits) || trimBlanks(value.substr(digits.size())) != "bits") {
+        return Status(StatusCode::kParseError, headerField(name, line_off, key) + ": '" +
                                                    std::string(value.substr(0, 40)) +
                                                    "', expected '<8|16|32|64> bits'");
       }
@@ -165,9 +158,10 @@ Status parseHeader(const std::vector<uint8_t>& b, const std::string& name, InrHe
       } else if (value == "sun" || value == "sgi" || value == "hp") {
         h->big_endian = true;
       } else {
-        return Status(StatusCode::kUnsupported,
-                      at(name, line_off, key) + ": '" + std::string(value.substr(0, 40)) +
-                          "', expected decm, alpha, pc (little endian) or sun, sgi, hp (big endian)");
+        return Status(
+            StatusCode::kUnsupported,
+            headerField(name, line_off, key) + ": '" + std::string(value.substr(0, 40)) +
+                "', expected decm, alpha, pc (little endian) or sun, sgi, hp (big endian)");
       }
     }
     // Other keys (SCALE, XO, ...) carry nothing tetlod uses.
@@ -209,12 +203,6 @@ Status parseHeader(const std::vector<uint8_t>& b, const std::string& name, InrHe
   return Status::ok();
 }
 
-std::string numText(double v) {
-  char buf[32];
-  auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, r.ptr);
-}
-
 }  // namespace
 
 StatusOr<lod::LabelVolume> readInr(const std::string& path) {
@@ -232,13 +220,9 @@ StatusOr<lod::LabelVolume> readInr(const std::string& path) {
   InrHeader h;
   TETLOD_RETURN_IF_ERROR(parseHeader(b, name, &h));
   if (h.data_bytes > b.size() - h.header_bytes) {
-    return Status(StatusCode::kTruncated,
-                  name + ": byte " + std::to_string(b.size()) + ": file ends after " +
-                      std::to_string(b.size()) + " bytes, expected " +
-                      std::to_string(h.data_bytes) + " bytes of voxel data from byte " +
-                      std::to_string(h.header_bytes) + " (" + std::to_string(h.dims[0]) + " x " +
-                      std::to_string(h.dims[1]) + " x " + std::to_string(h.dims[2]) + " " +
-                      lod::voxelTypeName(h.type) + ")");
+    return detail::voxelDataTruncated(name + ": byte " + std::to_string(b.size()), b.size(),
+                                      h.data_bytes, " from byte " + std::to_string(h.header_bytes),
+                                      h.dims, h.type);
   }
   lod::LabelVolume v;
   v.dims = h.dims;
@@ -269,23 +253,18 @@ Status writeInr(const std::string& path, const lod::LabelVolume& volume) {
   header += "PIXSIZE=" + std::to_string(8 * lod::voxelTypeSize(t)) + " bits\n";
   header += "SCALE=2**0\n";
   header += "CPU=decm\n";
-  header += "VX=" + numText(volume.spacing[0]) + "\n";
-  header += "VY=" + numText(volume.spacing[1]) + "\n";
-  header += "VZ=" + numText(volume.spacing[2]) + "\n";
-  header += "TX=" + numText(volume.origin[0]) + "\n";
-  header += "TY=" + numText(volume.origin[1]) + "\n";
-  header += "TZ=" + numText(volume.origin[2]) + "\n";
+  header += "VX=" + shortestText(volume.spacing[0]) + "\n";
+  header += "VY=" + shortestText(volume.spacing[1]) + "\n";
+  header += "VZ=" + shortestText(volume.spacing[2]) + "\n";
+  header += "TX=" + shortestText(volume.origin[0]) + "\n";
+  header += "TY=" + shortestText(volume.origin[1]) + "\n";
+  header += "TZ=" + shortestText(volume.origin[2]) + "\n";
   const size_t padded = (header.size() + kEnd.size() + kBlock - 1) / kBlock * kBlock;
   header.append(padded - kEnd.size() - header.size(), '\n');
   header += kEnd;
   std::vector<uint8_t> b(header.begin(), header.end());
   b.insert(b.end(), volume.data.begin(), volume.data.end());
-  const std::string ext = detail::extensionOf(path);
-  if (ext.size() >= 3 && ext.compare(ext.size() - 3, 3, ".gz") == 0) {
-    std::vector<uint8_t> gz = detail::gzipCompress(b.data(), b.size());
-    return detail::writeFileAtomic(path, gz.data(), gz.size());
-  }
-  return detail::writeFileAtomic(path, b.data(), b.size());
+  return detail::writeVolumeFile(path, b);
 }
 
 }  // namespace tetlod::io

@@ -6,8 +6,11 @@
 #include <zlib.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
+#include <cfloat>
 #include <cmath>
+#include <limits>
 #include <random>
 
 namespace tetlod::io::detail {
@@ -74,11 +77,7 @@ StatusOr<std::vector<uint8_t>> gunzip(const std::vector<uint8_t>& bytes, const s
     in_pos += in_chunk - zs.avail_in;
     out_pos += out_chunk - zs.avail_out;
     if (ret == Z_STREAM_END) {
-      // Concatenated gzip members are one file (gzip(1) semantics); trailing zeros are padding.
-      size_t rest = in_pos;
-      while (rest < bytes.size() && bytes[rest] == 0) ++rest;
-      if (rest + 2 <= bytes.size() && bytes[rest] == 0x1f && bytes[rest + 1] == 0x8b) {
-        in_pos = rest;
+      if (nextGzipMember(bytes, &in_pos)) {
         inflateReset(&zs);
         continue;
       }
@@ -91,16 +90,31 @@ StatusOr<std::vector<uint8_t>> gunzip(const std::vector<uint8_t>& bytes, const s
                                                 " (the file is truncated)");
     }
     if (ret != Z_OK && ret != Z_BUF_ERROR) {
-      std::string msg = zs.msg ? zs.msg : "corrupt data";
+      Status corrupt = corruptGzip(path, in_pos, zs.msg);
       inflateEnd(&zs);
-      return Status(StatusCode::kParseError, path + ": byte " + std::to_string(in_pos) +
-                                                 ": corrupt gzip stream (" + msg + ")");
+      return corrupt;
     }
   }
   inflateEnd(&zs);
   out.resize(out_pos);
   out.shrink_to_fit();
   return out;
+}
+
+bool nextGzipMember(const std::vector<uint8_t>& bytes, size_t* in_pos) {
+  size_t rest = *in_pos;
+  while (rest < bytes.size() && bytes[rest] == 0) ++rest;
+  if (rest + 2 <= bytes.size() && bytes[rest] == 0x1f && bytes[rest + 1] == 0x8b) {
+    *in_pos = rest;
+    return true;
+  }
+  return false;
+}
+
+Status corruptGzip(const std::string& path, size_t in_pos, const char* zlib_message) {
+  const std::string msg = zlib_message ? zlib_message : "corrupt data";
+  return Status(StatusCode::kParseError,
+                path + ": byte " + std::to_string(in_pos) + ": corrupt gzip stream (" + msg + ")");
 }
 
 StatusOr<std::vector<uint8_t>> readMaybeGzipped(const std::string& path) {
@@ -190,9 +204,7 @@ Status zlibUncompress(const uint8_t* data, size_t size, uint8_t* out, size_t exp
   return Status::ok();
 }
 
-namespace {
-const char kB64[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-int b64Value(char c) {
+int base64Value(char c) {
   if (c >= 'A' && c <= 'Z') return c - 'A';
   if (c >= 'a' && c <= 'z') return c - 'a' + 26;
   if (c >= '0' && c <= '9') return c - '0' + 52;
@@ -200,6 +212,9 @@ int b64Value(char c) {
   if (c == '/') return 63;
   return -1;
 }
+
+namespace {
+const char kB64[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
 bool isSpace(char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\f' || c == '\v'; }
 }  // namespace
 
@@ -242,7 +257,7 @@ bool base64Decode(std::string_view text, std::vector<uint8_t>* out) {
       continue;
     }
     if (pad) return false;  // data after padding
-    int v = b64Value(c);
+    int v = base64Value(c);
     if (v < 0) return false;
     acc = (acc << 6) | uint32_t(v);
     bits += 6;
@@ -453,6 +468,65 @@ bool parseDouble(std::string_view token, double* value) {
   return r.ec == std::errc() && r.ptr == t.data() + t.size();
 }
 
+bool parseFloat32(std::string_view token, float* value) {
+  const char* b = token.data();
+  const char* e = b + token.size();
+  if (b != e && *b == '+') ++b;
+  auto r = std::from_chars(b, e, *value);
+  if (r.ec == std::errc() && r.ptr == e) return true;
+  double d;
+  if (!parseDouble(token, &d)) return false;
+  if (std::isfinite(d) && std::fabs(d) > double(std::numeric_limits<float>::max())) {
+    *value =
+        d > 0 ? std::numeric_limits<float>::infinity() : -std::numeric_limits<float>::infinity();
+  } else {
+    *value = float(d);
+  }
+  return true;
+}
+
+bool toFiniteFloat(double v, float* out) {
+  constexpr double kHalfUlpAboveMax = 10141204801825835211973625643008.0;  // 2^103
+  if (!std::isfinite(v) || !(std::fabs(v) < double(FLT_MAX) + kHalfUlpAboveMax)) return false;
+  *out = std::fabs(v) <= double(FLT_MAX) ? float(v) : std::copysign(FLT_MAX, float(v > 0 ? 1 : -1));
+  return true;
+}
+
+std::string shortestText(double value) {
+  char buf[32];
+  auto r = std::to_chars(buf, buf + sizeof buf, value);
+  return std::string(buf, r.ptr);
+}
+
+// ---------------------------------------------------------------- text
+
+bool equalsNoCase(std::string_view a, std::string_view b) {
+  if (a.size() != b.size()) return false;
+  for (size_t i = 0; i < a.size(); ++i) {
+    if (std::tolower(static_cast<unsigned char>(a[i])) !=
+        std::tolower(static_cast<unsigned char>(b[i]))) {
+      return false;
+    }
+  }
+  return true;
+}
+
+std::string_view trimBlanks(std::string_view s) {
+  while (!s.empty() && (s.front() == ' ' || s.front() == '\t' || s.front() == '\r'))
+    s.remove_prefix(1);
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r'))
+    s.remove_suffix(1);
+  return s;
+}
+
+std::string shown(std::string_view token) {
+  std::string s(token.substr(0, 40));
+  for (char& c : s) {
+    if (static_cast<unsigned char>(c) < 0x20 || static_cast<unsigned char>(c) > 0x7e) c = '?';
+  }
+  return "'" + s + (token.size() > 40 ? "...'" : "'");
+}
+
 // ---------------------------------------------------------------- AtomicFile
 
 AtomicFile::~AtomicFile() { abandon(); }
@@ -577,6 +651,14 @@ Status writeFileAtomic(const std::string& path, const void* data, size_t size) {
   TETLOD_RETURN_IF_ERROR(file.open(path));
   file.write(data, size);
   return file.commit();
+}
+
+void writeCoords(AtomicFile& file, const float* p) {
+  file.writeFloat(p[0]);
+  file.write(" ");
+  file.writeFloat(p[1]);
+  file.write(" ");
+  file.writeFloat(p[2]);
 }
 
 }  // namespace tetlod::io::detail

@@ -1,5 +1,6 @@
 // Internal helpers shared by every reader and writer of tetlod::io: whole-file reads, gzip and
-// zlib, base64, bounds-checked cursors over text and bytes, and atomic file output.
+// zlib, base64, bounds-checked cursors over text and bytes, number and token helpers for
+// messages, and atomic file output.
 // Not installed: readers and writers build on these, users never see them.
 #pragma once
 
@@ -24,6 +25,12 @@ bool isGzip(const std::vector<uint8_t>& bytes);
 /// `max_output` caps the decompressed size (kResourceLimit-like kInvalidArgument past it).
 StatusOr<std::vector<uint8_t>> gunzip(const std::vector<uint8_t>& bytes, const std::string& path,
                                       size_t max_output = size_t(1) << 36);
+/// At the end of a gzip member that ends at `*in_pos`: true, with *in_pos moved to it, when
+/// another member follows (after zero padding); concatenated members are one file, as for
+/// gzip(1).
+bool nextGzipMember(const std::vector<uint8_t>& bytes, size_t* in_pos);
+/// kParseError "path: byte N: corrupt gzip stream (zlib's message)".
+Status corruptGzip(const std::string& path, size_t in_pos, const char* zlib_message);
 /// readFileBytes, then gunzip when the content is gzip (whatever the extension says).
 StatusOr<std::vector<uint8_t>> readMaybeGzipped(const std::string& path);
 /// gzip-compresses `bytes` (for writers of .nii.gz / .inr.gz).
@@ -137,6 +144,26 @@ class ByteCursor {
 /// Accepts "nan"/"inf" for doubles so that callers can report non-finite values themselves.
 bool parseInt(std::string_view token, int64_t* value);
 bool parseDouble(std::string_view token, double* value);
+/// Parses a whole token straight to float (no double rounding, so written coordinates read
+/// back exactly); Fortran exponents and out-of-range values go through parseDouble, the latter
+/// becoming +-inf for the caller to report.
+bool parseFloat32(std::string_view token, float* value);
+/// The float nearest to `v`, when that is finite: values a little above FLT_MAX (such as
+/// "3.4028235e38", the shortest text of FLT_MAX) round down to it; false for NaN, infinities and
+/// values that round to infinity.
+bool toFiniteFloat(double v, float* out);
+
+/// ASCII case-insensitive comparison.
+bool equalsNoCase(std::string_view a, std::string_view b);
+/// `s` without leading and trailing spaces, tabs and carriage returns.
+std::string_view trimBlanks(std::string_view s);
+/// "'tok'" clipped to 40 characters ("'tok...'" when longer), bytes outside printable ASCII
+/// shown as '?', for messages about untrusted text.
+std::string shown(std::string_view token);
+/// Shortest text that reads back to the same double (std::to_chars).
+std::string shortestText(double value);
+/// Value (0..63) of a base64 character, -1 for any other character.
+int base64Value(char c);
 
 /// Writes a file atomically: data goes to a temporary file in the same folder, which commit()
 /// flushes, fsyncs and renames over `path`. If commit() is never called (an error, an exception,
@@ -177,5 +204,8 @@ class AtomicFile {
 
 /// Writes `bytes` to `path` atomically (AtomicFile in one call).
 Status writeFileAtomic(const std::string& path, const void* data, size_t size);
+
+/// Writes the three coordinates p[0], p[1], p[2] separated by single spaces (shortest text).
+void writeCoords(AtomicFile& file, const float* p);
 
 }  // namespace tetlod::io::detail

@@ -41,44 +41,6 @@ constexpr MeditSection kSections[] = {
     {"HexahedraQ2", 28},       {"Crack", 2},
 };
 
-bool equalsNoCase(std::string_view a, std::string_view b) {
-  if (a.size() != b.size()) return false;
-  for (size_t i = 0; i < a.size(); ++i) {
-    if (std::tolower(static_cast<unsigned char>(a[i])) !=
-        std::tolower(static_cast<unsigned char>(b[i]))) {
-      return false;
-    }
-  }
-  return true;
-}
-
-std::string shown(std::string_view token) {
-  std::string s(token.substr(0, 40));
-  for (char& c : s) {
-    if (static_cast<unsigned char>(c) < 0x20 || static_cast<unsigned char>(c) > 0x7e) c = '?';
-  }
-  return "'" + s + (token.size() > 40 ? "...'" : "'");
-}
-
-/// Text straight to float (no double rounding, so written coordinates read back exactly);
-/// Fortran exponents and out-of-range values through parseDouble (the latter become +-inf
-/// and are reported by validateReadMesh).
-bool parseFloat32(std::string_view tok, float* f) {
-  const char* b = tok.data();
-  const char* e = b + tok.size();
-  if (b != e && *b == '+') ++b;
-  auto r = std::from_chars(b, e, *f);
-  if (r.ec == std::errc() && r.ptr == e) return true;
-  double d;
-  if (!parseDouble(tok, &d)) return false;
-  if (std::isfinite(d) && std::fabs(d) > double(std::numeric_limits<float>::max())) {
-    *f = d > 0 ? std::numeric_limits<float>::infinity() : -std::numeric_limits<float>::infinity();
-  } else {
-    *f = float(d);
-  }
-  return true;
-}
-
 /// True when the bytes look like a binary .meshb file: its first word is the int32 code 1
 /// (either byte order), or it holds NUL bytes where text is expected.
 bool looksBinary(const std::vector<uint8_t>& bytes) {

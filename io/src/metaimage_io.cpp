@@ -6,7 +6,6 @@
 // directions of the i, j and k axes (ITK's convention). CompressedData = True stores the voxels
 // as one zlib stream (CompressedDataSize bytes when given).
 #include <cctype>
-#include <charconv>
 #include <cmath>
 #include <cstring>
 #include <map>
@@ -24,14 +23,11 @@ struct Entry {
   size_t offset = 0;  ///< byte offset of the line in the header
 };
 
-std::string_view trim(std::string_view s) {
-  while (!s.empty() && (s.front() == ' ' || s.front() == '\t' || s.front() == '\r')) s.remove_prefix(1);
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) s.remove_suffix(1);
-  return s;
-}
+using detail::shortestText;
+using detail::trimBlanks;
 
 std::string at(const std::string& name, const Entry& e, const char* key) {
-  return name + ": byte " + std::to_string(e.offset) + " (" + key + ")";
+  return detail::headerField(name, e.offset, key);
 }
 
 std::vector<std::string_view> split(std::string_view s) {
@@ -120,7 +116,8 @@ Status parseHeader(const std::vector<uint8_t>& b, const std::string& name, MetaH
   while (pos < text.size() && !done) {
     size_t eol = text.find('\n', pos);
     const size_t next = eol == std::string_view::npos ? text.size() : eol + 1;
-    const std::string_view line = trim(text.substr(pos, (eol == std::string_view::npos ? text.size() : eol) - pos));
+    const std::string_view line =
+        trimBlanks(text.substr(pos, (eol == std::string_view::npos ? text.size() : eol) - pos));
     const size_t line_off = pos;
     pos = next;
     if (line.empty()) continue;
@@ -130,7 +127,7 @@ Status parseHeader(const std::vector<uint8_t>& b, const std::string& name, MetaH
                                                  ": expected 'Key = Value', found '" +
                                                  std::string(line.substr(0, 40)) + "'");
     }
-    const std::string_view key = trim(line.substr(0, eq));
+    const std::string_view key = trimBlanks(line.substr(0, eq));
     for (char c : key) {
       if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_')) {
         return Status(StatusCode::kParseError, name + ": byte " + std::to_string(line_off) +
@@ -138,7 +135,7 @@ Status parseHeader(const std::vector<uint8_t>& b, const std::string& name, MetaH
                                                    "' is not a MetaImage key, expected 'Key = Value'");
       }
     }
-    keys[std::string(key)] = Entry{std::string(trim(line.substr(eq + 1))), line_off};
+    keys[std::string(key)] = Entry{std::string(trimBlanks(line.substr(eq + 1))), line_off};
     if (key == "ElementDataFile") {
       if (eol == std::string_view::npos) {
         return Status(StatusCode::kTruncated,
@@ -290,12 +287,6 @@ std::string folderOf(const std::string& path) {
   return slash == std::string::npos ? std::string(".") : path.substr(0, slash);
 }
 
-std::string numText(double v) {
-  char buf[32];
-  auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, r.ptr);
-}
-
 }  // namespace
 
 StatusOr<lod::LabelVolume> readMetaImage(const std::string& path) {
@@ -370,11 +361,7 @@ StatusOr<lod::LabelVolume> readMetaImage(const std::string& path) {
                                                   v.data.size(), where + " (compressed voxels)"));
   } else {
     if (h.data_bytes > available) {
-      return Status(StatusCode::kTruncated,
-                    where + ": file ends after " + std::to_string(src.size()) + " bytes, expected " +
-                        std::to_string(h.data_bytes) + " bytes of voxel data (" +
-                        std::to_string(h.dims[0]) + " x " + std::to_string(h.dims[1]) + " x " +
-                        std::to_string(h.dims[2]) + " " + lod::voxelTypeName(h.type) + ")");
+      return detail::voxelDataTruncated(where, src.size(), h.data_bytes, "", h.dims, h.type);
     }
     v.data.assign(src.begin() + std::ptrdiff_t(start),
                   src.begin() + std::ptrdiff_t(start + h.data_bytes));
@@ -412,13 +399,13 @@ Status writeMetaImage(const std::string& path, const lod::LabelVolume& volume, b
   if (compressed) header += "CompressedDataSize = " + std::to_string(payload.size()) + "\n";
   header += "TransformMatrix =";
   for (int c = 0; c < 3; ++c) {
-    for (int r = 0; r < 3; ++r) header += " " + numText(volume.direction[size_t(r * 3 + c)]);
+    for (int r = 0; r < 3; ++r) header += " " + shortestText(volume.direction[size_t(r * 3 + c)]);
   }
-  header += "\nOffset = " + numText(volume.origin[0]) + " " + numText(volume.origin[1]) + " " +
-            numText(volume.origin[2]) + "\n";
+  header += "\nOffset = " + shortestText(volume.origin[0]) + " " + shortestText(volume.origin[1]) +
+            " " + shortestText(volume.origin[2]) + "\n";
   header += "CenterOfRotation = 0 0 0\n";
-  header += "ElementSpacing = " + numText(volume.spacing[0]) + " " + numText(volume.spacing[1]) +
-            " " + numText(volume.spacing[2]) + "\n";
+  header += "ElementSpacing = " + shortestText(volume.spacing[0]) + " " +
+            shortestText(volume.spacing[1]) + " " + shortestText(volume.spacing[2]) + "\n";
   header += "DimSize = " + std::to_string(volume.dims[0]) + " " + std::to_string(volume.dims[1]) +
             " " + std::to_string(volume.dims[2]) + "\n";
   header += std::string("ElementType = ") + type_name + "\n";

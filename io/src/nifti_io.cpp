@@ -44,7 +44,7 @@ struct NiftiHeader {
 };
 
 std::string at(const std::string& name, size_t offset, const char* field) {
-  return name + ": byte " + std::to_string(offset) + " (" + field + ")";
+  return detail::headerField(name, offset, field);
 }
 
 bool datatypeToVoxelType(int code, lod::VoxelType* type) {
@@ -289,13 +289,9 @@ StatusOr<lod::LabelVolume> readNifti(const std::string& path) {
   NiftiHeader h;
   TETLOD_RETURN_IF_ERROR(parseHeader(b, name, &h));
   if (h.data_offset > b.size() || h.data_bytes > b.size() - h.data_offset) {
-    return Status(StatusCode::kTruncated,
-                  name + ": byte " + std::to_string(b.size()) + ": file ends after " +
-                      std::to_string(b.size()) + " bytes, expected " +
-                      std::to_string(h.data_bytes) + " bytes of voxel data from vox_offset " +
-                      std::to_string(h.data_offset) + " (" + std::to_string(h.dims[0]) + " x " +
-                      std::to_string(h.dims[1]) + " x " + std::to_string(h.dims[2]) + " " +
-                      lod::voxelTypeName(h.type) + ")");
+    return detail::voxelDataTruncated(
+        name + ": byte " + std::to_string(b.size()), b.size(), h.data_bytes,
+        " from vox_offset " + std::to_string(h.data_offset), h.dims, h.type);
   }
   lod::LabelVolume v;
   v.dims = h.dims;
@@ -371,12 +367,7 @@ Status writeNifti(const std::string& path, const lod::LabelVolume& volume) {
   }
   std::memcpy(b.data() + kMagicOff, "n+1\0", 4);
   b.insert(b.end(), volume.data.begin(), volume.data.end());
-  const std::string ext = detail::extensionOf(path);
-  if (ext.size() >= 3 && ext.compare(ext.size() - 3, 3, ".gz") == 0) {
-    std::vector<uint8_t> gz = detail::gzipCompress(b.data(), b.size());
-    return detail::writeFileAtomic(path, gz.data(), gz.size());
-  }
-  return detail::writeFileAtomic(path, b.data(), b.size());
+  return detail::writeVolumeFile(path, b);
 }
 
 }  // namespace tetlod::io

@@ -92,18 +92,10 @@ StatusOr<lod::TriangleMesh> readObj(const std::string& path, const uint8_t* data
       if (mesh.vertexCount() >= std::numeric_limits<uint32_t>::max()) {
         return Status(StatusCode::kOutOfRange, where + ": more than 2^32 - 1 vertices");
       }
+      const size_t vertex = mesh.vertexCount() + 1;  // 1-based, as OBJ counts
       for (int c = 0; c < 3; ++c) {
-        double x;
-        if (!parseDouble(tokens[size_t(c) + 1], &x)) {
-          return Status(StatusCode::kParseError, where + ": expected a coordinate, found " +
-                                                     quoted(tokens[size_t(c) + 1]));
-        }
-        float f = float(x);
-        if (!std::isfinite(f)) {
-          return Status(StatusCode::kNonFinite,
-                        where + ": vertex " + std::to_string(mesh.vertexCount() + 1) +
-                            " has a non-finite coordinate " + quoted(tokens[size_t(c) + 1]));
-        }
+        float f;
+        TETLOD_RETURN_IF_ERROR(parseCoordinate(tokens[size_t(c) + 1], where, vertex, &f));
         mesh.positions.push_back(f);
       }
     } else if (tokens[0] == "f") {
@@ -119,9 +111,7 @@ StatusOr<lod::TriangleMesh> readObj(const std::string& path, const uint8_t* data
         if (index >= int64_t(mesh.vertexCount())) forward.push_back({index, lines.line()});
         polygon.push_back(uint32_t(index));
       }
-      for (size_t i = 1; i + 1 < polygon.size(); ++i) {
-        mesh.triangles.insert(mesh.triangles.end(), {polygon[0], polygon[i], polygon[i + 1]});
-      }
+      appendFan(polygon, &mesh.triangles);
     }
   }
   // References to vertices defined further down the file are allowed by many writers.
@@ -145,11 +135,7 @@ void writeObj(AtomicFile& file, const lod::TriangleMesh& mesh) {
              std::to_string(mesh.triangleCount()) + " triangles\n");
   for (size_t v = 0; v < mesh.vertexCount(); ++v) {
     file.write("v ");
-    file.writeFloat(mesh.positions[3 * v]);
-    file.write(" ");
-    file.writeFloat(mesh.positions[3 * v + 1]);
-    file.write(" ");
-    file.writeFloat(mesh.positions[3 * v + 2]);
+    writeCoords(file, &mesh.positions[3 * v]);
     file.write("\n");
   }
   for (size_t t = 0; t < mesh.triangleCount(); ++t) {

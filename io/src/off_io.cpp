@@ -106,18 +106,10 @@ StatusOr<lod::TriangleMesh> readOff(const std::string& path, const uint8_t* data
                                                  " has " + std::to_string(tokens.size()) +
                                                  " values, expected 'x y z'");
     }
+    const std::string where = at(lines.line());
     for (int c = 0; c < 3; ++c) {
-      double x;
-      if (!parseDouble(tokens[size_t(c)], &x)) {
-        return Status(StatusCode::kParseError,
-                      at(lines.line()) + ": expected a coordinate, found " + quoted(tokens[size_t(c)]));
-      }
-      float f = float(x);
-      if (!std::isfinite(f)) {
-        return Status(StatusCode::kNonFinite, at(lines.line()) + ": vertex " + std::to_string(v) +
-                                                  " has a non-finite coordinate " +
-                                                  quoted(tokens[size_t(c)]));
-      }
+      float f;
+      TETLOD_RETURN_IF_ERROR(parseCoordinate(tokens[size_t(c)], where, size_t(v), &f));
       mesh.positions.push_back(f);
     }
   }
@@ -159,9 +151,7 @@ StatusOr<lod::TriangleMesh> readOff(const std::string& path, const uint8_t* data
       }
       polygon.push_back(uint32_t(index));
     }
-    for (size_t i = 1; i + 1 < polygon.size(); ++i) {
-      mesh.triangles.insert(mesh.triangles.end(), {polygon[0], polygon[i], polygon[i + 1]});
-    }
+    appendFan(polygon, &mesh.triangles);
   }
   return mesh;
 }
@@ -173,11 +163,7 @@ void writeOff(AtomicFile& file, const lod::TriangleMesh& mesh) {
   file.writeInt(int64_t(mesh.triangleCount()));
   file.write(" 0\n");
   for (size_t v = 0; v < mesh.vertexCount(); ++v) {
-    file.writeFloat(mesh.positions[3 * v]);
-    file.write(" ");
-    file.writeFloat(mesh.positions[3 * v + 1]);
-    file.write(" ");
-    file.writeFloat(mesh.positions[3 * v + 2]);
+    writeCoords(file, &mesh.positions[3 * v]);
     file.write("\n");
   }
   for (size_t t = 0; t < mesh.triangleCount(); ++t) {

@@ -378,9 +378,7 @@ StatusOr<lod::TriangleMesh> readPly(const std::string& path, const uint8_t* data
           }
           polygon.push_back(uint32_t(v));
         }
-        for (size_t i = 1; i + 1 < polygon.size(); ++i) {
-          mesh.triangles.insert(mesh.triangles.end(), {polygon[0], polygon[i], polygon[i + 1]});
-        }
+        appendFan(polygon, &mesh.triangles);
       }
       if (is_vertex) mesh.positions.insert(mesh.positions.end(), xyz, xyz + 3);
     }

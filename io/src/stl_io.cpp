@@ -67,15 +67,6 @@ bool startsWithSolid(const uint8_t* data, size_t size) {
   return size - i == 5 || std::isspace(data[i + 5]);
 }
 
-bool equalsNoCase(std::string_view a, const char* b) {
-  size_t n = std::strlen(b);
-  if (a.size() != n) return false;
-  for (size_t i = 0; i < n; ++i) {
-    if (std::tolower(static_cast<unsigned char>(a[i])) != b[i]) return false;
-  }
-  return true;
-}
-
 StatusOr<lod::TriangleMesh> readBinaryStl(const std::string& path, const uint8_t* data,
                                           size_t size, uint32_t count) {
   ByteCursor cur(data, size, path);

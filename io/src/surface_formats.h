@@ -1,9 +1,11 @@
 // Internal: one reader and one writer per surface format, dispatched by surface_io.cpp, and the
-// small text helpers the text readers share (a line reader and a whitespace tokenizer).
+// small text helpers the text readers share (a line reader, a whitespace tokenizer, coordinate
+// parsing and polygon fans).
 // Readers take the file's name (for messages) and its bytes; writers write through an
 // AtomicFile that the dispatcher opens and commits, after it has validated the mesh.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <string>
 #include <string_view>
@@ -84,6 +86,31 @@ inline std::string quoted(std::string_view token) {
   std::string s(token.substr(0, 40));
   if (token.size() > 40) s += "...";
   return "'" + s + "'";
+}
+
+/// Parses the coordinate `token` of vertex `vertex` (its number as the message shows it) as a
+/// finite float. Errors start with `where` ("path:line"): kParseError "expected a coordinate,
+/// found 'tok'", kNonFinite "vertex N has a non-finite coordinate 'tok'".
+inline Status parseCoordinate(std::string_view token, const std::string& where, size_t vertex,
+                              float* out) {
+  double x;
+  if (!parseDouble(token, &x)) {
+    return Status(StatusCode::kParseError,
+                  where + ": expected a coordinate, found " + quoted(token));
+  }
+  *out = float(x);
+  if (!std::isfinite(*out)) {
+    return Status(StatusCode::kNonFinite, where + ": vertex " + std::to_string(vertex) +
+                                              " has a non-finite coordinate " + quoted(token));
+  }
+  return Status::ok();
+}
+
+/// Appends the polygon (at least 3 vertices) to `triangles` as a fan around its first vertex.
+inline void appendFan(const std::vector<uint32_t>& polygon, std::vector<uint32_t>* triangles) {
+  for (size_t i = 1; i + 1 < polygon.size(); ++i) {
+    triangles->insert(triangles->end(), {polygon[0], polygon[i], polygon[i + 1]});
+  }
 }
 
 }  // namespace tetlod::io::detail

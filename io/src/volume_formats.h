@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <functional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "io_util.h"
@@ -30,6 +31,17 @@ using AnnouncedSizeFn =
 StatusOr<std::vector<uint8_t>> readVolumeBytes(const std::string& path, size_t probe_size,
                                                const AnnouncedSizeFn& announced,
                                                std::string* name);
+
+/// "name: byte N (field)": where a header field is, for messages.
+std::string headerField(const std::string& name, size_t offset, std::string_view field);
+/// kTruncated "where: file ends after <file_size> bytes, expected <data_bytes> bytes of voxel
+/// data<from> (X x Y x Z type)"; `from` says where the data should start (" from byte 256"),
+/// or is empty.
+Status voxelDataTruncated(const std::string& where, size_t file_size, uint64_t data_bytes,
+                          const std::string& from, const std::array<int64_t, 3>& dims,
+                          lod::VoxelType type);
+/// Writes a whole volume file atomically, gzip-compressed when `path` ends in ".gz".
+Status writeVolumeFile(const std::string& path, const std::vector<uint8_t>& bytes);
 
 /// Number of data bytes of a dims[0] x dims[1] x dims[2] volume of `type`; kParseError naming
 /// `where` when a dim is < 1, kOutOfRange when the count overflows 64 bits.

@@ -71,10 +71,7 @@ StatusOr<std::vector<uint8_t>> inflatePrefix(const std::vector<uint8_t>& bytes,
     in_pos += in_chunk - zs.avail_in;
     out_pos += out_chunk - zs.avail_out;
     if (ret == Z_STREAM_END) {
-      size_t rest = in_pos;
-      while (rest < bytes.size() && bytes[rest] == 0) ++rest;
-      if (rest + 2 <= bytes.size() && bytes[rest] == 0x1f && bytes[rest + 1] == 0x8b) {
-        in_pos = rest;
+      if (nextGzipMember(bytes, &in_pos)) {
         inflateReset(&zs);
         continue;
       }
@@ -82,10 +79,9 @@ StatusOr<std::vector<uint8_t>> inflatePrefix(const std::vector<uint8_t>& bytes,
     }
     if (ret == Z_BUF_ERROR) break;  // input exhausted: a truncated stream
     if (ret != Z_OK) {
-      std::string msg = zs.msg ? zs.msg : "corrupt data";
+      Status corrupt = corruptGzip(path, in_pos, zs.msg);
       inflateEnd(&zs);
-      return Status(StatusCode::kParseError, path + ": byte " + std::to_string(in_pos) +
-                                                 ": corrupt gzip stream (" + msg + ")");
+      return corrupt;
     }
   }
   inflateEnd(&zs);
@@ -151,6 +147,29 @@ StatusOr<std::vector<uint8_t>> readVolumeBytes(const std::string& path, size_t p
     return inflated.status();
   }
   return inflated;
+}
+
+std::string headerField(const std::string& name, size_t offset, std::string_view field) {
+  return name + ": byte " + std::to_string(offset) + " (" + std::string(field) + ")";
+}
+
+Status voxelDataTruncated(const std::string& where, size_t file_size, uint64_t data_bytes,
+                          const std::string& from, const std::array<int64_t, 3>& dims,
+                          lod::VoxelType type) {
+  return Status(StatusCode::kTruncated,
+                where + ": file ends after " + std::to_string(file_size) + " bytes, expected " +
+                    std::to_string(data_bytes) + " bytes of voxel data" + from + " (" +
+                    std::to_string(dims[0]) + " x " + std::to_string(dims[1]) + " x " +
+                    std::to_string(dims[2]) + " " + lod::voxelTypeName(type) + ")");
+}
+
+Status writeVolumeFile(const std::string& path, const std::vector<uint8_t>& bytes) {
+  const std::string ext = extensionOf(path);
+  if (ext.size() >= 3 && ext.compare(ext.size() - 3, 3, ".gz") == 0) {
+    std::vector<uint8_t> gz = gzipCompress(bytes.data(), bytes.size());
+    return writeFileAtomic(path, gz.data(), gz.size());
+  }
+  return writeFileAtomic(path, bytes.data(), bytes.size());
 }
 
 StatusOr<uint64_t> voxelDataBytes(const std::array<int64_t, 3>& dims, lod::VoxelType type,

@@ -15,6 +15,7 @@
 #include <cstring>
 #include <string>
 #include <string_view>
+#include <type_traits>
 #include <vector>
 
 #include "io_util.h"
@@ -114,67 +115,48 @@ T loadBigEndian(const uint8_t* p) {
   return v;
 }
 
-/// Decodes one big-endian value as a double (exact for every integer below 2^53).
-double decodeReal(const uint8_t* p, ValueType type) {
+/// Calls f with the big-endian value at p loaded as its own C++ type (uint8_t ... double);
+/// false, without calling f, for bit and string values.
+template <typename F>
+bool visitBigEndian(const uint8_t* p, ValueType type, F&& f) {
+  // clang-format off
   switch (type) {
-    case ValueType::kU8:
-      return double(p[0]);
-    case ValueType::kI8:
-      return double(int8_t(p[0]));
-    case ValueType::kU16:
-      return double(loadBigEndian<uint16_t>(p));
-    case ValueType::kI16:
-      return double(loadBigEndian<int16_t>(p));
-    case ValueType::kU32:
-      return double(loadBigEndian<uint32_t>(p));
-    case ValueType::kI32:
-      return double(loadBigEndian<int32_t>(p));
-    case ValueType::kU64:
-      return double(loadBigEndian<uint64_t>(p));
-    case ValueType::kI64:
-      return double(loadBigEndian<int64_t>(p));
-    case ValueType::kF32:
-      return double(loadBigEndian<float>(p));
-    case ValueType::kF64:
-      return loadBigEndian<double>(p);
-    default:
-      return 0.0;
+    case ValueType::kU8: f(p[0]); return true;
+    case ValueType::kI8: f(int8_t(p[0])); return true;
+    case ValueType::kU16: f(loadBigEndian<uint16_t>(p)); return true;
+    case ValueType::kI16: f(loadBigEndian<int16_t>(p)); return true;
+    case ValueType::kU32: f(loadBigEndian<uint32_t>(p)); return true;
+    case ValueType::kI32: f(loadBigEndian<int32_t>(p)); return true;
+    case ValueType::kU64: f(loadBigEndian<uint64_t>(p)); return true;
+    case ValueType::kI64: f(loadBigEndian<int64_t>(p)); return true;
+    case ValueType::kF32: f(loadBigEndian<float>(p)); return true;
+    case ValueType::kF64: f(loadBigEndian<double>(p)); return true;
+    default: return false;
   }
+  // clang-format on
 }
 
-/// Decodes one big-endian integer value; false when it does not fit int64.
+/// Decodes one big-endian value as a double (exact for every integer below 2^53).
+double decodeReal(const uint8_t* p, ValueType type) {
+  double out = 0.0;
+  visitBigEndian(p, type, [&](auto v) { out = double(v); });
+  return out;
+}
+
+/// Decodes one big-endian integer value; false when it is a float or does not fit int64.
 bool decodeInt(const uint8_t* p, ValueType type, int64_t* out) {
-  switch (type) {
-    case ValueType::kU8:
-      *out = p[0];
-      return true;
-    case ValueType::kI8:
-      *out = int8_t(p[0]);
-      return true;
-    case ValueType::kU16:
-      *out = loadBigEndian<uint16_t>(p);
-      return true;
-    case ValueType::kI16:
-      *out = loadBigEndian<int16_t>(p);
-      return true;
-    case ValueType::kU32:
-      *out = loadBigEndian<uint32_t>(p);
-      return true;
-    case ValueType::kI32:
-      *out = loadBigEndian<int32_t>(p);
-      return true;
-    case ValueType::kU64: {
-      uint64_t v = loadBigEndian<uint64_t>(p);
-      if (v > uint64_t(INT64_MAX)) return false;
+  bool ok = false;
+  visitBigEndian(p, type, [&](auto v) {
+    using T = decltype(v);
+    if constexpr (std::is_same_v<T, uint64_t>) {
+      ok = v <= uint64_t(INT64_MAX);
+      if (ok) *out = int64_t(v);
+    } else if constexpr (std::is_integral_v<T>) {
       *out = int64_t(v);
-      return true;
+      ok = true;
     }
-    case ValueType::kI64:
-      *out = loadBigEndian<int64_t>(p);
-      return true;
-    default:
-      return false;
-  }
+  });
+  return ok;
 }
 
 /// Names of cell arrays that hold region ids, best first (compared case-insensitively).
@@ -203,29 +185,8 @@ std::vector<std::string_view> splitTokens(std::string_view line) {
   return out;
 }
 
-bool equalsNoCase(std::string_view a, std::string_view b) {
-  if (a.size() != b.size()) return false;
-  for (size_t i = 0; i < a.size(); ++i) {
-    if (std::tolower(static_cast<unsigned char>(a[i])) !=
-        std::tolower(static_cast<unsigned char>(b[i]))) {
-      return false;
-    }
-  }
-  return true;
-}
-
 std::string num(uint64_t v) {
   return std::to_string(v);
-}
-
-/// The float nearest to `v`, when that is finite: values a little above FLT_MAX (such as
-/// "3.4028235e38", the shortest text of FLT_MAX) round down to it; false for NaN, infinities and
-/// values that round to infinity.
-bool toFiniteFloat(double v, float* out) {
-  constexpr double kHalfUlpAboveMax = 10141204801825835211973625643008.0;  // 2^103
-  if (!std::isfinite(v) || !(std::fabs(v) < double(FLT_MAX) + kHalfUlpAboveMax)) return false;
-  *out = std::fabs(v) <= double(FLT_MAX) ? float(v) : std::copysign(FLT_MAX, float(v > 0 ? 1 : -1));
-  return true;
 }
 
 class VtkReader {

@@ -317,15 +317,6 @@ class PayloadReader {
   }
 
  private:
-  static int value(char c) {
-    if (c >= 'A' && c <= 'Z') return c - 'A';
-    if (c >= 'a' && c <= 'z') return c - 'a' + 26;
-    if (c >= '0' && c <= '9') return c - '0' + 52;
-    if (c == '+') return 62;
-    if (c == '/') return 63;
-    return -1;
-  }
-
   // Decodes the next 4-character group into pending_. 0 ok, 1 end of data, 2 invalid.
   int decodeGroup() {
     char chars[4];
@@ -351,7 +342,7 @@ class PayloadReader {
         continue;
       }
       if (pad) return 2;  // data after padding inside one group
-      int v = value(chars[i]);
+      int v = base64Value(chars[i]);
       if (v < 0) {
         pos_ -= size_t(4 - i);
         return 2;
@@ -875,22 +866,6 @@ class VtuReader {
                         std::to_string(expected));
     }
     return Status::ok();
-  }
-
-  /// Float32 text straight to float (no double rounding), so written values read back exactly.
-  static bool parseFloat32(std::string_view tok, float* f) {
-    const char* b = tok.data();
-    const char* e = b + tok.size();
-    if (b != e && *b == '+') ++b;
-    auto r = std::from_chars(b, e, *f);
-    if (r.ec == std::errc() && r.ptr == e) return true;
-    double d;
-    if (!parseDouble(tok, &d)) return false;
-    *f = std::fabs(d) > double(std::numeric_limits<float>::max())
-             ? (d > 0 ? std::numeric_limits<float>::infinity()
-                      : -std::numeric_limits<float>::infinity())
-             : float(d);
-    return true;
   }
 
   Status payloadError(const ArrayDesc& a, const PayloadReader& r, int code, bool chars,
