@@ -44,12 +44,6 @@ Status inrError(const std::string& lines, const std::string& name) {
   return readBytesExpectingError(inrFile(inrHeader(lines), smallVoxels()), name, readI);
 }
 
-std::string replaceKey(std::string keys, const std::string& from, const std::string& to) {
-  size_t p = keys.find(from);
-  REQUIRE(p != std::string::npos);
-  return keys.replace(p, from.size(), to);
-}
-
 }  // namespace
 
 TEST_CASE("inr_io: a hand-written header reads dims, spacing, origin and voxels") {
@@ -172,12 +166,12 @@ TEST_CASE("inr_io: every truncated prefix of a valid .inr and .inr.gz is an erro
 }
 
 TEST_CASE("inr_io: dims whose voxel count overflows or exceeds the file") {
-  Status s = inrError(replaceKey(kKeys, "XDIM=4", "XDIM=4611686018427387904"), "ovf.inr");
+  Status s = inrError(replacedOnce(kKeys, "XDIM=4", "XDIM=4611686018427387904"), "ovf.inr");
   CHECK(s.code() == StatusCode::kOutOfRange);
-  Status big = inrError(replaceKey(kKeys, "XDIM=4", "XDIM=100000"), "big.inr");
+  Status big = inrError(replacedOnce(kKeys, "XDIM=4", "XDIM=100000"), "big.inr");
   CHECK(big.code() == StatusCode::kTruncated);
   // Gzipped: rejected from the compressed size before inflating.
-  const std::string huge = replaceKey(kKeys, "XDIM=4", "XDIM=2000000000");
+  const std::string huge = replacedOnce(kKeys, "XDIM=4", "XDIM=2000000000");
   Status gz = readBytesExpectingError(gzipBytes(inrFile(inrHeader(huge), smallVoxels())),
                                       "big.inr.gz", readI);
   CHECK(gz.code() == StatusCode::kTruncated);
@@ -185,13 +179,13 @@ TEST_CASE("inr_io: dims whose voxel count overflows or exceeds the file") {
 }
 
 TEST_CASE("inr_io: zero, missing and malformed dims") {
-  Status zero = inrError(replaceKey(kKeys, "YDIM=3", "YDIM=0"), "zero.inr");
+  Status zero = inrError(replacedOnce(kKeys, "YDIM=3", "YDIM=0"), "zero.inr");
   CHECK(zero.code() == StatusCode::kParseError);
   CHECK(mentions(zero, "YDIM"));
-  Status missing = inrError(replaceKey(kKeys, "ZDIM=2\n", ""), "missing.inr");
+  Status missing = inrError(replacedOnce(kKeys, "ZDIM=2\n", ""), "missing.inr");
   CHECK(missing.code() == StatusCode::kParseError);
   CHECK(mentions(missing, "ZDIM"));
-  Status text = inrError(replaceKey(kKeys, "XDIM=4", "XDIM=four"), "text.inr");
+  Status text = inrError(replacedOnce(kKeys, "XDIM=4", "XDIM=four"), "text.inr");
   CHECK(text.code() == StatusCode::kParseError);
   CHECK(mentions(text, "XDIM"));
   Status noeq = inrError(std::string(kKeys) + "JUNK\n", "noeq.inr");
@@ -200,27 +194,27 @@ TEST_CASE("inr_io: zero, missing and malformed dims") {
 }
 
 TEST_CASE("inr_io: VDIM other than 1 is unsupported") {
-  Status s = inrError(replaceKey(kKeys, "VDIM=1", "VDIM=3"), "vdim.inr");
+  Status s = inrError(replacedOnce(kKeys, "VDIM=1", "VDIM=3"), "vdim.inr");
   CHECK(s.code() == StatusCode::kUnsupported);
   CHECK(mentions(s, "VDIM"));
 }
 
 TEST_CASE("inr_io: unsupported TYPE / PIXSIZE / CPU") {
-  Status type = inrError(replaceKey(kKeys, "TYPE=unsigned fixed", "TYPE=packed"), "type.inr");
+  Status type = inrError(replacedOnce(kKeys, "TYPE=unsigned fixed", "TYPE=packed"), "type.inr");
   CHECK(type.code() == StatusCode::kUnsupported);
   CHECK(mentions(type, "TYPE"));
-  std::string f8 = replaceKey(kKeys, "TYPE=unsigned fixed", "TYPE=float");
+  std::string f8 = replacedOnce(kKeys, "TYPE=unsigned fixed", "TYPE=float");
   Status fbits = inrError(f8, "f8.inr");
   CHECK(fbits.code() == StatusCode::kUnsupported);
   CHECK(mentions(fbits, "PIXSIZE"));
-  Status u64 = inrError(replaceKey(kKeys, "PIXSIZE=8 bits", "PIXSIZE=64 bits"), "u64.inr");
+  Status u64 = inrError(replacedOnce(kKeys, "PIXSIZE=8 bits", "PIXSIZE=64 bits"), "u64.inr");
   CHECK(u64.code() == StatusCode::kUnsupported);
-  Status pix = inrError(replaceKey(kKeys, "PIXSIZE=8 bits", "PIXSIZE=8 bytes"), "pix.inr");
+  Status pix = inrError(replacedOnce(kKeys, "PIXSIZE=8 bits", "PIXSIZE=8 bytes"), "pix.inr");
   CHECK(pix.code() == StatusCode::kParseError);
-  Status cpu = inrError(replaceKey(kKeys, "CPU=decm", "CPU=vax"), "cpu.inr");
+  Status cpu = inrError(replacedOnce(kKeys, "CPU=decm", "CPU=vax"), "cpu.inr");
   CHECK(cpu.code() == StatusCode::kUnsupported);
   CHECK(mentions(cpu, "CPU"));
-  Status notype = inrError(replaceKey(kKeys, "TYPE=unsigned fixed\n", ""), "notype.inr");
+  Status notype = inrError(replacedOnce(kKeys, "TYPE=unsigned fixed\n", ""), "notype.inr");
   CHECK(notype.code() == StatusCode::kParseError);
   CHECK(mentions(notype, "TYPE"));
 }
@@ -228,7 +222,7 @@ TEST_CASE("inr_io: unsupported TYPE / PIXSIZE / CPU") {
 TEST_CASE("inr_io: bad spacing (0, negative, NaN) names the key") {
   for (const char* bad : {"VY=0", "VY=-1", "VY=nan", "VY=inf", "VY=abc"}) {
     INFO(bad);
-    Status s = inrError(replaceKey(kKeys, "VY=2", bad), "vy.inr");
+    Status s = inrError(replacedOnce(kKeys, "VY=2", bad), "vy.inr");
     CHECK(s.code() == StatusCode::kParseError);
     CHECK(mentions(s, "VY"));
   }

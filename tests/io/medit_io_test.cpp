@@ -1,7 +1,6 @@
 // Tests of the MEDIT .mesh reader and writer (io/src/medit_io.cpp): round trips, files written by
 // tetgen (-g) and meshio, skipped sections, and one test per way a file can be wrong.
 #include <catch2/catch.hpp>
-
 #include <cmath>
 #include <cstring>
 #include <map>
@@ -9,12 +8,15 @@
 #include <string>
 
 #include "../../io/src/tet_mesh_formats.h"
+#include "mesh_fixtures.h"
 #include "test_support.h"
 #include "tetlod/io/tet_mesh_io.h"
 
 using tetlod::StatusCode;
 using tetlod::io::TetMeshFormat;
 using tetlod::lod::TetMesh;
+using tetlod::test::replacedOnce;
+using tetlod::test::volumeByLabel;
 
 namespace {
 
@@ -35,25 +37,6 @@ TetMesh randomMeditMesh(uint32_t seed, size_t nv, size_t nt, bool labels) {
   return mesh;
 }
 
-double meditTetVolume(const TetMesh& m, size_t t) {
-  auto p = [&](int k) { return m.position(m.tets[4 * t + size_t(k)]); };
-  auto a = p(0), b = p(1), c = p(2), d = p(3);
-  double u[3], v[3], w[3];
-  for (int i = 0; i < 3; ++i) {
-    u[i] = double(b[i]) - a[i];
-    v[i] = double(c[i]) - a[i];
-    w[i] = double(d[i]) - a[i];
-  }
-  return std::fabs(u[0] * (v[1] * w[2] - v[2] * w[1]) - u[1] * (v[0] * w[2] - v[2] * w[0]) +
-                   u[2] * (v[0] * w[1] - v[1] * w[0])) / 6.0;
-}
-
-std::map<int32_t, double> meditVolumes(const TetMesh& m) {
-  std::map<int32_t, double> out;
-  for (size_t t = 0; t < m.tetCount(); ++t) out[m.tet_labels.at(t)] += meditTetVolume(m, t);
-  return out;
-}
-
 tetlod::StatusOr<TetMesh> readMeditText(const std::string& text, const std::string& name = "bad.mesh") {
   return tetlod::io::detail::readMedit(name, std::vector<uint8_t>(text.begin(), text.end()));
 }
@@ -71,12 +54,6 @@ const char kOneTet[] =
     "1\n"
     "1 2 3 4 5\n"
     "End\n";
-
-std::string replacedMedit(std::string text, const std::string& from, const std::string& to) {
-  size_t at = text.find(from);
-  REQUIRE(at != std::string::npos);
-  return text.replace(at, from.size(), to);
-}
 
 }  // namespace
 
@@ -100,7 +77,7 @@ TEST_CASE("medit_io: a file written by tetgen -g reads with the right counts and
   REQUIRE(mesh.isOk());
   REQUIRE(mesh->vertexCount() == 112);
   REQUIRE(mesh->tetCount() == 262);  // Triangles, Corners and Edges are skipped
-  auto volumes = meditVolumes(*mesh);
+  auto volumes = volumeByLabel(*mesh);
   REQUIRE(volumes.size() == 2);
   CHECK(volumes[1] == Approx(1.0));
   CHECK(volumes[2] == Approx(1.0));
@@ -113,7 +90,7 @@ TEST_CASE("medit_io: a file written by meshio reads with the right counts and vo
   REQUIRE(mesh.isOk());
   REQUIRE(mesh->vertexCount() == 112);
   REQUIRE(mesh->tetCount() == 262);
-  auto volumes = meditVolumes(*mesh);
+  auto volumes = volumeByLabel(*mesh);
   REQUIRE(volumes.size() == 2);  // the triangles' reference 7 is not a tet label
   CHECK(volumes[1] == Approx(0.001).epsilon(1e-5));
   CHECK(volumes[2] == Approx(0.001).epsilon(1e-5));
@@ -165,11 +142,11 @@ TEST_CASE("medit_io: a file without MeshVersionFormatted is an error") {
 }
 
 TEST_CASE("medit_io: unsupported version and dimension are named") {
-  auto r = readMeditText(replacedMedit(kOneTet, "MeshVersionFormatted 2", "MeshVersionFormatted 9"));
+  auto r = readMeditText(replacedOnce(kOneTet, "MeshVersionFormatted 2", "MeshVersionFormatted 9"));
   REQUIRE_FALSE(r.isOk());
   CHECK(r.status().code() == StatusCode::kUnsupported);
   CHECK(r.status().message().find("9") != std::string::npos);
-  r = readMeditText(replacedMedit(kOneTet, "Dimension 3", "Dimension 2"));
+  r = readMeditText(replacedOnce(kOneTet, "Dimension 3", "Dimension 2"));
   REQUIRE_FALSE(r.isOk());
   CHECK(r.status().code() == StatusCode::kUnsupported);
   CHECK(r.status().message().find("Dimension 2") != std::string::npos);
@@ -206,24 +183,24 @@ TEST_CASE("medit_io: every truncated prefix of a valid file is an error") {
 TEST_CASE("medit_io: counts larger than the bytes present are errors without huge allocations") {
   for (const char* section : {"Vertices\n4", "Tetrahedra\n1"}) {
     std::string name(section, std::strchr(section, '\n'));
-    auto r = readMeditText(replacedMedit(kOneTet, section, name + "\n1000000000000"));
+    auto r = readMeditText(replacedOnce(kOneTet, section, name + "\n1000000000000"));
     REQUIRE_FALSE(r.isOk());
     CHECK(r.status().code() == StatusCode::kTruncated);
     CHECK(r.status().message().find("1000000000000") != std::string::npos);
   }
-  REQUIRE_FALSE(readMeditText(replacedMedit(kOneTet, "End", "Triangles 1000000000000\nEnd")).isOk());
-  REQUIRE_FALSE(readMeditText(replacedMedit(kOneTet, "Vertices\n4", "Vertices\n-4")).isOk());
+  REQUIRE_FALSE(readMeditText(replacedOnce(kOneTet, "End", "Triangles 1000000000000\nEnd")).isOk());
+  REQUIRE_FALSE(readMeditText(replacedOnce(kOneTet, "Vertices\n4", "Vertices\n-4")).isOk());
 }
 
 TEST_CASE("medit_io: vertex numbers out of range are errors naming the line") {
   for (const char* bad : {"1 2 3 5 5", "0 2 3 4 5", "1 2 3 -1 5", "1 2 3 99999999999 5"}) {
     INFO(bad);
-    auto r = readMeditText(replacedMedit(kOneTet, "1 2 3 4 5", bad));
+    auto r = readMeditText(replacedOnce(kOneTet, "1 2 3 4 5", bad));
     REQUIRE_FALSE(r.isOk());
     CHECK(r.status().code() == StatusCode::kOutOfRange);
     CHECK(r.status().message().find("bad.mesh:11") != std::string::npos);
   }
-  auto r = readMeditText(replacedMedit(kOneTet, "1 2 3 4 5", "1 2 3 4 99999999999"));
+  auto r = readMeditText(replacedOnce(kOneTet, "1 2 3 4 5", "1 2 3 4 99999999999"));
   REQUIRE_FALSE(r.isOk());
   CHECK(r.status().code() == StatusCode::kOutOfRange);
 }
@@ -231,25 +208,25 @@ TEST_CASE("medit_io: vertex numbers out of range are errors naming the line") {
 TEST_CASE("medit_io: NaN and infinite coordinates are errors") {
   for (const char* bad : {"nan 0 0 0", "1 inf 0 0", "1 0 -1e39 0"}) {
     INFO(bad);
-    auto r = readMeditText(replacedMedit(kOneTet, "1 0 0 0", bad));
+    auto r = readMeditText(replacedOnce(kOneTet, "1 0 0 0", bad));
     REQUIRE_FALSE(r.isOk());
     CHECK(r.status().code() == StatusCode::kNonFinite);
   }
 }
 
 TEST_CASE("medit_io: garbage tokens, unknown keywords and a missing End are errors") {
-  auto r = readMeditText(replacedMedit(kOneTet, "1 0 0 0", "1 zero 0 0"));
+  auto r = readMeditText(replacedOnce(kOneTet, "1 0 0 0", "1 zero 0 0"));
   REQUIRE_FALSE(r.isOk());
   CHECK(r.status().message().find("'zero'") != std::string::npos);
   CHECK(r.status().message().find("bad.mesh:6") != std::string::npos);
-  r = readMeditText(replacedMedit(kOneTet, "End", "Polyhedra 1\nEnd"));
+  r = readMeditText(replacedOnce(kOneTet, "End", "Polyhedra 1\nEnd"));
   REQUIRE_FALSE(r.isOk());
   CHECK(r.status().message().find("Polyhedra") != std::string::npos);
-  r = readMeditText(replacedMedit(kOneTet, "End\n", ""));
+  r = readMeditText(replacedOnce(kOneTet, "End\n", ""));
   REQUIRE_FALSE(r.isOk());
   CHECK(r.status().code() == StatusCode::kTruncated);
   CHECK(r.status().message().find("End") != std::string::npos);
-  REQUIRE_FALSE(readMeditText(replacedMedit(kOneTet, "Vertices\n4", "Vertices\n4\n0 0 0 0")).isOk());
+  REQUIRE_FALSE(readMeditText(replacedOnce(kOneTet, "Vertices\n4", "Vertices\n4\n0 0 0 0")).isOk());
 }
 
 TEST_CASE("medit_io: random byte mutations never crash and never give an invalid mesh") {

@@ -39,12 +39,6 @@ Status mhaError(const std::string& keys, const std::string& name) {
   return readBytesExpectingError(mhaFile(keys, smallVoxels()), name, readM);
 }
 
-std::string replaceKey(std::string keys, const std::string& from, const std::string& to) {
-  size_t p = keys.find(from);
-  REQUIRE(p != std::string::npos);
-  return keys.replace(p, from.size(), to);
-}
-
 }  // namespace
 
 TEST_CASE("metaimage_io: a hand-written .mha reads dims, spacing, offset and voxels") {
@@ -60,8 +54,8 @@ TEST_CASE("metaimage_io: a hand-written .mha reads dims, spacing, offset and vox
 }
 
 TEST_CASE("metaimage_io: .mhd with a relative data file, ElementSize, Origin and HeaderSize") {
-  std::string keys = replaceKey(kKeys, "ElementSpacing", "ElementSize");
-  keys = replaceKey(keys, "Offset", "Origin");
+  std::string keys = replacedOnce(kKeys, "ElementSpacing", "ElementSize");
+  keys = replacedOnce(keys, "Offset", "Origin");
   keys += "HeaderSize = 5\nElementDataFile = data_hs.raw\n";
   writeText(scratchPath("hs.mhd"), keys);
   std::vector<uint8_t> raw = {9, 9, 9, 9, 9};
@@ -74,7 +68,7 @@ TEST_CASE("metaimage_io: .mhd with a relative data file, ElementSize, Origin and
   CHECK(v->data == voxels);
   CHECK(v->origin == std::array<double, 3>{-3, 2, 10.5});
   // HeaderSize = -1: the voxels are the last bytes of the data file.
-  writeText(scratchPath("hs.mhd"), replaceKey(keys, "HeaderSize = 5", "HeaderSize = -1"));
+  writeText(scratchPath("hs.mhd"), replacedOnce(keys, "HeaderSize = 5", "HeaderSize = -1"));
   auto w = io::readMetaImage(scratchPath("hs.mhd"));
   REQUIRE(w.isOk());
   CHECK(w->data == voxels);
@@ -98,8 +92,8 @@ TEST_CASE("metaimage_io: MSB byte order and every ElementType") {
       for (size_t off = 0; off < data.size(); off += es) {
         std::reverse(data.begin() + std::ptrdiff_t(off), data.begin() + std::ptrdiff_t(off + es));
       }
-      std::string keys = replaceKey(kKeys, "MET_UCHAR", c.name);
-      keys = replaceKey(keys, "BinaryDataByteOrderMSB = False\n", "");
+      std::string keys = replacedOnce(kKeys, "MET_UCHAR", c.name);
+      keys = replacedOnce(keys, "BinaryDataByteOrderMSB = False\n", "");
       keys += std::string(order_key) + " = True\n";
       const std::string path = scratchPath("msb.mha");
       writeBytes(path, mhaFile(keys, data));
@@ -113,7 +107,7 @@ TEST_CASE("metaimage_io: MSB byte order and every ElementType") {
 
 TEST_CASE("metaimage_io: compressed data with and without CompressedDataSize") {
   const std::vector<uint8_t> z = zlibBytes(smallVoxels());
-  std::string keys = replaceKey(kKeys, "CompressedData = False", "CompressedData = True");
+  std::string keys = replacedOnce(kKeys, "CompressedData = False", "CompressedData = True");
   const std::string path = scratchPath("z.mha");
   writeBytes(path, mhaFile(keys, z));
   auto a = io::readMetaImage(path);
@@ -128,7 +122,7 @@ TEST_CASE("metaimage_io: compressed data with and without CompressedDataSize") {
 
 TEST_CASE("metaimage_io: TransformMatrix triples are axis directions; backwards axes flip") {
   // i -> -x (flipped on read), j -> +y, k -> +z.
-  std::string keys = replaceKey(kKeys, "TransformMatrix = 1 0 0", "TransformMatrix = -1 0 0");
+  std::string keys = replacedOnce(kKeys, "TransformMatrix = 1 0 0", "TransformMatrix = -1 0 0");
   const std::string path = scratchPath("tm.mha");
   writeBytes(path, mhaFile(keys, smallVoxels()));
   auto v = io::readMetaImage(path);
@@ -137,7 +131,7 @@ TEST_CASE("metaimage_io: TransformMatrix triples are axis directions; backwards 
   CHECK(v->direction[0] == Approx(1));
   CHECK(v->data[v->index(0, 0, 0)] == smallVoxels()[3]);
   // i -> +y, j -> +x (a permutation; no flip).
-  keys = replaceKey(kKeys, "TransformMatrix = 1 0 0 0 1 0", "TransformMatrix = 0 1 0 1 0 0");
+  keys = replacedOnce(kKeys, "TransformMatrix = 1 0 0 0 1 0", "TransformMatrix = 0 1 0 1 0 0");
   writeBytes(path, mhaFile(keys, smallVoxels()));
   auto p = io::readMetaImage(path);
   REQUIRE(p.isOk());
@@ -210,21 +204,21 @@ TEST_CASE("metaimage_io: every truncated prefix of a valid .mha (raw and compres
 }
 
 TEST_CASE("metaimage_io: dims that overflow or exceed the data fail before allocating") {
-  Status ovf = mhaError(replaceKey(kKeys, "DimSize = 4 3 2", "DimSize = 4294967296 4294967296 4"),
+  Status ovf = mhaError(replacedOnce(kKeys, "DimSize = 4 3 2", "DimSize = 4294967296 4294967296 4"),
                         "ovf.mha");
   CHECK(ovf.code() == StatusCode::kOutOfRange);
-  Status big = mhaError(replaceKey(kKeys, "DimSize = 4 3 2", "DimSize = 100000 100000 100"),
-                        "big.mha");
+  Status big =
+      mhaError(replacedOnce(kKeys, "DimSize = 4 3 2", "DimSize = 100000 100000 100"), "big.mha");
   CHECK(big.code() == StatusCode::kTruncated);
-  std::string z = replaceKey(kKeys, "DimSize = 4 3 2", "DimSize = 100000 100000 100");
-  z = replaceKey(z, "CompressedData = False", "CompressedData = True");
+  std::string z = replacedOnce(kKeys, "DimSize = 4 3 2", "DimSize = 100000 100000 100");
+  z = replacedOnce(z, "CompressedData = False", "CompressedData = True");
   Status zbig = readBytesExpectingError(mhaFile(z, zlibBytes(smallVoxels())), "zbig.mha", readM);
   CHECK(zbig.code() == StatusCode::kTruncated);
   CHECK(mentions(zbig, "DimSize"));
 }
 
 TEST_CASE("metaimage_io: corrupt compressed data and a CompressedDataSize past the end") {
-  std::string z = replaceKey(kKeys, "CompressedData = False", "CompressedData = True");
+  std::string z = replacedOnce(kKeys, "CompressedData = False", "CompressedData = True");
   std::vector<uint8_t> bad = zlibBytes(smallVoxels());
   bad[bad.size() / 2] ^= 0x5a;
   bad[2] ^= 0xff;
@@ -241,19 +235,19 @@ TEST_CASE("metaimage_io: corrupt compressed data and a CompressedDataSize past t
 }
 
 TEST_CASE("metaimage_io: unsupported NDims, ObjectType, ElementType, channels, ASCII, lists") {
-  Status nd = mhaError(replaceKey(kKeys, "NDims = 3", "NDims = 2"), "nd.mha");
+  Status nd = mhaError(replacedOnce(kKeys, "NDims = 3", "NDims = 2"), "nd.mha");
   CHECK(nd.code() == StatusCode::kUnsupported);
   CHECK(mentions(nd, "NDims"));
-  Status ot = mhaError(replaceKey(kKeys, "ObjectType = Image", "ObjectType = Mesh"), "ot.mha");
+  Status ot = mhaError(replacedOnce(kKeys, "ObjectType = Image", "ObjectType = Mesh"), "ot.mha");
   CHECK(ot.code() == StatusCode::kUnsupported);
   CHECK(mentions(ot, "ObjectType"));
-  Status et = mhaError(replaceKey(kKeys, "MET_UCHAR", "MET_LONG_LONG"), "et.mha");
+  Status et = mhaError(replacedOnce(kKeys, "MET_UCHAR", "MET_LONG_LONG"), "et.mha");
   CHECK(et.code() == StatusCode::kUnsupported);
   CHECK(mentions(et, "MET_LONG_LONG"));
   CHECK(mentions(et, "MET_DOUBLE"));
   Status ch = mhaError(std::string(kKeys) + "ElementNumberOfChannels = 3\n", "ch.mha");
   CHECK(ch.code() == StatusCode::kUnsupported);
-  Status ascii = mhaError(replaceKey(kKeys, "BinaryData = True", "BinaryData = False"), "a.mha");
+  Status ascii = mhaError(replacedOnce(kKeys, "BinaryData = True", "BinaryData = False"), "a.mha");
   CHECK(ascii.code() == StatusCode::kUnsupported);
   writeText(scratchPath("list.mhd"), std::string(kKeys) + "ElementDataFile = slice%03d.raw 1 2 1\n");
   auto list = io::readMetaImage(scratchPath("list.mhd"));
@@ -262,22 +256,22 @@ TEST_CASE("metaimage_io: unsupported NDims, ObjectType, ElementType, channels, A
 }
 
 TEST_CASE("metaimage_io: missing and malformed required keys") {
-  Status nodim = mhaError(replaceKey(kKeys, "DimSize = 4 3 2\n", ""), "nodim.mha");
+  Status nodim = mhaError(replacedOnce(kKeys, "DimSize = 4 3 2\n", ""), "nodim.mha");
   CHECK(nodim.code() == StatusCode::kParseError);
   CHECK(mentions(nodim, "DimSize"));
-  Status two = mhaError(replaceKey(kKeys, "DimSize = 4 3 2", "DimSize = 4 3"), "two.mha");
+  Status two = mhaError(replacedOnce(kKeys, "DimSize = 4 3 2", "DimSize = 4 3"), "two.mha");
   CHECK(two.code() == StatusCode::kParseError);
   CHECK(mentions(two, "DimSize"));
-  Status zero = mhaError(replaceKey(kKeys, "DimSize = 4 3 2", "DimSize = 4 0 2"), "zero.mha");
+  Status zero = mhaError(replacedOnce(kKeys, "DimSize = 4 3 2", "DimSize = 4 0 2"), "zero.mha");
   CHECK(zero.code() == StatusCode::kParseError);
-  Status notype = mhaError(replaceKey(kKeys, "ElementType = MET_UCHAR\n", ""), "notype.mha");
+  Status notype = mhaError(replacedOnce(kKeys, "ElementType = MET_UCHAR\n", ""), "notype.mha");
   CHECK(notype.code() == StatusCode::kParseError);
   CHECK(mentions(notype, "ElementType"));
-  Status boolean = mhaError(replaceKey(kKeys, "CompressedData = False", "CompressedData = maybe"),
-                            "bool.mha");
+  Status boolean =
+      mhaError(replacedOnce(kKeys, "CompressedData = False", "CompressedData = maybe"), "bool.mha");
   CHECK(boolean.code() == StatusCode::kParseError);
   CHECK(mentions(boolean, "CompressedData"));
-  Status offset = mhaError(replaceKey(kKeys, "Offset = -3 2 10.5", "Offset = -3 2 nan"), "o.mha");
+  Status offset = mhaError(replacedOnce(kKeys, "Offset = -3 2 10.5", "Offset = -3 2 nan"), "o.mha");
   CHECK(offset.code() == StatusCode::kNonFinite);
   CHECK(mentions(offset, "Offset"));
 }
@@ -285,7 +279,7 @@ TEST_CASE("metaimage_io: missing and malformed required keys") {
 TEST_CASE("metaimage_io: bad spacing (0, negative, NaN) names ElementSpacing") {
   for (const char* bad : {"0.5 0 1.25", "0.5 -0.75 1.25", "0.5 nan 1.25", "0.5 x 1.25"}) {
     INFO(bad);
-    Status s = mhaError(replaceKey(kKeys, "0.5 0.75 1.25", bad), "sp.mha");
+    Status s = mhaError(replacedOnce(kKeys, "0.5 0.75 1.25", bad), "sp.mha");
     CHECK_FALSE(s.isOk());
     CHECK(mentions(s, "ElementSpacing"));
   }

@@ -17,11 +17,15 @@
 #include <vector>
 
 #include "../../io/src/tet_mesh_formats.h"
+#include "mesh_fixtures.h"
 #include "test_support.h"
 
 using tetlod::StatusCode;
 using tetlod::io::TetMeshFormat;
 using tetlod::lod::TetMesh;
+using tetlod::test::randomBitsMesh;
+using tetlod::test::requireSameBits;
+using tetlod::test::tinyMesh;
 
 namespace {
 
@@ -51,45 +55,9 @@ std::string extensionFor(TetMeshFormat f) {
   }
 }
 
+/// Labels in 1..60, the fourth coordinate FLT_MAX.
 TetMesh randomMesh(uint32_t seed, size_t nv, size_t nt, bool labels) {
-  std::mt19937 rng(seed);
-  TetMesh m;
-  std::uniform_int_distribution<uint32_t> bits;
-  for (size_t i = 0; i < 3 * nv; ++i) {
-    float f;
-    do {
-      uint32_t b = bits(rng);
-      std::memcpy(&f, &b, 4);
-    } while (!std::isfinite(f));
-    m.positions.push_back(f);
-  }
-  m.positions[0] = 1e-42f;
-  m.positions[1] = -0.0f;
-  m.positions[2] = 0.1f;
-  m.positions[3] = 3.4028235e38f;
-  std::uniform_int_distribution<uint32_t> vertex(0, uint32_t(nv - 1));
-  std::uniform_int_distribution<int32_t> label(1, 60);
-  for (size_t t = 0; t < nt; ++t) {
-    for (int k = 0; k < 4; ++k) m.tets.push_back(vertex(rng));
-    if (labels) m.tet_labels.push_back(label(rng));
-  }
-  return m;
-}
-
-TetMesh tinyMesh() {
-  TetMesh m;
-  m.positions = {0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, 1.5f, 1.25f, 1};
-  m.tets = {0, 1, 2, 3, 1, 2, 3, 4};
-  m.tet_labels = {3, 4};
-  return m;
-}
-
-void requireSameBits(const TetMesh& a, const TetMesh& b) {
-  REQUIRE(a.positions.size() == b.positions.size());
-  REQUIRE((a.positions.empty() ||
-           std::memcmp(a.positions.data(), b.positions.data(), a.positions.size() * 4) == 0));
-  REQUIRE(a.tets == b.tets);
-  REQUIRE(a.tet_labels == b.tet_labels);
+  return randomBitsMesh(seed, nv, nt, labels, 3.4028235e38f, 1, 60);
 }
 
 /// A fresh directory under the scratch directory.

@@ -1,7 +1,6 @@
 // Tests of the TetGen .node/.ele reader and writer (io/src/tetgen_io.cpp): round trips, files
 // written by tetgen 1.5 and meshio, and one test per way a file pair can be wrong.
 #include <catch2/catch.hpp>
-
 #include <cmath>
 #include <cstring>
 #include <map>
@@ -9,32 +8,16 @@
 #include <string>
 
 #include "../../io/src/tet_mesh_formats.h"
+#include "mesh_fixtures.h"
 #include "test_support.h"
 #include "tetlod/io/tet_mesh_io.h"
 
 using tetlod::StatusCode;
 using tetlod::lod::TetMesh;
+using tetlod::test::replacedOnce;
+using tetlod::test::volumeByLabel;
 
 namespace {
-
-double tetgenTetVolume(const TetMesh& m, size_t t) {
-  auto p = [&](int k) { return m.position(m.tets[4 * t + size_t(k)]); };
-  auto a = p(0), b = p(1), c = p(2), d = p(3);
-  double u[3], v[3], w[3];
-  for (int i = 0; i < 3; ++i) {
-    u[i] = double(b[i]) - a[i];
-    v[i] = double(c[i]) - a[i];
-    w[i] = double(d[i]) - a[i];
-  }
-  return std::fabs(u[0] * (v[1] * w[2] - v[2] * w[1]) - u[1] * (v[0] * w[2] - v[2] * w[0]) +
-                   u[2] * (v[0] * w[1] - v[1] * w[0])) / 6.0;
-}
-
-std::map<int32_t, double> tetgenVolumes(const TetMesh& m) {
-  std::map<int32_t, double> out;
-  for (size_t t = 0; t < m.tetCount(); ++t) out[m.tet_labels.at(t)] += tetgenTetVolume(m, t);
-  return out;
-}
 
 /// Writes the pair to the scratch folder and reads it back with the TetGen reader.
 tetlod::StatusOr<TetMesh> readPair(const std::string& node, const std::string& ele) {
@@ -57,12 +40,6 @@ const std::string kEle =
     "2 4 1\n"
     "1 1 2 3 4 3\n"
     "2 2 5 3 4 -2\n";
-
-std::string replacedTetgen(std::string text, const std::string& from, const std::string& to) {
-  size_t at = text.find(from);
-  REQUIRE(at != std::string::npos);
-  return text.replace(at, from.size(), to);
-}
 
 }  // namespace
 
@@ -101,7 +78,7 @@ TEST_CASE("tetgen_io: files written by tetgen 1.5 read with the right counts and
   REQUIRE(mesh.isOk());
   REQUIRE(mesh->vertexCount() == 112);
   REQUIRE(mesh->tetCount() == 262);
-  auto volumes = tetgenVolumes(*mesh);
+  auto volumes = volumeByLabel(*mesh);
   REQUIRE(volumes.size() == 2);
   CHECK(volumes[1] == Approx(1.0));
   CHECK(volumes[2] == Approx(1.0));
@@ -117,7 +94,7 @@ TEST_CASE("tetgen_io: 0-based files written by meshio read with the right counts
   REQUIRE(mesh.isOk());
   REQUIRE(mesh->vertexCount() == 112);
   REQUIRE(mesh->tetCount() == 262);
-  auto volumes = tetgenVolumes(*mesh);
+  auto volumes = volumeByLabel(*mesh);
   CHECK(volumes[1] == Approx(0.001).epsilon(1e-5));
   CHECK(volumes[2] == Approx(0.001).epsilon(1e-5));
   CHECK(mesh->positions[0] == float(0.3));
@@ -161,18 +138,18 @@ TEST_CASE("tetgen_io: empty files are errors naming the file") {
 
 TEST_CASE("tetgen_io: wrong headers are errors") {
   REQUIRE_FALSE(readPair("five 3 1 1\n", kEle).isOk());
-  REQUIRE_FALSE(readPair(replacedTetgen(kNode, "5 3 1 1", "5 3 1 2"), kEle).isOk());
-  REQUIRE_FALSE(readPair(replacedTetgen(kNode, "5 3 1 1", "-5 3 1 1"), kEle).isOk());
+  REQUIRE_FALSE(readPair(replacedOnce(kNode, "5 3 1 1", "5 3 1 2"), kEle).isOk());
+  REQUIRE_FALSE(readPair(replacedOnce(kNode, "5 3 1 1", "-5 3 1 1"), kEle).isOk());
   REQUIRE_FALSE(readPair(kNode, "2 4 x\n").isOk());
   REQUIRE_FALSE(readPair(std::string("\x01\x02\0\0", 4), kEle).isOk());
 }
 
 TEST_CASE("tetgen_io: unsupported dimension and nodes per tet are named") {
-  auto r = readPair(replacedTetgen(kNode, "5 3 1 1", "5 2 1 1"), kEle);
+  auto r = readPair(replacedOnce(kNode, "5 3 1 1", "5 2 1 1"), kEle);
   REQUIRE_FALSE(r.isOk());
   CHECK(r.status().code() == StatusCode::kUnsupported);
   CHECK(r.status().message().find("dimension 2") != std::string::npos);
-  r = readPair(kNode, replacedTetgen(kEle, "2 4 1", "2 8 1"));
+  r = readPair(kNode, replacedOnce(kEle, "2 4 1", "2 8 1"));
   REQUIRE_FALSE(r.isOk());
   CHECK(r.status().code() == StatusCode::kUnsupported);
   CHECK(r.status().message().find("pair.ele:1") != std::string::npos);
@@ -194,53 +171,53 @@ TEST_CASE("tetgen_io: every truncated prefix of either file is an error") {
 }
 
 TEST_CASE("tetgen_io: counts larger than the bytes present are errors without huge allocations") {
-  auto r = readPair(replacedTetgen(kNode, "5 3 1 1", "1000000000000 3 1 1"), kEle);
+  auto r = readPair(replacedOnce(kNode, "5 3 1 1", "1000000000000 3 1 1"), kEle);
   REQUIRE_FALSE(r.isOk());
   CHECK(r.status().message().find("1000000000000") != std::string::npos);
-  r = readPair(kNode, replacedTetgen(kEle, "2 4 1", "1000000000000 4 1"));
+  r = readPair(kNode, replacedOnce(kEle, "2 4 1", "1000000000000 4 1"));
   REQUIRE_FALSE(r.isOk());
   CHECK(r.status().code() == StatusCode::kTruncated);
-  REQUIRE_FALSE(readPair(replacedTetgen(kNode, "5 3 1 1", "5 3 1000000000000 1"), kEle).isOk());
-  REQUIRE_FALSE(readPair(kNode, replacedTetgen(kEle, "2 4 1", "2 4 1000000000000")).isOk());
+  REQUIRE_FALSE(readPair(replacedOnce(kNode, "5 3 1 1", "5 3 1000000000000 1"), kEle).isOk());
+  REQUIRE_FALSE(readPair(kNode, replacedOnce(kEle, "2 4 1", "2 4 1000000000000")).isOk());
   // Fewer entries than announced, and more.
-  REQUIRE_FALSE(readPair(replacedTetgen(kNode, "5 3 1 1", "6 3 1 1"), kEle).isOk());
-  REQUIRE_FALSE(readPair(replacedTetgen(kNode, "5 3 1 1", "4 3 1 1"), kEle).isOk());
+  REQUIRE_FALSE(readPair(replacedOnce(kNode, "5 3 1 1", "6 3 1 1"), kEle).isOk());
+  REQUIRE_FALSE(readPair(replacedOnce(kNode, "5 3 1 1", "4 3 1 1"), kEle).isOk());
 }
 
 TEST_CASE("tetgen_io: node numbers out of range or out of order are errors naming the line") {
   for (const char* bad : {"1 1 2 3 6", "1 0 2 3 4", "1 1 2 3 -7"}) {
     INFO(bad);
-    auto r = readPair(kNode, replacedTetgen(kEle, "1 1 2 3 4", bad));
+    auto r = readPair(kNode, replacedOnce(kEle, "1 1 2 3 4", bad));
     REQUIRE_FALSE(r.isOk());
     CHECK(r.status().code() == StatusCode::kOutOfRange);
     CHECK(r.status().message().find("pair.ele:2") != std::string::npos);
   }
-  auto r = readPair(replacedTetgen(kNode, "3 0 1 0", "7 0 1 0"), kEle);
+  auto r = readPair(replacedOnce(kNode, "3 0 1 0", "7 0 1 0"), kEle);
   REQUIRE_FALSE(r.isOk());
   CHECK(r.status().message().find("pair.node:5") != std::string::npos);
-  REQUIRE_FALSE(readPair(replacedTetgen(kNode, "1 0 0 0", "5 0 0 0"), kEle).isOk());
-  REQUIRE_FALSE(readPair(kNode, replacedTetgen(kEle, "2 2 5", "3 2 5")).isOk());
+  REQUIRE_FALSE(readPair(replacedOnce(kNode, "1 0 0 0", "5 0 0 0"), kEle).isOk());
+  REQUIRE_FALSE(readPair(kNode, replacedOnce(kEle, "2 2 5", "3 2 5")).isOk());
 }
 
 TEST_CASE("tetgen_io: NaN and infinite coordinates are errors") {
   for (const char* bad : {"2 nan 0 0", "2 1 -inf 0", "2 1 0 1e40"}) {
     INFO(bad);
-    auto r = readPair(replacedTetgen(kNode, "2 1 0 0", bad), kEle);
+    auto r = readPair(replacedOnce(kNode, "2 1 0 0", bad), kEle);
     REQUIRE_FALSE(r.isOk());
     CHECK(r.status().code() == StatusCode::kNonFinite);
   }
 }
 
 TEST_CASE("tetgen_io: garbage tokens and non-integer region attributes are errors") {
-  auto r = readPair(replacedTetgen(kNode, "2 1 0 0", "2 1 O 0"), kEle);
+  auto r = readPair(replacedOnce(kNode, "2 1 0 0", "2 1 O 0"), kEle);
   REQUIRE_FALSE(r.isOk());
   CHECK(r.status().message().find("'O'") != std::string::npos);
   CHECK(r.status().message().find("pair.node:4") != std::string::npos);
-  r = readPair(kNode, replacedTetgen(kEle, "1 1 2 3 4 3", "1 1 2 3 4 3.5"));
+  r = readPair(kNode, replacedOnce(kEle, "1 1 2 3 4 3", "1 1 2 3 4 3.5"));
   REQUIRE_FALSE(r.isOk());
   CHECK(r.status().message().find("3.5") != std::string::npos);
-  REQUIRE_FALSE(readPair(kNode, replacedTetgen(kEle, "1 1 2 3 4 3", "1 1 2 3 4 1e20")).isOk());
-  REQUIRE_FALSE(readPair(kNode, replacedTetgen(kEle, "1 1 2 3 4 3", "1 1 2 3 4 x")).isOk());
+  REQUIRE_FALSE(readPair(kNode, replacedOnce(kEle, "1 1 2 3 4 3", "1 1 2 3 4 1e20")).isOk());
+  REQUIRE_FALSE(readPair(kNode, replacedOnce(kEle, "1 1 2 3 4 3", "1 1 2 3 4 x")).isOk());
 }
 
 TEST_CASE("tetgen_io: random byte mutations never crash and never give an invalid mesh") {

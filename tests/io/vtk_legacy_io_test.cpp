@@ -12,85 +12,24 @@
 #include <vector>
 
 #include "../../io/src/tet_mesh_formats.h"
+#include "mesh_fixtures.h"
 #include "test_support.h"
 #include "tetlod/io/tet_mesh_io.h"
 
 using tetlod::StatusCode;
 using tetlod::io::TetMeshFormat;
 using tetlod::lod::TetMesh;
+using tetlod::test::randomBitsMesh;
+using tetlod::test::requireSameBits;
+using tetlod::test::requireTwoBoxes;
+using tetlod::test::tinyMesh;
 
 namespace {
 
-double signedVolume(const TetMesh& m, size_t t) {
-  auto p = [&](int k) { return m.position(m.tets[4 * t + size_t(k)]); };
-  auto a = p(0), b = p(1), c = p(2), d = p(3);
-  double u[3], v[3], w[3];
-  for (int i = 0; i < 3; ++i) {
-    u[i] = double(b[i]) - a[i];
-    v[i] = double(c[i]) - a[i];
-    w[i] = double(d[i]) - a[i];
-  }
-  return (u[0] * (v[1] * w[2] - v[2] * w[1]) - u[1] * (v[0] * w[2] - v[2] * w[0]) +
-          u[2] * (v[0] * w[1] - v[1] * w[0])) /
-         6.0;
-}
-
-void requireTwoBoxes(const TetMesh& m, size_t points, size_t tets) {
-  REQUIRE(m.vertexCount() == points);
-  REQUIRE(m.tetCount() == tets);
-  double volume = 0;
-  for (size_t t = 0; t < m.tetCount(); ++t) {
-    double v = signedVolume(m, t);
-    REQUIRE(v > 0);
-    volume += v;
-  }
-  CHECK(volume == Approx(2.0).epsilon(1e-6));
-  CHECK(m.position(0) == std::array<float, 3>{0.f, 0.f, 1.f});
-  std::map<int32_t, size_t> counts;
-  for (int32_t l : m.tet_labels) ++counts[l];
-  CHECK(counts == std::map<int32_t, size_t>{{5, tets / 2}, {9, tets / 2}});
-}
-
+/// Labels over the whole int32 range.
 TetMesh randomMesh(uint32_t seed, size_t nv, size_t nt, bool labels) {
-  std::mt19937 rng(seed);
-  TetMesh m;
-  std::uniform_int_distribution<uint32_t> bits;
-  for (size_t i = 0; i < 3 * nv; ++i) {
-    float f;
-    do {
-      uint32_t b = bits(rng);
-      std::memcpy(&f, &b, 4);
-    } while (!std::isfinite(f));
-    m.positions.push_back(f);
-  }
-  m.positions[0] = 1e-42f;
-  m.positions[1] = -0.0f;
-  m.positions[2] = 0.1f;
-  m.positions[3] =
-      -3.4028235e38f;  // -FLT_MAX: its shortest text reads back as a double above FLT_MAX
-  std::uniform_int_distribution<uint32_t> vertex(0, uint32_t(nv - 1));
-  std::uniform_int_distribution<int32_t> label(INT32_MIN, INT32_MAX);
-  for (size_t t = 0; t < nt; ++t) {
-    for (int k = 0; k < 4; ++k) m.tets.push_back(vertex(rng));
-    if (labels) m.tet_labels.push_back(label(rng));
-  }
-  return m;
-}
-
-void requireSameBits(const TetMesh& a, const TetMesh& b) {
-  REQUIRE(a.positions.size() == b.positions.size());
-  REQUIRE((a.positions.empty() ||
-           std::memcmp(a.positions.data(), b.positions.data(), a.positions.size() * 4) == 0));
-  REQUIRE(a.tets == b.tets);
-  REQUIRE(a.tet_labels == b.tet_labels);
-}
-
-TetMesh tinyMesh() {
-  TetMesh m;
-  m.positions = {0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, 1.5f, 1.25f, 1};
-  m.tets = {0, 1, 2, 3, 1, 2, 3, 4};
-  m.tet_labels = {3, 4};
-  return m;
+  // -FLT_MAX: its shortest text reads back as a double above FLT_MAX.
+  return randomBitsMesh(seed, nv, nt, labels, -3.4028235e38f, INT32_MIN, INT32_MAX);
 }
 
 std::vector<uint8_t> bytesOf(const std::string& s) {
@@ -452,16 +391,9 @@ TEST_CASE("vtk_legacy_io: seeded random corruption never crashes") {
     const std::vector<uint8_t> full =
         tetlod::test::readBytes(tetlod::test::dataPath(std::string("meshes/") + name));
     REQUIRE(!full.empty());
-    std::uniform_int_distribution<size_t> pos(0, full.size() - 1);
-    std::uniform_int_distribution<int> byte(0, 255);
-    const uint8_t interesting[] = {'0', '9', '-', ' ', '\n', 0x00, 0xff, 0x7f, 0x80};
+    const std::vector<uint8_t> interesting = {'0', '9', '-', ' ', '\n', 0x00, 0xff, 0x7f, 0x80};
     for (int trial = 0; trial < 300; ++trial) {
-      std::vector<uint8_t> b = full;
-      int edits = 1 + trial % 4;
-      for (int e = 0; e < edits; ++e) {
-        b[pos(rng)] =
-            trial % 2 ? uint8_t(byte(rng)) : interesting[size_t(byte(rng)) % sizeof interesting];
-      }
+      std::vector<uint8_t> b = tetlod::test::corruptedCopy(full, trial, rng, interesting);
       auto r = tetlod::io::detail::readVtkLegacy("t.vtk", b);
       if (r.isOk()) {
         CHECK(tetlod::io::detail::validateReadMesh("t.vtk", *r).isOk());

@@ -1,7 +1,6 @@
 // Tests of the VTK XML .vtu reader and writer (io/src/vtu_io.cpp): round trips through every
 // writer variant, files written by meshio and VTK 9, and one test per way a file can be wrong.
 #include <catch2/catch.hpp>
-
 #include <cmath>
 #include <cstring>
 #include <map>
@@ -9,12 +8,17 @@
 #include <string>
 
 #include "../../io/src/tet_mesh_formats.h"
+#include "mesh_fixtures.h"
 #include "test_support.h"
 #include "tetlod/io/tet_mesh_io.h"
 
 using tetlod::StatusCode;
 using tetlod::io::TetMeshFormat;
 using tetlod::lod::TetMesh;
+using tetlod::test::replacedOnce;
+using tetlod::test::requireSameBits;
+using tetlod::test::signedTetVolume;
+using tetlod::test::volumeByLabel;
 
 namespace {
 
@@ -43,35 +47,6 @@ TetMesh randomVtuMesh(uint32_t seed, size_t nv, size_t nt, bool labels) {
   return mesh;
 }
 
-void requireSameMesh(const TetMesh& a, const TetMesh& b) {
-  REQUIRE(a.positions.size() == b.positions.size());
-  if (!a.positions.empty()) {
-    REQUIRE(std::memcmp(a.positions.data(), b.positions.data(), a.positions.size() * sizeof(float)) == 0);
-  }
-  REQUIRE(a.tets == b.tets);
-  REQUIRE(a.tet_labels == b.tet_labels);
-}
-
-double tetVolume(const TetMesh& m, size_t t) {
-  auto p = [&](int k) { return m.position(m.tets[4 * t + size_t(k)]); };
-  auto a = p(0), b = p(1), c = p(2), d = p(3);
-  double u[3], v[3], w[3];
-  for (int i = 0; i < 3; ++i) {
-    u[i] = double(b[i]) - a[i];
-    v[i] = double(c[i]) - a[i];
-    w[i] = double(d[i]) - a[i];
-  }
-  double det = u[0] * (v[1] * w[2] - v[2] * w[1]) - u[1] * (v[0] * w[2] - v[2] * w[0]) +
-               u[2] * (v[0] * w[1] - v[1] * w[0]);
-  return std::fabs(det) / 6.0;
-}
-
-std::map<int32_t, double> volumeByLabel(const TetMesh& m) {
-  std::map<int32_t, double> out;
-  for (size_t t = 0; t < m.tetCount(); ++t) out[m.tet_labels.at(t)] += tetVolume(m, t);
-  return out;
-}
-
 std::string bytesToString(const std::vector<uint8_t>& b) { return std::string(b.begin(), b.end()); }
 std::vector<uint8_t> stringToBytes(const std::string& s) { return std::vector<uint8_t>(s.begin(), s.end()); }
 
@@ -83,13 +58,6 @@ std::string writtenText(const TetMesh& mesh, TetMeshFormat format, const std::st
   std::string path = tetlod::test::scratchPath(name);
   REQUIRE(tetlod::io::writeTetMesh(path, mesh, format).isOk());
   return bytesToString(tetlod::test::readBytes(path));
-}
-
-/// Replaces the first occurrence of `from` (which must exist) by `to`.
-std::string replaced(std::string text, const std::string& from, const std::string& to) {
-  size_t at = text.find(from);
-  REQUIRE(at != std::string::npos);
-  return text.replace(at, from.size(), to);
 }
 
 /// Checks the box meshed by tetgen (make_vtu_medit_tetgen.sh) as meshio / VTK wrote it:
@@ -125,7 +93,7 @@ TEST_CASE("vtu_io: every writer variant round-trips positions bit-exactly and la
       REQUIRE(tetlod::io::writeTetMesh(path, mesh, format).isOk());
       auto back = tetlod::io::readTetMesh(path);
       REQUIRE(back.isOk());
-      requireSameMesh(mesh, *back);
+      requireSameBits(mesh, *back);
     }
   }
 }
@@ -142,7 +110,7 @@ TEST_CASE("vtu_io: an empty mesh and a one-tet mesh round-trip in every variant"
       REQUIRE(tetlod::io::writeTetMesh(path, mesh, format).isOk());
       auto back = tetlod::io::readTetMesh(path);
       REQUIRE(back.isOk());
-      requireSameMesh(mesh, *back);
+      requireSameBits(mesh, *back);
     }
   }
 }
@@ -195,7 +163,7 @@ TEST_CASE("vtu_io: quadratic tets (type 24) keep their four corners") {
   REQUIRE(mesh->tet_labels == std::vector<int32_t>{1, 2, 3, 4, 5, 6});
   double volume = 0;
   for (size_t t = 0; t < 6; ++t) {
-    volume += tetVolume(*mesh, t);
+    volume += std::fabs(signedTetVolume(*mesh, t));
     for (int k = 0; k < 4; ++k) REQUIRE(mesh->tets[4 * t + size_t(k)] < 8);  // corners only
   }
   CHECK(volume == Approx(1.0));
@@ -249,7 +217,7 @@ TEST_CASE("vtu_io: unsupported variants are named (compressor, header_type, byte
   };
   for (const Case& c : cases) {
     INFO(c.to);
-    auto r = readText(replaced(zlib, c.from, c.to));
+    auto r = readText(replacedOnce(zlib, c.from, c.to));
     REQUIRE_FALSE(r.isOk());
     CHECK(r.status().code() == StatusCode::kUnsupported);
     CHECK(r.status().message().find(c.expect) != std::string::npos);
@@ -283,7 +251,7 @@ TEST_CASE("vtu_io: counts larger than the bytes present are errors without huge 
     std::string text = writtenText(mesh, format, "counts.vtu");
     for (const std::string& attr : {std::string("NumberOfPoints=\"10\""), std::string("NumberOfCells=\"5\"")}) {
       std::string big = attr.substr(0, attr.find('"') + 1) + "1000000000000\"";
-      auto r = readText(replaced(text, attr, big));
+      auto r = readText(replacedOnce(text, attr, big));
       REQUIRE_FALSE(r.isOk());
     }
   }
@@ -313,7 +281,7 @@ TEST_CASE("vtu_io: binary headers announcing more bytes than present are errors"
   r = readText(patched);
   REQUIRE_FALSE(r.isOk());
   // An offset past the appended data.
-  r = readText(replaced(raw, "offset=\"0\"", "offset=\"99999999\""));
+  r = readText(replacedOnce(raw, "offset=\"0\"", "offset=\"99999999\""));
   REQUIRE_FALSE(r.isOk());
   CHECK(r.status().message().find("offset") != std::string::npos);
 }
@@ -325,14 +293,18 @@ TEST_CASE("vtu_io: connectivity indices out of range are errors naming the cell"
   std::string text = writtenText(mesh, TetMeshFormat::kVtuAscii, "index.vtu");
   for (const char* bad : {"0 1 2 4", "0 1 2 -1", "0 1 2 99999999999"}) {
     INFO(bad);
-    auto r = readText(replaced(text, "0 1 2 3", bad));
+    auto r = readText(replacedOnce(text, "0 1 2 3", bad));
     REQUIRE_FALSE(r.isOk());
     CHECK(r.status().code() == StatusCode::kOutOfRange);
     CHECK(r.status().message().find("cell 0") != std::string::npos);
   }
   // Offsets that decrease, or a tet with 3 nodes.
-  REQUIRE_FALSE(readText(replaced(text, "<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n          4",
-                                  "<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n          3")).isOk());
+  REQUIRE_FALSE(
+      readText(
+          replacedOnce(text,
+                       "<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n          4",
+                       "<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n          3"))
+          .isOk());
 }
 
 TEST_CASE("vtu_io: NaN and infinite coordinates are errors") {
@@ -344,12 +316,13 @@ TEST_CASE("vtu_io: NaN and infinite coordinates are errors") {
   for (const char* bad : {"          nan 0 0 1 0 0\n", "          0 0 inf 1 0 0\n",
                           "          0 0 0 -1e39 0 0\n"}) {
     INFO(bad);
-    auto r = readText(replaced(text, points, bad));
+    auto r = readText(replacedOnce(text, points, bad));
     REQUIRE_FALSE(r.isOk());
     CHECK(r.status().code() == StatusCode::kNonFinite);
   }
   // Float64 values beyond the float range.
-  std::string f64 = replaced(replaced(text, "Float32", "Float64"), points, "          0 0 0 1e300 0 0\n");
+  std::string f64 =
+      replacedOnce(replacedOnce(text, "Float32", "Float64"), points, "          0 0 0 1e300 0 0\n");
   auto r = readText(f64);
   REQUIRE_FALSE(r.isOk());
   CHECK(r.status().code() == StatusCode::kNonFinite);
@@ -390,12 +363,13 @@ TEST_CASE("vtu_io: labels come from gmsh:physical or any integer cell array when
   mesh.tet_labels = {17};
   std::string text = writtenText(mesh, TetMeshFormat::kVtuAscii, "names.vtu");
   for (const char* name : {"gmsh:physical", "medit:ref", "region"}) {
-    auto r = readText(replaced(text, "Name=\"label\"", std::string("Name=\"") + name + "\""));
+    auto r = readText(replacedOnce(text, "Name=\"label\"", std::string("Name=\"") + name + "\""));
     REQUIRE(r.isOk());
     REQUIRE(r->tet_labels == std::vector<int32_t>{17});
   }
   // A floating-point cell array is not a label.
-  auto r = readText(replaced(text, "type=\"Int32\" Name=\"label\"", "type=\"Float32\" Name=\"label\""));
+  auto r = readText(
+      replacedOnce(text, "type=\"Int32\" Name=\"label\"", "type=\"Float32\" Name=\"label\""));
   REQUIRE(r.isOk());
   REQUIRE(r->tet_labels.empty());
 }

@@ -4,6 +4,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <catch2/catch.hpp>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -91,6 +92,25 @@ std::vector<std::string> listDir(const std::string& dir) {
     closedir(d);
   }
   return names;
+}
+
+std::string replacedOnce(std::string text, const std::string& from, const std::string& to) {
+  size_t at = text.find(from);
+  REQUIRE(at != std::string::npos);
+  return text.replace(at, from.size(), to);
+}
+
+std::vector<uint8_t> corruptedCopy(const std::vector<uint8_t>& bytes, int trial, std::mt19937& rng,
+                                   const std::vector<uint8_t>& interesting) {
+  std::uniform_int_distribution<size_t> pos(0, bytes.size() - 1);
+  std::uniform_int_distribution<int> byte(0, 255);
+  std::vector<uint8_t> b = bytes;
+  int edits = 1 + trial % 4;
+  for (int e = 0; e < edits; ++e) {
+    b[pos(rng)] =
+        trial % 2 ? uint8_t(byte(rng)) : interesting[size_t(byte(rng)) % interesting.size()];
+  }
+  return b;
 }
 
 }  // namespace tetlod::test

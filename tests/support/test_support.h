@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstdint>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -22,5 +23,13 @@ std::vector<uint8_t> readBytes(const std::string& path);
 bool fileExists(const std::string& path);
 /// Files in `dir` whose name starts with `prefix` (to find leftover temporary files).
 std::vector<std::string> listDir(const std::string& dir);
+/// `text` with the first occurrence of `from` replaced by `to`; fails the current Catch2 test
+/// when `from` does not occur (so that a fixture edit cannot silently do nothing).
+std::string replacedOnce(std::string text, const std::string& from, const std::string& to);
+/// A copy of `bytes` (not empty) with 1 + trial % 4 bytes at random places overwritten: with
+/// random values on odd trials, with values drawn from `interesting` on even ones (seeded
+/// corruption tests of the readers).
+std::vector<uint8_t> corruptedCopy(const std::vector<uint8_t>& bytes, int trial, std::mt19937& rng,
+                                   const std::vector<uint8_t>& interesting);
 
 }  // namespace tetlod::test
