@@ -502,7 +502,7 @@ void chooseArris(const TetMesh& mesh, const LayeredModel& model, const std::vect
       best_at = c;
     }
   }
-  if (best_at < candidate.size() && std::isfinite(best)) {
+  if (best_at < candidate.size()) {  // infinite clearance: a slab without lateral boundary
     core.arris_point = candidate[best_at];
     core.arris_clearance = best;
     return;

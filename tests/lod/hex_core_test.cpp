@@ -532,6 +532,51 @@ TEST_CASE("hex_core: random volumes classify as brute force says, cores conform 
   CHECK(degenerate > 3);
 }
 
+TEST_CASE("hex_core: larger random volumes give valid cores whose union is manifold") {
+  size_t kept = 0, dropped = 0, holes = 0, pinched_unions = 0, runs = 0;
+  for (uint64_t seed = 100; seed < 120; ++seed) {
+    std::string kind;
+    const VoxelMask mask = test::randomVolume(seed, {26, 24, 14}, &kind);
+    if (test::countInside(mask) == 0) continue;
+    const Model m = modelOf(mask);
+    for (double h : {1.0, 1.5}) {
+      auto grid = makeCoreGrid(m.mesh, h);
+      REQUIRE(grid.isOk());
+      auto grouping = groupLayers(seed % 2 ? 0.5 : 0.75, m.layered.tets_per_layer);
+      REQUIRE(grouping.isOk());
+      INFO("seed " << seed << " (" << kind << "), h = " << h);
+      auto cores = buildHexCores(m.mesh, m.layered, *grid, *grouping);
+      REQUIRE(cores.isOk());
+      for (const HexCore& core : *cores) {
+        requireValidCore(core);
+        requireLoops(*grid, core);
+        kept += core.keptCells();
+        dropped += core.dropped_cells;
+        for (const CoreLoop& loop : core.loops) holes += loop.hole;
+      }
+      const TetMesh all = unionOfCores(*cores);
+      if (all.tetCount() > 0) test::requireValidTetMesh(all);
+      HexCoreOptions alone_options;
+      alone_options.manifold_union = false;
+      auto alone = buildHexCores(m.mesh, m.layered, *grid, *grouping, alone_options);
+      REQUIRE(alone.isOk());
+      const TetMesh loose = unionOfCores(*alone);
+      if (loose.tetCount() > 0) {
+        const MeshReport report = checkTetMesh(loose);
+        CHECK(report.overshared_faces.count == 0);
+        CHECK(report.inverted_tets.count == 0);
+        pinched_unions += !(report.edge_manifold && report.vertex_manifold);
+      }
+      ++runs;
+    }
+  }
+  std::printf("hex_core larger random volumes: %zu runs, %zu kept cells, %zu dropped, %zu hole "
+              "loops, %zu slab-alone unions pinched\n",
+              runs, kept, dropped, holes, pinched_unions);
+  CHECK(kept > 1000);
+  CHECK(dropped > 0);
+}
+
 TEST_CASE("hex_core: a multi-slab solid conforms across the kept planes") {
   // 14 x 12 x 12 voxels, rate 0.9 -> M = 3 -> 4 slabs; h = 1: in every slab but the bottom and
   // top ones the columns two voxels away from the walls are C (a column next to a wall voxel
@@ -750,6 +795,7 @@ TEST_CASE("hex_core: the liver CT at 12 x 12 x 5 gets conforming cores at every 
   std::printf("liver 12x12x5 cores (voxel %.3g mm):\n  rate  h/voxel  slabs  C-cells  dropped  "
               "core tets  degenerate\n",
               voxel);
+  size_t pinched_unions = 0;
   for (double rate : {0.5, 0.75, 0.9, 0.95, 0.99}) {
     for (double factor : {1.0, 2.0, 3.0}) {
       auto grid = makeCoreGrid(m.mesh, factor * voxel);
@@ -773,10 +819,27 @@ TEST_CASE("hex_core: the liver CT at 12 x 12 x 5 gets conforming cores at every 
       }
       const TetMesh all = unionOfCores(*cores);
       if (all.tetCount() > 0) test::requireValidTetMesh(all);
-      std::printf("  %3.0f%%  %7.0f  %5zu  %7zu  %7zu  %9zu  %10zu\n", 100 * rate, factor,
-                  cores->size(), c, dropped, tets, degenerate);
+      // Each slab made manifold alone: the union conforms, but may pinch across a plane.
+      HexCoreOptions alone_options;
+      alone_options.manifold_union = false;
+      auto alone = buildHexCores(m.mesh, m.layered, *grid, *grouping, alone_options);
+      REQUIRE(alone.isOk());
+      const TetMesh loose = unionOfCores(*alone);
+      bool loose_manifold = true;
+      if (loose.tetCount() > 0) {
+        const MeshReport report = checkTetMesh(loose);
+        CHECK(report.overshared_faces.count == 0);
+        CHECK(report.inverted_tets.count == 0);
+        loose_manifold = report.edge_manifold && report.vertex_manifold;
+      }
+      pinched_unions += !loose_manifold;
+      std::printf("  %3.0f%%  %7.0f  %5zu  %7zu  %7zu  %9zu  %10zu  %s\n", 100 * rate, factor,
+                  cores->size(), c, dropped, tets, degenerate,
+                  loose_manifold ? "" : "(slab-alone union not manifold)");
     }
   }
+  std::printf("  slab-alone unions pinched across a plane: %zu of 15\n", pinched_unions);
+  CHECK(pinched_unions > 0);  // the 3D dropping rule is needed on real data
   // One brute-force pass on a middle slab at the finest grid.
   auto grid = makeCoreGrid(m.mesh, voxel);
   REQUIRE(grid.isOk());

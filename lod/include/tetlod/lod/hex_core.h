@@ -153,19 +153,23 @@ struct HexCore {
 };
 
 /// The column classification of the slab of input layers [first_layer, first_layer +
-/// layer_count) only (cells, z range, A/B/C counts; no core). Preconditions: `model` is
+/// layer_count) only (cells, z range, A/B/C counts, `kept` marking every C-cell: nothing
+/// dropped, no core). Preconditions: `model` is
 /// analyzeLayeredModel(mesh) and the mesh is conforming (checkTetMesh valid: the argument that
-/// C-boxes lie inside needs the model's boundary to be exactly its boundary faces).
+/// C-boxes lie inside, in hex_core.cpp, needs the model's boundary to be exactly its boundary
+/// faces). The argument is exact when the planes are flat (every vertex of a plane at the same
+/// float z, as from the voxel mesher); with vertices spread within the plane tolerance it holds
+/// up to that tolerance in z. Cost: O(slab tets * cells each tet's xy bounding box meets + cells).
 /// kInvalidArgument when the slab is empty or outside the model's layers or `model` does not
 /// match `mesh`.
 StatusOr<HexCore> classifyCoreCells(const TetMesh& mesh, const LayeredModel& model,
                                     const CoreGrid& grid, const LayerSlab& slab,
                                     const HexCoreOptions& options = {});
 
-/// The core of one slab: classification, pinching C-cells dropped (a cell that meets another
-/// only along a vertical edge: at each such grid point, scanned in index order and repeated
-/// until none is left, the one of its kept cells with the fewest kept edge neighbours is
-/// dropped, ties: the higher cell index), tets, loops, or the degenerate arris.
+/// The core of one slab: classification, pinching C-cells dropped (cells that meet only along
+/// a vertical edge: at each such grid point, scanned in index order and repeated until none is
+/// left, the one of its kept cells with the fewest kept side neighbours is dropped, ties: the
+/// higher cell index), tets, loops, or the degenerate arris.
 /// checkTetMesh(core.mesh) is valid (closed, manifold) whenever a cell is kept.
 /// Errors as classifyCoreCells.
 StatusOr<HexCore> buildHexCore(const TetMesh& mesh, const LayeredModel& model,
@@ -176,7 +180,8 @@ StatusOr<HexCore> buildHexCore(const TetMesh& mesh, const LayeredModel& model,
 /// options.manifold_union the dropping rule above runs on the 3D set of kept cells of all slabs
 /// (vertices of the column lattice on every kept plane, cells of the slabs below and above), so
 /// that the union of all cores, vertices identified by (grid point, kept plane), is a conforming
-/// manifold solid as well. Errors as classifyCoreCells, plus kInvalidArgument when the
+/// manifold solid as well (neighbours counted over the 6 face neighbours; ties: the higher
+/// (slab, cell) index). Errors as classifyCoreCells, plus kInvalidArgument when the
 /// grouping's layers differ from the model's.
 StatusOr<std::vector<HexCore>> buildHexCores(const TetMesh& mesh, const LayeredModel& model,
                                              const CoreGrid& grid, const LayerGrouping& grouping,
