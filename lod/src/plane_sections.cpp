@@ -60,6 +60,20 @@ std::array<uint32_t, 3> sortedTriple(std::array<uint32_t, 3> v) {
   return v;
 }
 
+/// A face's sorted vertex triple packed for fast sorting.
+struct TripleKey {
+  uint64_t ab;
+  uint32_t c;
+  bool operator<(const TripleKey& o) const { return ab != o.ab ? ab < o.ab : c < o.c; }
+  bool operator==(const TripleKey& o) const { return ab == o.ab && c == o.c; }
+  bool operator!=(const TripleKey& o) const { return !(*this == o); }
+};
+
+TripleKey tripleKey(const std::array<uint32_t, 3>& v) {
+  const std::array<uint32_t, 3> s = sortedTriple(v);
+  return {(uint64_t(s[0]) << 32) | s[1], s[2]};
+}
+
 /// (x, y) of the mesh's vertices as doubles (exact: float -> double).
 class PlanePoints {
  public:
@@ -105,9 +119,7 @@ struct RegionContext {
 struct DirectedEdge {
   uint32_t from;
   uint32_t to;
-  bool operator<(const DirectedEdge& o) const {
-    return from != o.from ? from < o.from : to < o.to;
-  }
+  bool operator<(const DirectedEdge& o) const { return from != o.from ? from < o.from : to < o.to; }
 };
 
 /// Checks that every edge of `tris` is used by at most two triangles, and by two only in opposite
@@ -137,16 +149,15 @@ Status checkEdges(const std::vector<std::array<uint32_t, 3>>& tris, const std::s
     size_t j = i + 1;
     while (j < half.size() && half[j].key == half[i].key) ++j;
     const auto ends = edgeKeyVertices(half[i].key);
-    const std::string edge = "edge (" + std::to_string(ends[0]) + ", " + std::to_string(ends[1]) +
-                             ")";
+    const std::string edge =
+        "edge (" + std::to_string(ends[0]) + ", " + std::to_string(ends[1]) + ")";
     if (j - i >= 3) {
       std::string list;
       for (size_t k = i; k < j && k < i + 6; ++k) list += (k > i ? ", " : "") + who(half[k].tri);
       if (j - i > 6) list += ", ...";
       return Status(StatusCode::kInvalidMesh, head + ": " + edge + " is used by " +
-                                                  std::to_string(j - i) +
-                                                  " faces on the plane (" + list +
-                                                  "); at most two faces may share an edge");
+                                                  std::to_string(j - i) + " faces on the plane (" +
+                                                  list + "); at most two faces may share an edge");
     }
     if (j - i == 2 && half[i].from == half[i + 1].from)
       return Status(StatusCode::kInvalidMesh,
@@ -303,17 +314,19 @@ Status buildRegion(const TetMesh& mesh, const RegionContext& ctx, SectionRegion&
 
   // Faces shared by two tets of the layer.
   {
-    std::vector<std::pair<std::array<uint32_t, 3>, uint32_t>> keys;
+    std::vector<std::pair<TripleKey, uint32_t>> keys;
     keys.reserve(region.triangles.size());
     for (size_t i = 0; i < region.triangles.size(); ++i)
-      keys.push_back({sortedTriple(region.triangles[i].v), uint32_t(i)});
-    std::sort(keys.begin(), keys.end());
+      keys.push_back({tripleKey(region.triangles[i].v), uint32_t(i)});
+    std::sort(keys.begin(), keys.end(), [](const auto& x, const auto& y) {
+      return x.first != y.first ? x.first < y.first : x.second < y.second;
+    });
     for (size_t i = 1; i < keys.size(); ++i)
       if (keys[i].first == keys[i - 1].first) {
         const SectionTriangle& a = region.triangles[keys[i - 1].second];
         const SectionTriangle& b = region.triangles[keys[i].second];
         return Status(StatusCode::kInvalidMesh,
-                      head + ": the face " + faceText(keys[i].first) + " belongs to " +
+                      head + ": the face " + faceText(sortedTriple(a.v)) + " belongs to " +
                           tetText(a.tet) + " and " + tetText(b.tet) + ", both of layer " +
                           std::to_string(ctx.layer()) + ": the mesh is not conforming");
       }
@@ -379,8 +392,8 @@ Status buildRegion(const TetMesh& mesh, const RegionContext& ctx, SectionRegion&
       if (raw[i] < raw[lowest]) lowest = i;
       double p[2];
       pts.get(raw[i], p);
-      if (p[0] < best[0] || (p[0] == best[0] && (p[1] < best[1] ||
-                                                  (p[1] == best[1] && raw[i] < raw[leftmost])))) {
+      if (p[0] < best[0] ||
+          (p[0] == best[0] && (p[1] < best[1] || (p[1] == best[1] && raw[i] < raw[leftmost])))) {
         leftmost = i;
         best[0] = p[0];
         best[1] = p[1];
@@ -438,25 +451,24 @@ Status buildRegion(const TetMesh& mesh, const RegionContext& ctx, SectionRegion&
 /// Merges the two regions into the arrangement, checks its edges and collects the caps.
 Status buildArrangement(const TetMesh& mesh, PlaneSection& section) {
   struct Entry {
-    std::array<uint32_t, 3> key;
+    TripleKey key;
     uint8_t side;
     uint32_t index;
   };
   std::vector<Entry> entries;
   entries.reserve(section.below.triangles.size() + section.above.triangles.size());
   for (size_t i = 0; i < section.below.triangles.size(); ++i)
-    entries.push_back({sortedTriple(section.below.triangles[i].v), kSectionBelow, uint32_t(i)});
+    entries.push_back({tripleKey(section.below.triangles[i].v), kSectionBelow, uint32_t(i)});
   for (size_t i = 0; i < section.above.triangles.size(); ++i)
-    entries.push_back({sortedTriple(section.above.triangles[i].v), kSectionAbove, uint32_t(i)});
+    entries.push_back({tripleKey(section.above.triangles[i].v), kSectionAbove, uint32_t(i)});
   std::sort(entries.begin(), entries.end(), [](const Entry& a, const Entry& b) {
     return a.key != b.key ? a.key < b.key : a.side < b.side;
   });
   section.arrangement.clear();
   for (const Entry& e : entries) {
-    const SectionTriangle& tri =
-        e.side == kSectionBelow ? section.below.triangles[e.index] : section.above.triangles[e.index];
-    if (section.arrangement.empty() ||
-        sortedTriple(section.arrangement.back().v) != e.key) {
+    const SectionTriangle& tri = e.side == kSectionBelow ? section.below.triangles[e.index]
+                                                         : section.above.triangles[e.index];
+    if (section.arrangement.empty() || tripleKey(section.arrangement.back().v) != e.key) {
       ArrangementTriangle a;
       a.v = tri.v;
       section.arrangement.push_back(a);
@@ -469,10 +481,11 @@ Status buildArrangement(const TetMesh& mesh, PlaneSection& section) {
   std::vector<std::array<uint32_t, 3>> tris;
   tris.reserve(section.arrangement.size());
   for (const ArrangementTriangle& a : section.arrangement) tris.push_back(a.v);
+  // (Only a plane with faces on both sides can fail here: a region alone was checked already.)
   const std::string head = "plane " + std::to_string(section.plane) + " (z = " + fmt(section.z) +
                            "), the faces of layers " +
-                           (section.plane == 0 ? std::string("-") : std::to_string(section.plane - 1)) +
-                           " and " + std::to_string(section.plane) + " on it";
+                           std::to_string(section.plane == 0 ? 0 : section.plane - 1) + " and " +
+                           std::to_string(section.plane) + " on it";
   auto who = [&](uint32_t i) {
     const ArrangementTriangle& a = section.arrangement[i];
     std::string s = "the face " + faceText(a.v) + " of";
@@ -505,20 +518,23 @@ Status buildArrangement(const TetMesh& mesh, PlaneSection& section) {
                         (i + 1 < entries.size() && entries[i + 1].key == entries[i].key);
     if (!shared) addCap(triOf(entries[i]));
   }
-  std::sort(section.caps.begin(), section.caps.end(), [](const BoundaryFace& x, const BoundaryFace& y) {
-    return x.tet != y.tet ? x.tet < y.tet : x.face < y.face;
-  });
+  std::sort(section.caps.begin(), section.caps.end(),
+            [](const BoundaryFace& x, const BoundaryFace& y) {
+              return x.tet != y.tet ? x.tet < y.tet : x.face < y.face;
+            });
   return Status::ok();
 }
 
 }  // namespace
 
 size_t SectionRegion::outerCount() const {
-  return size_t(std::count_if(loops.begin(), loops.end(),
-                              [](const ContourLoop& l) { return !l.hole; }));
+  return size_t(
+      std::count_if(loops.begin(), loops.end(), [](const ContourLoop& l) { return !l.hole; }));
 }
 
-size_t SectionRegion::holeCount() const { return loops.size() - outerCount(); }
+size_t SectionRegion::holeCount() const {
+  return loops.size() - outerCount();
+}
 
 StatusOr<std::vector<PlaneSection>> planeSections(const TetMesh& mesh, const LayeredModel& model,
                                                   const std::vector<size_t>& planes) {
@@ -539,8 +555,9 @@ StatusOr<std::vector<PlaneSection>> planeSections(const TetMesh& mesh, const Lay
     if (planes[i] >= plane_count)
       return Status(StatusCode::kInvalidArgument,
                     "plane " + std::to_string(planes[i]) + " (entry " + std::to_string(i) +
-                        ") is not a plane of the model, which has planes 0 to " +
-                        std::to_string(plane_count == 0 ? 0 : plane_count - 1));
+                        ") is not a plane of the model, which has " +
+                        (plane_count == 0 ? std::string("no planes")
+                                          : "planes 0 to " + std::to_string(plane_count - 1)));
     if (i > 0 && planes[i] <= planes[i - 1])
       return Status(StatusCode::kInvalidArgument,
                     "the planes must be strictly increasing, but entry " + std::to_string(i) +
@@ -579,8 +596,10 @@ StatusOr<std::vector<PlaneSection>> planeSections(const TetMesh& mesh, const Lay
     int odd = -1, on_count = 0;
     for (int k = 0; k < 4; ++k) {
       const size_t vp = model.vertex_plane[tv[k]];
-      if (vp == on_plane) ++on_count;
-      else if (vp == off_plane) odd = k;
+      if (vp == on_plane)
+        ++on_count;
+      else if (vp == off_plane)
+        odd = k;
     }
     if (on_count != 3 || odd < 0)
       return Status(StatusCode::kInvalidArgument,

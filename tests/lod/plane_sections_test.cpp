@@ -8,7 +8,9 @@
 #include <algorithm>
 #include <array>
 #include <catch2/catch.hpp>
+#include <chrono>
 #include <cmath>
+#include <iostream>
 #include <map>
 #include <string>
 #include <utility>
@@ -142,11 +144,13 @@ void requireArrangement(const TetMesh& mesh, const LayeredModel& model,
     return v;
   };
   for (const SectionTriangle& t : s.below.triangles) {
-    auto& e = expected.emplace(key(t.v), std::make_pair(kNoSectionTet, kNoSectionTet)).first->second;
+    auto& e =
+        expected.emplace(key(t.v), std::make_pair(kNoSectionTet, kNoSectionTet)).first->second;
     e.first = t.tet;
   }
   for (const SectionTriangle& t : s.above.triangles) {
-    auto& e = expected.emplace(key(t.v), std::make_pair(kNoSectionTet, kNoSectionTet)).first->second;
+    auto& e =
+        expected.emplace(key(t.v), std::make_pair(kNoSectionTet, kNoSectionTet)).first->second;
     e.second = t.tet;
   }
   REQUIRE(s.arrangement.size() == expected.size());
@@ -738,8 +742,8 @@ TEST_CASE("plane_sections: the liver CT at 12 x 12 x 5", "[plane_sections][data]
     loops += s.below.loops.size() + s.above.loops.size();
     holes += s.below.holeCount() + s.above.holeCount();
   }
-  WARN("liver 12x12x5: " << kept->size() << " kept planes, " << loops << " contour loops ("
-                         << holes << " holes)");
+  std::cout << "liver 12x12x5: " << kept->size() << " kept planes, " << loops << " contour loops ("
+            << holes << " holes)\n";
   CHECK(loops >= kept->size());
 }
 
@@ -834,8 +838,9 @@ TEST_CASE("plane_sections: overshared and overlapping faces", "[plane_sections]"
       index[p] = remap[v];
     }
     for (size_t t = 0; t < upper.tetCount(); ++t)  // the mirror inverts: swap two vertices
-      mesh.tets.insert(mesh.tets.end(), {remap[upper.tets[4 * t + 1]], remap[upper.tets[4 * t]],
-                                         remap[upper.tets[4 * t + 2]], remap[upper.tets[4 * t + 3]]});
+      mesh.tets.insert(mesh.tets.end(),
+                       {remap[upper.tets[4 * t + 1]], remap[upper.tets[4 * t]],
+                        remap[upper.tets[4 * t + 2]], remap[upper.tets[4 * t + 3]]});
     auto model = analyzeLayeredModel(mesh);
     REQUIRE(model.isOk());
     REQUIRE(model->layerCount() == 2);
@@ -873,4 +878,23 @@ TEST_CASE("plane_sections: bad plane lists and a model of another mesh", "[plane
   REQUIRE(!mismatch.isOk());
   CHECK(mismatch.status().code() == StatusCode::kInvalidArgument);
   CHECK(contains(mismatch.status().message(), "does not describe this mesh"));
+}
+
+TEST_CASE("plane_sections: every plane of a 80^3 cube block (timing)",
+          "[.][bench][plane_sections]") {
+  const TetMesh mesh = test::unitCubeMesh(80);
+  auto model = analyzeLayeredModel(mesh);
+  REQUIRE(model.isOk());
+  const auto start = std::chrono::steady_clock::now();
+  auto sections = planeSections(mesh, *model, allPlanes(*model));
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  REQUIRE(sections.isOk());
+  std::cout << "plane sections of " << mesh.tetCount() << " tets, " << sections->size()
+            << " planes: " << seconds << " s\n";
+  for (const PlaneSection& s : *sections) {
+    const SectionRegion& r = s.plane == 0 ? s.above : s.below;
+    CHECK(r.area == 6400.0);
+    CHECK(r.loops.size() == 1);
+  }
 }

@@ -76,8 +76,8 @@ enum SectionSide : uint8_t {
 /// One triangle of R_p^- ∪ R_p^+. In both: an interior face of the mesh; in one only: a boundary
 /// cap (facing up when only below, down when only above).
 struct ArrangementTriangle {
-  std::array<uint32_t, 3> v;          ///< counter-clockwise seen from +z
-  uint8_t sides = 0;                  ///< kSectionBelow | kSectionAbove
+  std::array<uint32_t, 3> v;           ///< counter-clockwise seen from +z
+  uint8_t sides = 0;                   ///< kSectionBelow | kSectionAbove
   uint32_t tet_below = kNoSectionTet;  ///< its tet in layer p-1, or kNoSectionTet
   uint32_t tet_above = kNoSectionTet;  ///< its tet in layer p, or kNoSectionTet
 };
