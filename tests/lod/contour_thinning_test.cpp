@@ -318,6 +318,15 @@ TEST_CASE("contour_thinning: real corners of a square and an L-shape are kept",
       CHECK(t.above[0].vertices == cornerVertices(voxels.mesh, s.above.loops[0].vertices));
       if (tol > 0) CHECK(t.stats.kept_sharp == 4);
     }
+    // A limit above 90 degrees: the corners are no longer sharp, but cutting one would cost
+    // 14 mm, far above the tolerance.
+    ContourThinningOptions o;
+    o.tolerance_mm = 3.0;
+    o.sharp_angle_deg = 100;
+    const ThinnedPlane t = thin(s, voxels.mesh, o);
+    CHECK(t.stats.kept_sharp == 0);
+    CHECK(t.stats.kept_error == 4);
+    CHECK(t.above[0].vertices.size() == 4);
   }
   SECTION("L-shape") {
     auto voxels = meshSlices(20, 20, 1, [](int64_t i, int64_t j, int64_t) {
@@ -590,4 +599,15 @@ TEST_CASE("contour_thinning: the liver CT at 12 x 12 x 5", "[contour_thinning][d
             << total.kept_junction << " junction, " << total.kept_sharp << " sharp, "
             << total.kept_intersect << " blocked), max error " << total.max_error_mm << " mm\n";
   CHECK(total.vertices_after * 2 < total.vertices_before);
+  // A coarser feature scale calls fewer vertices sharp.
+  o.feature_scale_mm = 2 * o.tolerance_mm;
+  size_t sharp = 0, after = 0;
+  for (const PlaneSection& s : *kept) {
+    const ThinnedPlane t = thin(s, voxels->mesh, o);
+    sharp += t.stats.kept_sharp;
+    after += t.stats.vertices_after;
+  }
+  std::cout << "  with feature scale " << o.feature_scale_mm << " mm: " << after << " vertices ("
+            << sharp << " sharp)\n";
+  CHECK(sharp <= total.kept_sharp);
 }
