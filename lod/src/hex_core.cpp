@@ -34,23 +34,14 @@
 #include <string>
 
 #include "tetlod/lod/predicates.h"
+#include "cube_split.h"
 
 namespace tetlod::lod {
 
 namespace {
 
-std::string formatNumber(double x) {
-  std::ostringstream out;
-  out.precision(10);
-  out << x;
-  return out.str();
-}
-
-// The 6 positive tets of a hexahedron, corners numbered dx + 2dy + 4dz (as in voxel_mesher.cpp:
-// paths 0 -> ... -> 7 along the permutations of the axes, odd ones with the last two swapped).
-constexpr uint8_t kCubeTets[6][4] = {
-    {0, 1, 3, 7}, {0, 2, 6, 7}, {0, 4, 5, 7}, {0, 1, 7, 5}, {0, 2, 7, 3}, {0, 4, 7, 6},
-};
+using detail::formatNumber;
+using detail::kCubeTets;
 
 void tetPoints(const TetMesh& mesh, size_t t, double p[4][3]) {
   for (int v = 0; v < 4; ++v) {

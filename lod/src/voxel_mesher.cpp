@@ -25,6 +25,7 @@
 #include <sstream>
 
 #include "tetlod/lod/voxel_repair.h"
+#include "cube_split.h"
 
 #if defined(__linux__)
 #include <sys/mman.h>
@@ -34,12 +35,7 @@ namespace tetlod::lod {
 
 namespace {
 
-std::string formatNumber(double x) {
-  std::ostringstream out;
-  out.precision(10);
-  out << x;
-  return out.str();
-}
+using detail::formatNumber;
 
 // Dimensions positive and their product equal to `size`, without overflow.
 Status checkGrid(const std::array<int64_t, 3>& dims, size_t size, size_t bytes_per_voxel,
@@ -180,17 +176,7 @@ size_t planeCorners(const VoxelMask& m, int64_t k, std::vector<uint8_t>& either,
   return count;
 }
 
-// The 6 positive tets of the unit cube, as corner numbers dx + 2dy + 4dz. Each follows a path
-// 0 -> e_a -> e_a + e_b -> 7 along a permutation (a, b, c) of the axes; det[e_a, e_b, e_c] is
-// the permutation's sign, so the odd ones swap their last two vertices.
-constexpr uint8_t kCubeTets[6][4] = {
-    {0, 1, 3, 7},  // x, y, z (even)
-    {0, 2, 6, 7},  // y, z, x (even)
-    {0, 4, 5, 7},  // z, x, y (even)
-    {0, 1, 7, 5},  // x, z, y (odd)
-    {0, 2, 7, 3},  // y, x, z (odd)
-    {0, 4, 7, 6},  // z, y, x (odd)
-};
+using detail::kCubeTets;
 
 // Asks the kernel to back the untouched output buffer with transparent huge pages. Where a page
 // fault is expensive (virtual machines: ~10-30 us per 4 KiB fault measured on the benchmark

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "random_volumes.h"
+#include "liver_fixture.h"
 #include "test_support.h"
 #include "tetlod/io/volume_io.h"
 #include "tetlod/lod/layer_grouping.h"
@@ -564,18 +565,8 @@ TEST_CASE("contour_thinning: random volumes keep every property", "[contour_thin
 }
 
 TEST_CASE("contour_thinning: the liver CT at 12 x 12 x 5", "[contour_thinning][data]") {
-  const std::string path = test::fetchedDataPath("liver.inr.gz");
-  if (path.empty()) {
-    WARN("data/liver.inr.gz not fetched (scripts/setup): skipped");
-    return;
-  }
-  auto volume = io::readLabelVolume(path);
-  REQUIRE(volume.isOk());
-  VoxelMesherOptions options;
-  options.largest_component = true;
-  options.downsample = {12, 12, 5};
-  auto voxels = meshLabelVolume(*volume, {{255}, std::nullopt}, options);
-  REQUIRE(voxels.isOk());
+  const lod::VoxelMeshResult* voxels = test::liverVoxelMesh({12, 12, 5});
+  if (!voxels) return;
   auto model = analyzeLayeredModel(voxels->mesh);
   REQUIRE(model.isOk());
   auto grouping = groupLayers(0.95, model->tets_per_layer);

@@ -15,6 +15,7 @@
 
 #include "mesh_asserts.h"
 #include "random_volumes.h"
+#include "liver_fixture.h"
 #include "test_support.h"
 #include "tetlod/io/volume_io.h"
 #include "tetlod/lod/layer_grouping.h"
@@ -774,18 +775,8 @@ TEST_CASE("hex_core: bad slabs and mismatched models are rejected") {
 }
 
 TEST_CASE("hex_core: the liver CT at 12 x 12 x 5 gets conforming cores at every rate", "[data]") {
-  const std::string path = test::fetchedDataPath("liver.inr.gz");
-  if (path.empty()) {
-    WARN("data/liver.inr.gz not fetched (scripts/setup): skipped");
-    return;
-  }
-  auto volume = io::readLabelVolume(path);
-  REQUIRE(volume.isOk());
-  VoxelMesherOptions options;
-  options.largest_component = true;
-  options.downsample = {12, 12, 5};
-  auto voxels = meshLabelVolume(*volume, {{255}, std::nullopt}, options);
-  REQUIRE(voxels.isOk());
+  const lod::VoxelMeshResult* voxels = test::liverVoxelMesh({12, 12, 5});
+  if (!voxels) return;
   Model m;
   m.mesh = voxels->mesh;
   auto layered = analyzeLayeredModel(m.mesh);

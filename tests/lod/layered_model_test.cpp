@@ -16,6 +16,7 @@
 
 #include "mesh_asserts.h"
 #include "random_volumes.h"
+#include "liver_fixture.h"
 #include "test_support.h"
 #include "tetlod/io/volume_io.h"
 #include "tetlod/lod/layer_grouping.h"
@@ -465,18 +466,8 @@ TEST_CASE("layered_model: agrees with the checker on randomly perturbed meshes")
 }
 
 TEST_CASE("layered_model: the liver CT at 12 x 12 x 5 is a 22-layer model", "[data]") {
-  const std::string path = test::fetchedDataPath("liver.inr.gz");
-  if (path.empty()) {
-    WARN("data/liver.inr.gz not fetched (scripts/setup): skipped");
-    return;
-  }
-  auto volume = io::readLabelVolume(path);
-  REQUIRE(volume.isOk());
-  VoxelMesherOptions options;
-  options.largest_component = true;
-  options.downsample = {12, 12, 5};
-  auto voxels = meshLabelVolume(*volume, {{255}, std::nullopt}, options);
-  REQUIRE(voxels.isOk());
+  const lod::VoxelMeshResult* voxels = test::liverVoxelMesh({12, 12, 5});
+  if (!voxels) return;
   const TetMesh& mesh = voxels->mesh;
   auto model = analyzeLayeredModel(mesh);
   REQUIRE(model.isOk());
