@@ -1,9 +1,10 @@
-// Adaptive exact orientation predicates (orient2d, orient3d).
+// Adaptive exact orientation and in-circle predicates (orient2d, orient3d, incircle).
 //
 // Method: J. R. Shewchuk, "Adaptive Precision Floating-Point Arithmetic and Fast Robust Geometric
 // Predicates", Discrete Comput. Geom. 18 (1997). Stage A is the plain floating-point determinant
 // with the forward error bound of section 4.3 (errboundA = (7 + 56 eps) eps * permanent for
-// orient3d, (3 + 16 eps) eps * permanent for orient2d), enlarged slightly to stay conservative.
+// orient3d, (3 + 16 eps) eps * permanent for orient2d, (10 + 96 eps) eps * permanent for
+// incircle), enlarged slightly to stay conservative.
 // When the bound cannot decide the sign, the determinant is evaluated exactly with floating-point
 // expansions: Two-Sum (Theorem 7), Two-Product via fused multiply-add, expansion sum
 // (Theorem 13, merge then Two-Sum chain) and scale-expansion (Theorem 19). The sign of a
@@ -25,6 +26,8 @@ constexpr double kEpsilon = 1.1102230246251565e-16;  // 2^-53, half an ulp of 1
 // Shewchuk's stage-A constants, with one extra eps of slack each.
 constexpr double kOrient3dBound = (8.0 + 64.0 * kEpsilon) * kEpsilon;
 constexpr double kOrient2dBound = (4.0 + 32.0 * kEpsilon) * kEpsilon;
+// Shewchuk's iccerrboundA is (10 + 96 eps) eps; one extra eps of slack as above.
+constexpr double kIncircleBound = (11.0 + 128.0 * kEpsilon) * kEpsilon;
 // Below this permanent the rounding-error model ignores underflow; decide exactly instead.
 constexpr double kTinyPermanent = 1e-250;
 
@@ -44,16 +47,20 @@ inline void twoProduct(double a, double b, double& p, double& e) {
 
 /// A nonoverlapping expansion, components in increasing magnitude, zeros eliminated.
 /// Capacity covers the largest expansion orient3d builds (3 * 64 components).
-struct Expansion {
-  static constexpr size_t kCapacity = 192;
+/// incircle's exact stage uses larger capacities (ExpansionOf<512>, <1536>).
+template <size_t Capacity>
+struct ExpansionOf {
+  static constexpr size_t kCapacity = Capacity;
   double c[kCapacity];
   size_t n = 0;
 };
+using Expansion = ExpansionOf<192>;
 
 /// h = e + f (Shewchuk's fast expansion sum: merge by magnitude, then a Two-Sum chain).
-void expansionSum(const Expansion& e, const Expansion& f, Expansion& h) {
+template <size_t A, size_t B, size_t H>
+void expansionSum(const ExpansionOf<A>& e, const ExpansionOf<B>& f, ExpansionOf<H>& h) {
   // Merge into h by increasing magnitude.
-  double merged[Expansion::kCapacity];
+  double merged[A + B];
   size_t i = 0, j = 0, m = 0;
   while (i < e.n && j < f.n) {
     if (std::fabs(e.c[i]) <= std::fabs(f.c[j])) {
@@ -77,7 +84,8 @@ void expansionSum(const Expansion& e, const Expansion& f, Expansion& h) {
 }
 
 /// h = e * b (Shewchuk's scale-expansion with zero elimination).
-void scaleExpansion(const Expansion& e, double b, Expansion& h) {
+template <size_t A, size_t H>
+void scaleExpansion(const ExpansionOf<A>& e, double b, ExpansionOf<H>& h) {
   h.n = 0;
   if (e.n == 0 || b == 0.0) return;
   double q, hh;
@@ -95,9 +103,11 @@ void scaleExpansion(const Expansion& e, double b, Expansion& h) {
 }
 
 /// h = e * f, the sum of e scaled by every component of f.
-void expansionProduct(const Expansion& e, const Expansion& f, Expansion& h) {
+template <size_t A, size_t B, size_t H>
+void expansionProduct(const ExpansionOf<A>& e, const ExpansionOf<B>& f, ExpansionOf<H>& h) {
   h.n = 0;
-  Expansion term, acc;
+  ExpansionOf<2 * A> term;
+  ExpansionOf<H> acc;
   for (size_t j = 0; j < f.n; ++j) {
     scaleExpansion(e, f.c[j], term);
     expansionSum(h, term, acc);
@@ -105,7 +115,8 @@ void expansionProduct(const Expansion& e, const Expansion& f, Expansion& h) {
   }
 }
 
-void negate(Expansion& e) {
+template <size_t A>
+void negate(ExpansionOf<A>& e) {
   for (size_t i = 0; i < e.n; ++i) e.c[i] = -e.c[i];
 }
 
@@ -119,7 +130,8 @@ Expansion difference(double a, double b) {
   return d;
 }
 
-int expansionSign(const Expansion& e) {
+template <size_t A>
+int expansionSign(const ExpansionOf<A>& e) {
   for (size_t i = e.n; i-- > 0;) {
     if (e.c[i] > 0.0) return 1;
     if (e.c[i] < 0.0) return -1;
@@ -164,7 +176,59 @@ int orient2dExact(const double a[2], const double b[2], const double c[2]) {
   return expansionSign(cross2(ux, vy, uy, vx));
 }
 
+/// Exact a * a + b * b for two-component expansions (at most 16 components).
+Expansion lift(const Expansion& a, const Expansion& b) {
+  Expansion aa, bb, sum;
+  expansionProduct(a, a, aa);
+  expansionProduct(b, b, bb);
+  expansionSum(aa, bb, sum);
+  return sum;
+}
+
+int incircleExact(const double a[2], const double b[2], const double c[2], const double d[2]) {
+  const Expansion adx = difference(a[0], d[0]), ady = difference(a[1], d[1]);
+  const Expansion bdx = difference(b[0], d[0]), bdy = difference(b[1], d[1]);
+  const Expansion cdx = difference(c[0], d[0]), cdy = difference(c[1], d[1]);
+  // det = alift (bdx cdy - cdx bdy) + blift (cdx ady - adx cdy) + clift (adx bdy - bdx ady).
+  // Component bounds: differences 2, lifts and 2x2 minors 16, products 512, sum 1536.
+  const Expansion alift = lift(adx, ady), blift = lift(bdx, bdy), clift = lift(cdx, cdy);
+  const Expansion m1 = cross2(bdx, cdy, cdx, bdy);
+  const Expansion m2 = cross2(cdx, ady, adx, cdy);
+  const Expansion m3 = cross2(adx, bdy, bdx, ady);
+  ExpansionOf<512> t1, t2, t3;
+  expansionProduct(alift, m1, t1);
+  expansionProduct(blift, m2, t2);
+  expansionProduct(clift, m3, t3);
+  ExpansionOf<1024> s12;
+  ExpansionOf<1536> det;
+  expansionSum(t1, t2, s12);
+  expansionSum(s12, t3, det);
+  return expansionSign(det);
+}
+
 }  // namespace
+
+int incircle(const double a[2], const double b[2], const double c[2], const double d[2]) {
+  const double adx = a[0] - d[0], ady = a[1] - d[1];
+  const double bdx = b[0] - d[0], bdy = b[1] - d[1];
+  const double cdx = c[0] - d[0], cdy = c[1] - d[1];
+  const double bc1 = bdx * cdy, bc2 = cdx * bdy;
+  const double ca1 = cdx * ady, ca2 = adx * cdy;
+  const double ab1 = adx * bdy, ab2 = bdx * ady;
+  const double alift = adx * adx + ady * ady;
+  const double blift = bdx * bdx + bdy * bdy;
+  const double clift = cdx * cdx + cdy * cdy;
+  const double det = alift * (bc1 - bc2) + blift * (ca1 - ca2) + clift * (ab1 - ab2);
+  const double permanent = (std::fabs(bc1) + std::fabs(bc2)) * alift +
+                           (std::fabs(ca1) + std::fabs(ca2)) * blift +
+                           (std::fabs(ab1) + std::fabs(ab2)) * clift;
+  const double bound = kIncircleBound * permanent;
+  if (permanent > kTinyPermanent) {
+    if (det > bound) return 1;
+    if (-det > bound) return -1;
+  }
+  return incircleExact(a, b, c, d);
+}
 
 int orient3d(const double a[3], const double b[3], const double c[3], const double d[3]) {
   const double ux = b[0] - a[0], uy = b[1] - a[1], uz = b[2] - a[2];

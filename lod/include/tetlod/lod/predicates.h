@@ -13,4 +13,9 @@ int orient3d(const double a[3], const double b[3], const double c[3], const doub
 /// Sign (+1, 0, -1) of det[b - a, c - a] in the plane: +1 when (a, b, c) turn counter-clockwise.
 int orient2d(const double a[2], const double b[2], const double c[2]);
 
+/// Sign (+1, 0, -1) of the in-circle determinant: for (a, b, c) counter-clockwise, +1 when d lies
+/// strictly inside the circle through a, b and c, 0 on it, -1 outside. The sign flips when
+/// (a, b, c) is clockwise; for collinear (a, b, c) it is the side of the line d lies on.
+int incircle(const double a[2], const double b[2], const double c[2], const double d[2]);
+
 }  // namespace tetlod::lod
