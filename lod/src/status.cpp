@@ -14,6 +14,7 @@ const char* statusCodeName(StatusCode code) {
     case StatusCode::kNonFinite: return "non_finite";
     case StatusCode::kInvalidMesh: return "invalid_mesh";
     case StatusCode::kNotLayered: return "not_layered";
+    case StatusCode::kUnreachable: return "unreachable";
     case StatusCode::kInternal: return "internal";
   }
   return "unknown";

@@ -22,6 +22,8 @@ enum class StatusCode {
   kNonFinite,        ///< NaN or infinite coordinate or value
   kInvalidMesh,      ///< a mesh that breaks the invariants a caller requires
   kNotLayered,       ///< a mesh given to a layered method that is not layered
+  kUnreachable,      ///< valid input, but the result asked for cannot be reached (a rate too
+                     ///< high for a tiny input, a local step that cannot be completed)
   kInternal,         ///< a bug in tetlod: please report it
 };
 

@@ -1,0 +1,115 @@
+// The hexahedral core and hole filling of one simplified slab (Hong, Yan, Shi 2000, sections
+// 3.3-3.5, Fig. 6-10, equations 4-5): the slab's interior is replaced by the C-hexahedra of the
+// global core grid (6 tets each, hex_core.h), and the hole between the simplified lateral surface
+// and the core's wall is filled with T0/T1/T2 tets. The lateral surface is walked
+// counter-clockwise in triangle-set units (a run of T0-triangles closed by one T1-triangle, or
+// the reverse); each unit is matched to the nearest unused arris M_0i M_1i of the wall by
+// equations 4-5 (d(M, B) = max over the unit's triangle planes p of (p^T v)^2, a^2+b^2+c^2 = 1;
+// d(arris, B) = max of its two ends), searching on from the previous match; the unit's tets
+// follow Fig. 8, the gap between consecutive matched arrises is filled by pentahedra (Fig. 7),
+// and the triangles left between the last and the first unit by the two exception cases of
+// Fig. 9-10. With no C-hexahedron the core is one arris (section 3.5).
+//
+// Guarantees beyond the paper: a ring is filled only when the result is valid: every tet
+// positively oriented (exact orient3d), the new plane triangles a triangulation of the ring (no
+// overlap), the core inside the simplified slab with a clearance. A slab component where the
+// method does not apply (branching between the planes, several core walls in one ring, a
+// contour the single arris cannot see) or where a tet would be invalid keeps its simplified
+// tets, and the reason is counted: the caller coarsens it by the fallback.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "tetlod/lod/hex_core.h"
+#include "tetlod/lod/slab_mesh.h"
+#include "tetlod/lod/status.h"
+
+namespace tetlod::lod {
+
+/// One triangle of a slab's simplified lateral surface (paper Fig. 5).
+struct LateralTriangle {
+  std::array<uint32_t, 3> v;  ///< slab vertex indices, oriented outward (as a boundary face)
+  /// T0-triangle: its base side (two vertices) lies on Layer0 (the bottom plane) and its apex on
+  /// LayerM; otherwise a T1-triangle (base on LayerM, apex on Layer0).
+  bool t0 = true;
+};
+
+/// A closed band of lateral triangles between one bottom contour loop and one top contour loop,
+/// in counter-clockwise order seen from +z around the band (consecutive triangles share a
+/// lateral edge joining the two planes).
+struct LateralBand {
+  std::vector<LateralTriangle> triangles;
+  std::vector<uint32_t> bottom_loop;  ///< V_00, V_01, ... counter-clockwise seen from +z
+  std::vector<uint32_t> top_loop;     ///< V_10, V_11, ... counter-clockwise seen from +z
+  bool hole = false;  ///< the band bounds a hole of the slab (the solid is outside it)
+};
+
+/// A triangle-set unit B_k (section 3.4 step 1-2): consecutive triangles of a band.
+struct TriangleSetUnit {
+  size_t first = 0;   ///< index of its first triangle in LateralBand::triangles
+  size_t count = 0;   ///< its triangles, first .. first + count - 1 (cyclically)
+  bool t0_run = true; ///< a run of T0-triangles closed by one T1-triangle (else the reverse)
+};
+
+/// The lateral bands of a simplified slab (boundary faces not on its planes), one per closed
+/// loop pair. kUnreachable when the lateral surface is not a disjoint union of such bands
+/// (branching between the planes, a loop on one plane only).
+StatusOr<std::vector<LateralBand>> lateralBands(const SlabMesh& slab);
+
+/// The triangle-set units of `band`, starting at its first T0-triangle that follows a
+/// T1-triangle; the triangles after the last full unit are returned in `rest` (Fig. 9).
+std::vector<TriangleSetUnit> triangleSetUnits(const LateralBand& band,
+                                              std::vector<size_t>* rest = nullptr);
+
+/// Equation 5: max over the unit's triangles of the squared distance from point `m` to the
+/// triangle's plane.
+double pointUnitDistance(const SlabMesh& slab, const LateralBand& band,
+                         const TriangleSetUnit& unit, const double m[3]);
+
+/// Equation 4: max of pointUnitDistance over the two ends of the arris.
+double arrisUnitDistance(const SlabMesh& slab, const LateralBand& band,
+                         const TriangleSetUnit& unit, const double m0[3], const double m1[3]);
+
+/// Options of the core and hole filling.
+struct HoleFillingOptions {
+  HexCoreOptions core;  ///< classification of the column boxes against the simplified slab
+  /// Core cells whose box, grown by this fraction of the grid spacing, meets the simplified
+  /// slab's lateral surface are not used, so that the ring between surface and core is not
+  /// thinner than that.
+  double core_clearance = 0.25;
+};
+
+/// What the core and hole filling did (summed over slabs for the level report).
+struct HoleFillingStats {
+  size_t components = 0;           ///< connected parts of the simplified slabs seen
+  size_t components_filled = 0;    ///< replaced by core + hole filling
+  size_t core_cells = 0;           ///< C-hexahedra used
+  size_t degenerate_cores = 0;     ///< components filled around a single arris
+  size_t rings = 0;                ///< rings filled
+  size_t units = 0;                ///< triangle-set units matched to arrises
+  size_t pentahedra = 0;           ///< pentahedra (3 tets each) between matched arrises
+  size_t exception_t1 = 0;         ///< Fig. 9a/10a: T1-triangles left, T1-tets inserted
+  size_t exception_t0 = 0;         ///< Fig. 9b/10b: T0-triangles left, T0-tets + one T2-tet
+  size_t core_tets = 0;
+  size_t ring_tets = 0;
+  /// Components kept for the fallback, by reason (short phrases such as "branching between the
+  /// planes", "inverted tet in ring fill"), with counts.
+  std::vector<std::pair<std::string, size_t>> fallbacks;
+};
+
+/// Sections 3.3-3.5 on a simplified slab (removeIntermediateVertices and thinSlabContours done):
+/// each connected component that the method applies to is replaced by its core tets (vertices
+/// flagged kSlabVertexCore, input_vertex kNoInputVertex) and its ring tets; the others keep
+/// their tets. Unused vertices are dropped. The plane vertices of a filled component are then
+/// only contour and core vertices, so the fallback (coarsenSlabInterior, which moves neither)
+/// leaves it alone. The result satisfies the SlabMesh invariants. Errors: kInvalidArgument when `slab` breaks
+/// them (a bug in the caller).
+StatusOr<SlabMesh> fillSlab(const SlabMesh& slab, const CoreGrid& grid,
+                            const HoleFillingOptions& options = {},
+                            HoleFillingStats* stats = nullptr);
+
+}  // namespace tetlod::lod

@@ -1,0 +1,48 @@
+// Conformity of slabs on their shared kept planes, and assembly of a level.
+//
+// The paper builds every slab alone, so the triangles that two slabs put on their common plane
+// do not match (design/PAPER_NOTES.md). Here each shared plane is made conforming afterwards: the
+// two triangulations on it (the top faces of the slab below, the bottom faces of the slab above)
+// are overlaid (all edge crossings and vertices of either side lying on the other side's edges
+// become vertices of both), the overlay is triangulated once (constrained Delaunay,
+// plane_triangulation.h), and every tet touching the plane is refined to it on both sides:
+// a tet with a face on the plane becomes the cone from its opposite vertex over the overlay
+// triangles in that face, a tet with an edge on the plane is split along that edge's pieces
+// (the join of the pieces of its bottom edge and of its top edge). All new vertices lie on kept
+// planes, so the level stays layered; both sides then carry identical triangles.
+#pragma once
+
+#include <cstddef>
+#include <vector>
+
+#include "tetlod/lod/slab_mesh.h"
+#include "tetlod/lod/status.h"
+#include "tetlod/lod/tet_mesh.h"
+
+namespace tetlod::lod {
+
+/// What the conformity step did.
+struct PlaneConformityStats {
+  size_t planes = 0;           ///< shared planes processed
+  size_t planes_changed = 0;   ///< planes where the two sides differed
+  size_t crossings = 0;        ///< edge crossings that became vertices
+  size_t points_on_edges = 0;  ///< vertices of one side on an edge of the other
+  size_t steiner_vertices = 0; ///< new vertices (crossings, after identification)
+  size_t tets_before = 0;
+  size_t tets_after = 0;
+  double seconds = 0;
+};
+
+/// Makes every two consecutive slabs of `slabs` (sorted bottom-up; slabs i and i + 1 share a
+/// plane when slabs[i].top_plane == slabs[i + 1].bottom_plane) carry the same triangles on that
+/// plane, refining the tets of both. Vertices of the two sides are identified by exact equal
+/// (x, y). Preconditions: every slab satisfies the SlabMesh invariants. Postcondition: they
+/// still do, and assembleLevel(slabs) is conforming. kInternal if a refined tet would not be
+/// positive (a bug, reported with the plane and position).
+Status conformSlabs(std::vector<SlabMesh>& slabs, PlaneConformityStats* stats = nullptr);
+
+/// One tet mesh from the slabs: vertices identified by (plane, exact x, y), numbered bottom-up in
+/// slab order; every tet labelled `label`.
+TetMesh assembleLevel(const std::vector<SlabMesh>& slabs, int32_t label);
+
+}  // namespace tetlod::lod
