@@ -103,4 +103,86 @@ std::string meshReportToJson(const lod::MeshReport& r, int indent) {
   return doc.dump(indent < 0 ? -1 : indent, ' ', false, json::error_handler_t::replace);
 }
 
+std::string levelReportToJson(const lod::LevelReport& r, int indent) {
+  json fallbacks = json::array();
+  for (const auto& f : r.fallbacks) fallbacks.push_back({{"what", f.what}, {"count", f.count}});
+  json fill_fallbacks = json::array();
+  for (const auto& [reason, count] : r.fill.fallbacks)
+    fill_fallbacks.push_back({{"reason", reason}, {"count", count}});
+  json doc;
+  doc["rate"] = number(r.rate);
+  doc["input"] = {{"vertices", r.input_vertices},
+                  {"tets", r.input_tets},
+                  {"layers", r.input_layers},
+                  {"volume_mm3", number(r.input_volume)}};
+  doc["level"] = {{"layers", r.layers},
+                  {"paper_layers", r.paper_layers},
+                  {"layers_per_slab", r.layers_per_slab},
+                  {"kept_planes", r.kept_planes},
+                  {"vertices", r.vertices},
+                  {"tets", r.tets},
+                  {"target_tets", number(r.target_tets)},
+                  {"achieved_rate", number(r.achieved_rate)},
+                  {"valid", r.valid}};
+  doc["fidelity"] = {{"volume_mm3", number(r.volume)},
+                     {"volume_error", number(r.volume_error)},
+                     {"hausdorff_mm", number(r.hausdorff_mm)},
+                     {"hausdorff_percent_of_diagonal", number(r.hausdorff_percent)},
+                     {"input_to_level_mm", number(r.distance.a_to_b)},
+                     {"level_to_input_mm", number(r.distance.b_to_a)},
+                     {"mean_input_to_level_mm", number(r.distance.mean_a_to_b)},
+                     {"mean_level_to_input_mm", number(r.distance.mean_b_to_a)},
+                     {"sample_spacing_mm", number(r.distance.spacing)}};
+  doc["quality"] = {{"dihedral_min_deg", number(r.dihedral_min)},
+                    {"dihedral_median_deg", number(r.dihedral_median)}};
+  doc["method"] = {{"core_spacing_mm", number(r.scale)},
+                   {"thinning_tolerance_mm", number(r.tolerance)},
+                   {"search_steps", r.search_steps},
+                   {"slab_splits", r.slab_splits}};
+  doc["surface_simplification"] = {
+      {"intermediate_vertices", r.surface.intermediate_vertices},
+      {"intermediate_removed", r.surface.intermediate_removed},
+      {"sharp_edges", r.surface.sharp_edges},
+      {"dropped_parts", r.surface.dropped_parts},
+      {"dropped_tets", r.surface.dropped_tets},
+      {"contour_removed", r.surface.contour_removed},
+      {"contour_kept", r.surface.contour_kept},
+      {"interior_removed", r.surface.interior_removed},
+      {"rejected_link", r.surface.rejected_link},
+      {"rejected_orientation", r.surface.rejected_orientation},
+      {"rejected_plane_face", r.surface.rejected_plane_face},
+      {"rejected_intersection", r.surface.rejected_intersection}};
+  doc["contour_thinning"] = {{"vertices_before", r.thinning.vertices_before},
+                             {"vertices_after", r.thinning.vertices_after},
+                             {"kept_junction", r.thinning.kept_junction},
+                             {"kept_pinch", r.thinning.kept_pinch},
+                             {"kept_sharp", r.thinning.kept_sharp},
+                             {"kept_degenerate", r.thinning.kept_degenerate},
+                             {"kept_error", r.thinning.kept_error},
+                             {"kept_intersect", r.thinning.kept_intersect},
+                             {"max_error_mm", number(r.thinning.max_error_mm)}};
+  doc["hole_filling"] = {{"components", r.fill.components},
+                         {"components_filled", r.fill.components_filled},
+                         {"core_cells", r.fill.core_cells},
+                         {"degenerate_cores", r.fill.degenerate_cores},
+                         {"rings", r.fill.rings},
+                         {"units", r.fill.units},
+                         {"pentahedra", r.fill.pentahedra},
+                         {"exception_t1", r.fill.exception_t1},
+                         {"exception_t0", r.fill.exception_t0},
+                         {"core_tets", r.fill.core_tets},
+                         {"ring_tets", r.fill.ring_tets},
+                         {"fallbacks", fill_fallbacks}};
+  doc["conformity"] = {{"planes", r.conformity.planes},
+                       {"planes_changed", r.conformity.planes_changed},
+                       {"crossings", r.conformity.crossings},
+                       {"points_on_edges", r.conformity.points_on_edges},
+                       {"steiner_vertices", r.conformity.steiner_vertices},
+                       {"tets_before", r.conformity.tets_before},
+                       {"tets_after", r.conformity.tets_after}};
+  doc["time"] = {{"seconds", number(r.seconds)}, {"build_seconds", number(r.build_seconds)}};
+  doc["fallbacks"] = fallbacks;
+  return doc.dump(indent < 0 ? -1 : indent, ' ', false, json::error_handler_t::replace);
+}
+
 }  // namespace tetlod::io

@@ -1,0 +1,124 @@
+// The layered simplifier (Hong, Yan, Shi 2000): a layered tet model and a rate r in [0, 1) give
+// a level with about (1 - r) * N0 tets, layered on a subset of the input planes.
+//
+// The steps, each in its own file: layer grouping (eq. 1-2, layer_grouping.h), border/internal
+// classification (layered_model.h), plane sections and contour thinning on the kept planes
+// (plane_sections.h, contour_thinning.h), per slab of M input layers the surface simplification
+// (section 3.2, surface_simplification.h) and the hexahedral core with hole filling (sections
+// 3.3-3.5, hole_filling.h), then the conformity of the slabs on their shared planes
+// (plane_conformity.h). This file drives them:
+// - Budget: the grid spacing h of the core and the contour thinning tolerance grow together
+//   with one length scale s (h = s, tolerance = tolerance_ratio * s), found by bisection on
+//   log s until the level's tet count is within budget_tolerance of (1 - r) * N0 (the paper
+//   misses by up to 34 %). When no s reaches it, kUnreachable says why and how close it came.
+// - Slabs that cannot be layered between their two planes (a part of the model that starts and
+//   ends between them) are split into thinner slabs: the level then has more layers than L_S,
+//   and the report says so.
+// - Every level is checked (checkTetMesh) before it is returned; an invalid level is a
+//   kInternal error, never a result.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "tetlod/lod/contour_thinning.h"
+#include "tetlod/lod/hole_filling.h"
+#include "tetlod/lod/mesh_check.h"
+#include "tetlod/lod/plane_conformity.h"
+#include "tetlod/lod/status.h"
+#include "tetlod/lod/surface_distance.h"
+#include "tetlod/lod/surface_simplification.h"
+#include "tetlod/lod/tet_mesh.h"
+
+namespace tetlod::lod {
+
+/// Options of simplifyLayered.
+struct LayeredSimplifyOptions {
+  /// r: the reduction, in [0, 1). The level keeps (1 - r) * N0 tets.
+  double rate = 0.9;
+  /// Accepted relative deviation of the tet count from (1 - r) * N0.
+  double budget_tolerance = 0.05;
+  /// Contour thinning tolerance as a fraction of the core grid spacing h.
+  double tolerance_ratio = 0.5;
+  /// Contour thinning: a contour corner turning by more than this (degrees) is kept.
+  double sharp_corner_deg = 60.0;
+  /// Contour thinning feature scale as a multiple of its tolerance.
+  double feature_scale_ratio = 2.0;
+  /// A fixed length scale s (mm) instead of the budget search; non-positive: search.
+  double fixed_scale = -1.0;
+  /// Most budget search steps.
+  int max_search_steps = 40;
+  /// Surface simplification (sharp edges).
+  SurfaceSimplificationOptions surface;
+  /// Core and hole filling.
+  HoleFillingOptions fill;
+  /// Sample spacing of the Hausdorff distance in the report (SurfaceDistanceOptions).
+  double distance_spacing = -1.0;
+  /// Most times a slab is split when it cannot be layered, over the whole level.
+  int max_slab_splits = 64;
+};
+
+/// How often a local step fell back, and why.
+struct FallbackCount {
+  std::string what;  ///< "contour vertex kept: collapse refused", "slab split", ...
+  size_t count = 0;
+};
+
+/// The report of one level (issue 3): the paper's Table 1 columns and ours.
+struct LevelReport {
+  double rate = 0;             ///< r asked for
+  size_t input_vertices = 0;
+  size_t input_tets = 0;       ///< N0
+  size_t input_layers = 0;     ///< L_T
+  size_t layers_per_slab = 0;  ///< M (eq. 1-2)
+  size_t paper_layers = 0;     ///< L_S = ceil(L_T / M)
+  size_t layers = 0;           ///< layers of the level (L_S plus slab splits)
+  std::vector<size_t> kept_planes;  ///< input plane indices of the level's planes
+  size_t vertices = 0;
+  size_t tets = 0;
+  double target_tets = 0;      ///< (1 - r) * N0
+  double achieved_rate = 0;    ///< 1 - tets / N0
+  double input_volume = 0;     ///< mm^3
+  double volume = 0;           ///< mm^3
+  double volume_error = 0;     ///< (volume - input_volume) / input_volume
+  SurfaceDistance distance;    ///< boundary of the input (A) against the level's (B)
+  double hausdorff_mm = 0;     ///< distance.hausdorff
+  double hausdorff_percent = 0;  ///< 100 * hausdorff / input bounding-box diagonal
+  double dihedral_min = 0;     ///< degrees
+  double dihedral_median = 0;
+  double scale = 0;            ///< s: the core grid spacing h (mm)
+  double tolerance = 0;        ///< contour thinning tolerance used (mm)
+  int search_steps = 0;        ///< budget search evaluations
+  double seconds = 0;          ///< wall time of simplifyLayered (search and checks included)
+  double build_seconds = 0;    ///< wall time of the final level's construction alone
+  SurfaceSimplificationStats surface;
+  ContourThinningStats thinning;  ///< summed over the kept planes
+  HoleFillingStats fill;
+  PlaneConformityStats conformity;
+  size_t slab_splits = 0;
+  std::vector<FallbackCount> fallbacks;
+  bool valid = false;          ///< checkTetMesh verdict (always true for a returned level)
+};
+
+/// A level and its report.
+struct LayeredLevel {
+  TetMesh mesh;
+  LevelReport report;
+};
+
+/// Simplifies a layered tet mesh at options.rate. The input must be layered
+/// (analyzeLayeredModel: kNotLayered names the first tet breaking the structure), valid
+/// (checkTetMesh; kInvalidMesh with its first problem otherwise) and carry one label (or none:
+/// kInvalidArgument names the labels otherwise). The level's tets carry that label.
+/// kInvalidArgument for a rate outside [0, 1) or a bad option; kUnreachable when the budget
+/// cannot be met (the message gives the target and the closest count reached).
+StatusOr<LayeredLevel> simplifyLayered(const TetMesh& input,
+                                       const LayeredSimplifyOptions& options = {});
+
+/// The level report as text lines (the CLI prints them).
+std::string formatLevelReport(const LevelReport& report);
+
+}  // namespace tetlod::lod

@@ -1,0 +1,440 @@
+// The layered simplifier's driver (simplifyLayered): Hong, Yan, Shi 2000, section 3, with the
+// budget search, slab splitting, conformity and checks described in simplify_layered.h.
+#include "tetlod/lod/simplify_layered.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <optional>
+#include <string>
+#include <utility>
+
+#include "tetlod/lod/hex_core.h"
+#include "tetlod/lod/layer_grouping.h"
+#include "tetlod/lod/layered_model.h"
+#include "tetlod/lod/plane_sections.h"
+#include "tetlod/lod/slab_mesh.h"
+
+namespace tetlod::lod {
+
+namespace {
+
+double nowSeconds() {
+  using Clock = std::chrono::steady_clock;
+  return std::chrono::duration<double>(Clock::now().time_since_epoch()).count();
+}
+
+std::string fmt(const char* format, double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, format, v);
+  return buf;
+}
+
+void addStats(SurfaceSimplificationStats& sum, const SurfaceSimplificationStats& s) {
+  sum.intermediate_vertices += s.intermediate_vertices;
+  sum.intermediate_removed += s.intermediate_removed;
+  sum.sharp_edges += s.sharp_edges;
+  sum.dropped_parts += s.dropped_parts;
+  sum.dropped_tets += s.dropped_tets;
+  sum.contour_removed += s.contour_removed;
+  sum.contour_kept += s.contour_kept;
+  sum.interior_removed += s.interior_removed;
+  sum.rejected_link += s.rejected_link;
+  sum.rejected_orientation += s.rejected_orientation;
+  sum.rejected_plane_face += s.rejected_plane_face;
+  sum.rejected_intersection += s.rejected_intersection;
+  sum.seconds += s.seconds;
+}
+
+void addStats(ContourThinningStats& sum, const ContourThinningStats& s) {
+  sum.vertices_before += s.vertices_before;
+  sum.vertices_after += s.vertices_after;
+  sum.removed += s.removed;
+  sum.kept_junction += s.kept_junction;
+  sum.kept_pinch += s.kept_pinch;
+  sum.kept_sharp += s.kept_sharp;
+  sum.kept_degenerate += s.kept_degenerate;
+  sum.kept_error += s.kept_error;
+  sum.kept_intersect += s.kept_intersect;
+  sum.max_error_mm = std::max(sum.max_error_mm, s.max_error_mm);
+}
+
+void addStats(HoleFillingStats& sum, const HoleFillingStats& s) {
+  sum.components += s.components;
+  sum.components_filled += s.components_filled;
+  sum.core_cells += s.core_cells;
+  sum.degenerate_cores += s.degenerate_cores;
+  sum.rings += s.rings;
+  sum.units += s.units;
+  sum.pentahedra += s.pentahedra;
+  sum.exception_t1 += s.exception_t1;
+  sum.exception_t0 += s.exception_t0;
+  sum.core_tets += s.core_tets;
+  sum.ring_tets += s.ring_tets;
+  for (const auto& [reason, count] : s.fallbacks) {
+    auto it = std::find_if(sum.fallbacks.begin(), sum.fallbacks.end(),
+                           [&](const auto& f) { return f.first == reason; });
+    if (it == sum.fallbacks.end())
+      sum.fallbacks.emplace_back(reason, count);
+    else
+      it->second += count;
+  }
+}
+
+/// The input-independent part of the pipeline: slabs whose intermediate vertices are removed.
+struct LayeredSlabs {
+  std::vector<SlabMesh> slabs;       ///< bottom-up, non-empty
+  std::vector<size_t> slab_tets;     ///< input tets of each slab
+  std::vector<size_t> kept_planes;   ///< bottom planes of the slabs, then the last top plane
+  SurfaceSimplificationStats stats;  ///< of removeIntermediateVertices
+  size_t splits = 0;
+};
+
+// Stage 1: extract each slab and remove its intermediate vertices; a slab that cannot be
+// layered between its planes is split in two (lower half first) and both halves retried.
+StatusOr<LayeredSlabs> layerSlabs(const TetMesh& input, const LayeredModel& model,
+                                  const LayerGrouping& grouping,
+                                  const LayeredSimplifyOptions& options) {
+  LayeredSlabs out;
+  std::vector<LayerSlab> todo(grouping.slab_list.rbegin(), grouping.slab_list.rend());
+  while (!todo.empty()) {
+    LayerSlab slab = todo.back();
+    todo.pop_back();
+    if (slab.input_tets == 0) continue;
+    auto extracted = extractSlab(input, model, slab, out.slabs.size());
+    if (!extracted) return extracted.status();
+    SurfaceSimplificationStats stats;
+    Status status = removeIntermediateVertices(*extracted, options.surface, &stats);
+    if (status.code() == StatusCode::kUnreachable && slab.layer_count > 1) {
+      if (int(out.splits) >= options.max_slab_splits)
+        return Status(StatusCode::kUnreachable,
+                      "more than " + std::to_string(options.max_slab_splits) +
+                          " slabs had to be split to be layered; last: " + status.message());
+      ++out.splits;
+      LayerSlab lower = slab, upper = slab;
+      lower.layer_count = slab.layer_count / 2;
+      upper.first_layer = slab.first_layer + lower.layer_count;
+      upper.layer_count = slab.layer_count - lower.layer_count;
+      lower.input_tets = upper.input_tets = 0;
+      for (size_t l = lower.first_layer; l < lower.first_layer + lower.layer_count; ++l)
+        lower.input_tets += model.tets_per_layer[l];
+      for (size_t l = upper.first_layer; l < upper.first_layer + upper.layer_count; ++l)
+        upper.input_tets += model.tets_per_layer[l];
+      todo.push_back(upper);
+      todo.push_back(lower);
+      continue;
+    }
+    if (!status.ok())
+      return Status(status.code(), "slab of input layers " + std::to_string(slab.first_layer) +
+                                       " .. " +
+                                       std::to_string(slab.first_layer + slab.layer_count) +
+                                       ": " + status.message());
+    addStats(out.stats, stats);
+    extracted->slab_index = out.slabs.size();
+    out.slabs.push_back(std::move(*extracted));
+    out.slab_tets.push_back(slab.input_tets);
+  }
+  for (size_t i = 0; i < out.slabs.size(); ++i) {
+    const size_t bottom = out.slabs[i].bottom_plane;
+    if (out.kept_planes.empty() || out.kept_planes.back() != bottom)
+      out.kept_planes.push_back(bottom);
+    out.kept_planes.push_back(out.slabs[i].top_plane);
+  }
+  return out;
+}
+
+/// One evaluation of the pipeline at a length scale.
+struct Attempt {
+  double scale = 0;
+  double tolerance = 0;
+  TetMesh mesh;
+  ContourThinningStats thinning;
+  SurfaceSimplificationStats surface;  // thinning and fallback coarsening
+  HoleFillingStats fill;
+  PlaneConformityStats conformity;
+  double seconds = 0;
+};
+
+StatusOr<Attempt> buildLevel(const TetMesh& input, const LayeredSlabs& layered,
+                             const std::vector<PlaneSection>& sections, double scale,
+                             const LayeredSimplifyOptions& options, double target_tets,
+                             size_t input_tets, int32_t label) {
+  const double t0 = nowSeconds();
+  Attempt attempt;
+  attempt.scale = scale;
+  attempt.tolerance = options.tolerance_ratio * scale;
+
+  // Contour thinning on every kept plane, both regions together.
+  ContourThinningOptions thin;
+  thin.tolerance_mm = attempt.tolerance;
+  thin.sharp_angle_deg = options.sharp_corner_deg;
+  thin.feature_scale_mm = options.feature_scale_ratio * attempt.tolerance;
+  std::map<size_t, std::vector<uint32_t>> keep_below, keep_above;  // by plane index
+  for (const PlaneSection& section : sections) {
+    auto thinned = thinPlaneContours(section, input, thin);
+    if (!thinned) return thinned.status();
+    addStats(attempt.thinning, thinned->stats);
+    auto& below = keep_below[section.plane];
+    for (const ThinnedLoop& loop : thinned->below)
+      below.insert(below.end(), loop.vertices.begin(), loop.vertices.end());
+    auto& above = keep_above[section.plane];
+    for (const ThinnedLoop& loop : thinned->above)
+      above.insert(above.end(), loop.vertices.begin(), loop.vertices.end());
+  }
+  for (auto* keep : {&keep_below, &keep_above})
+    for (auto& [plane, list] : *keep) std::sort(list.begin(), list.end());
+
+  auto grid = makeCoreGrid(input, scale);
+  if (!grid) return grid.status();
+
+  std::vector<SlabMesh> slabs;
+  slabs.reserve(layered.slabs.size());
+  for (size_t i = 0; i < layered.slabs.size(); ++i) {
+    SlabMesh slab = layered.slabs[i];
+    TETLOD_RETURN_IF_ERROR(thinSlabContours(slab, keep_above[slab.bottom_plane],
+                                            keep_below[slab.top_plane], &attempt.surface));
+    HoleFillingStats fill_stats;
+    auto filled = fillSlab(slab, *grid, options.fill, &fill_stats);
+    if (!filled) return filled.status();
+    addStats(attempt.fill, fill_stats);
+    if (fill_stats.components_filled < fill_stats.components) {
+      const double share = target_tets * double(layered.slab_tets[i]) / double(input_tets);
+      TETLOD_RETURN_IF_ERROR(coarsenSlabInterior(
+          *filled, static_cast<size_t>(std::max(1.0, std::floor(share))), &attempt.surface));
+    }
+    slabs.push_back(std::move(*filled));
+  }
+  TETLOD_RETURN_IF_ERROR(conformSlabs(slabs, &attempt.conformity));
+  attempt.mesh = assembleLevel(slabs, label);
+  attempt.seconds = nowSeconds() - t0;
+  return attempt;
+}
+
+// Mean area of the kept planes' sections (both sides), for the first guess of the scale.
+double meanSectionArea(const std::vector<PlaneSection>& sections) {
+  double sum = 0;
+  size_t n = 0;
+  for (const PlaneSection& s : sections) {
+    if (s.below.area > 0) sum += s.below.area, ++n;
+    if (s.above.area > 0) sum += s.above.area, ++n;
+  }
+  return n ? sum / double(n) : 0.0;
+}
+
+}  // namespace
+
+StatusOr<LayeredLevel> simplifyLayered(const TetMesh& input, const LayeredSimplifyOptions& options) {
+  const double t_start = nowSeconds();
+  if (!(options.rate >= 0.0 && options.rate < 1.0))
+    return Status(StatusCode::kInvalidArgument,
+                  "rate " + fmt("%g", options.rate) + " is outside [0, 1)");
+  if (!(options.budget_tolerance > 0.0 && options.budget_tolerance < 1.0))
+    return Status(StatusCode::kInvalidArgument,
+                  "budget tolerance " + fmt("%g", options.budget_tolerance) +
+                      " is outside (0, 1)");
+  if (!(options.tolerance_ratio > 0.0 && std::isfinite(options.tolerance_ratio)))
+    return Status(StatusCode::kInvalidArgument, "tolerance ratio must be positive");
+  if (!(options.feature_scale_ratio > 0.0 && std::isfinite(options.feature_scale_ratio)))
+    return Status(StatusCode::kInvalidArgument, "feature scale ratio must be positive");
+  if (!std::isfinite(options.fixed_scale))
+    return Status(StatusCode::kInvalidArgument, "fixed scale must be finite");
+
+  CheckOptions quick;
+  quick.quality = false;
+  const MeshReport input_report = checkTetMesh(input, quick);
+  if (!input_report.valid()) {
+    const auto problems = input_report.problems();
+    return Status(StatusCode::kInvalidMesh,
+                  "the input mesh is not valid: " + (problems.empty() ? std::string("?")
+                                                                      : problems.front()));
+  }
+  int32_t label = 0;
+  if (!input.tet_labels.empty()) {
+    label = input.tet_labels.front();
+    for (size_t t = 0; t < input.tet_labels.size(); ++t)
+      if (input.tet_labels[t] != label)
+        return Status(StatusCode::kInvalidArgument,
+                      "the layered method simplifies one label at a time; tet 0 has label " +
+                          std::to_string(label) + " and tet " + std::to_string(t) + " label " +
+                          std::to_string(input.tet_labels[t]) +
+                          " (select one label when meshing)");
+  }
+  auto model = analyzeLayeredModel(input);
+  if (!model) return model.status();
+  auto grouping = groupLayers(options.rate, model->tets_per_layer);
+  if (!grouping) return grouping.status();
+
+  LayeredLevel level;
+  LevelReport& report = level.report;
+  report.rate = options.rate;
+  report.input_vertices = input.vertexCount();
+  report.input_tets = input.tetCount();
+  report.input_layers = model->layerCount();
+  report.layers_per_slab = grouping->layers_per_slab;
+  report.paper_layers = grouping->slabs;
+  report.target_tets = grouping->target_tets;
+  report.input_volume = input_report.tet_volume;
+
+  auto layered = layerSlabs(input, *model, *grouping, options);
+  if (!layered) return layered.status();
+  report.slab_splits = layered->splits;
+  report.kept_planes = layered->kept_planes;
+  report.layers = layered->slabs.size();
+
+  auto sections = planeSections(input, *model, layered->kept_planes);
+  if (!sections) return sections.status();
+
+  // Budget search on the length scale s.
+  const double target = grouping->target_tets;
+  const double lo_ok = target * (1.0 - options.budget_tolerance);
+  const double hi_ok = target * (1.0 + options.budget_tolerance);
+  double diag = 0;
+  for (int a = 0; a < 3; ++a)
+    diag += (input_report.bbox_max[a] - input_report.bbox_min[a]) *
+            (input_report.bbox_max[a] - input_report.bbox_min[a]);
+  diag = std::sqrt(diag);
+  double scale = options.fixed_scale;
+  if (scale <= 0) {
+    const double per_slab = target / double(std::max<size_t>(1, layered->slabs.size()));
+    const double area = meanSectionArea(*sections);
+    scale = std::sqrt(std::max(area, 1e-12) / std::max(1.0, 0.1 * per_slab));
+    scale = std::clamp(scale, diag * 1e-4, diag);
+  }
+  std::optional<Attempt> best;
+  double best_miss = INFINITY;
+  double s_lo = 0, s_hi = 0;  // s_lo: too many tets; s_hi: too few
+  int steps = 0;
+  const int max_steps = options.fixed_scale > 0 ? 1 : std::max(1, options.max_search_steps);
+  while (steps < max_steps) {
+    ++steps;
+    auto attempt = buildLevel(input, *layered, *sections, scale, options, target,
+                              input.tetCount(), label);
+    if (!attempt) return attempt.status();
+    const double count = double(attempt->mesh.tetCount());
+    const double miss = std::abs(count - target) / target;
+    if (miss < best_miss) {
+      best_miss = miss;
+      best = std::move(*attempt);
+    }
+    if (count >= lo_ok && count <= hi_ok) break;
+    if (count > hi_ok)
+      s_lo = scale;
+    else
+      s_hi = scale;
+    double next;
+    if (s_lo > 0 && s_hi > 0)
+      next = std::sqrt(s_lo * s_hi);
+    else if (s_lo > 0)
+      next = scale * 1.6;
+    else
+      next = scale / 1.6;
+    if (next > 4 * diag || next < diag * 1e-5) break;
+    if (s_lo > 0 && s_hi > 0 && s_hi / s_lo < 1.0 + 1e-4) break;
+    scale = next;
+  }
+  report.search_steps = steps;
+  Attempt& chosen = *best;
+  const double count = double(chosen.mesh.tetCount());
+  if (options.fixed_scale <= 0 && (count < lo_ok || count > hi_ok))
+    return Status(StatusCode::kUnreachable,
+                  "rate " + fmt("%g", options.rate) + " needs " + fmt("%.0f", target) +
+                      " tets (within " + fmt("%g", 100 * options.budget_tolerance) +
+                      " %) of the input's " + std::to_string(input.tetCount()) +
+                      "; the closest level reached had " + std::to_string(chosen.mesh.tetCount()) +
+                      " tets (core spacing " + fmt("%.4g", chosen.scale) + " mm, " +
+                      std::to_string(steps) + " tries)");
+
+  // The level's checks and fidelity numbers.
+  const MeshReport level_report = checkTetMesh(chosen.mesh);
+  if (!level_report.valid()) {
+    const auto problems = level_report.problems();
+    return Status(StatusCode::kInternal,
+                  "the level at rate " + fmt("%g", options.rate) + " is not valid: " +
+                      (problems.empty() ? std::string("?") : problems.front()));
+  }
+  report.valid = true;
+  report.vertices = chosen.mesh.vertexCount();
+  report.tets = chosen.mesh.tetCount();
+  report.achieved_rate = 1.0 - double(report.tets) / double(report.input_tets);
+  report.volume = level_report.tet_volume;
+  report.volume_error =
+      report.input_volume > 0 ? (report.volume - report.input_volume) / report.input_volume : 0;
+  SurfaceDistanceOptions distance;
+  distance.sample_spacing = options.distance_spacing;
+  report.distance = boundaryDistance(input, chosen.mesh, distance);
+  report.hausdorff_mm = report.distance.hausdorff;
+  report.hausdorff_percent = diag > 0 ? 100.0 * report.hausdorff_mm / diag : 0;
+  report.dihedral_min = level_report.dihedral_min;
+  report.dihedral_median = level_report.dihedral_median;
+  report.scale = chosen.scale;
+  report.tolerance = chosen.tolerance;
+  report.build_seconds = chosen.seconds;
+  report.surface = layered->stats;
+  addStats(report.surface, chosen.surface);
+  report.thinning = chosen.thinning;
+  report.fill = chosen.fill;
+  report.conformity = chosen.conformity;
+  auto fallback = [&](const std::string& what, size_t n) {
+    if (n) report.fallbacks.push_back({what, n});
+  };
+  fallback("slab split: a part of the model starts and ends between its kept planes",
+           report.slab_splits);
+  fallback("lobe end dropped: a slab part touching one kept plane only", report.surface.dropped_parts);
+  fallback("contour vertex kept: its collapse was refused", report.surface.contour_kept);
+  for (const auto& [reason, n] : report.fill.fallbacks)
+    fallback("component kept for the fallback coarsening: " + reason, n);
+  level.mesh = std::move(chosen.mesh);
+  report.seconds = nowSeconds() - t_start;
+  return level;
+}
+
+std::string formatLevelReport(const LevelReport& r) {
+  std::string out;
+  char buf[512];
+  std::snprintf(buf, sizeof buf,
+                "Rate        %g (M = %zu): %zu layers (paper %zu), %zu vertices, %zu tets; target "
+                "%.0f, reached %.2f %%\n",
+                r.rate, r.layers_per_slab, r.layers, r.paper_layers, r.vertices, r.tets,
+                r.target_tets, 100.0 * r.achieved_rate);
+  out += buf;
+  std::snprintf(buf, sizeof buf,
+                "Fidelity    volume %.6g mm^3 (error %+.2f %%), Hausdorff %.4g mm = %.2f %% of the "
+                "diagonal (input->level %.4g, level->input %.4g)\n",
+                r.volume, 100.0 * r.volume_error, r.hausdorff_mm, r.hausdorff_percent,
+                r.distance.a_to_b, r.distance.b_to_a);
+  out += buf;
+  std::snprintf(buf, sizeof buf, "Quality     dihedral min %.2f, median %.2f deg; valid: %s\n",
+                r.dihedral_min, r.dihedral_median, r.valid ? "yes" : "no");
+  out += buf;
+  std::snprintf(buf, sizeof buf,
+                "Method      core spacing %.4g mm, thinning tolerance %.4g mm, %d tries; core "
+                "cells %zu, rings %zu (%zu degenerate cores), units %zu, pentahedra %zu, "
+                "exceptions %zu + %zu\n",
+                r.scale, r.tolerance, r.search_steps, r.fill.core_cells, r.fill.rings,
+                r.fill.degenerate_cores, r.fill.units, r.fill.pentahedra, r.fill.exception_t1,
+                r.fill.exception_t0);
+  out += buf;
+  std::snprintf(buf, sizeof buf,
+                "Conformity  %zu planes (%zu changed), %zu crossings, %zu Steiner vertices, tets "
+                "%zu -> %zu\n",
+                r.conformity.planes, r.conformity.planes_changed, r.conformity.crossings,
+                r.conformity.steiner_vertices, r.conformity.tets_before, r.conformity.tets_after);
+  out += buf;
+  std::snprintf(buf, sizeof buf, "Time        %.3f s (final build %.3f s)\n", r.seconds,
+                r.build_seconds);
+  out += buf;
+  if (r.fallbacks.empty()) {
+    out += "Fallbacks   none\n";
+  } else {
+    for (size_t i = 0; i < r.fallbacks.size(); ++i) {
+      std::snprintf(buf, sizeof buf, "%s%zu x %s\n", i == 0 ? "Fallbacks   " : "            ",
+                    r.fallbacks[i].count, r.fallbacks[i].what.c_str());
+      out += buf;
+    }
+  }
+  return out;
+}
+
+}  // namespace tetlod::lod
