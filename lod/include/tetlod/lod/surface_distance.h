@@ -10,6 +10,9 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <vector>
 
 #include "tetlod/lod/tet_mesh.h"
 
@@ -48,5 +51,36 @@ TriangleMesh boundarySurface(const TetMesh& mesh);
 /// surfaceDistance between the boundary surfaces of two tet meshes.
 SurfaceDistance boundaryDistance(const TetMesh& a, const TetMesh& b,
                                  const SurfaceDistanceOptions& options = {});
+
+/// The sample points surfaceDistance uses on `surface` at `spacing` (mm; non-positive or
+/// infinite: vertices only), as x, y, z triples: every vertex used by a triangle (increasing
+/// index), then the points dividing every edge into ceil(length / spacing) equal parts (edges in
+/// increasing (smaller, larger) vertex order), then the interior points of every triangle's
+/// barycentric grid of ceil(longest edge / spacing) steps (triangle order). Triangles with an
+/// out-of-range index or a non-finite coordinate are ignored (here and in surfaceDistance).
+std::vector<double> surfaceSamplePoints(const TriangleMesh& surface, double spacing);
+
+/// Exact closest points on a fixed triangle surface through a uniform grid, reused across
+/// queries (the query side of surfaceDistance). Keeps its own copy of the triangles. Queries
+/// keep per-query scratch in the object: use one object per thread.
+class SurfaceClosestPoint {
+ public:
+  /// Builds the grid over the valid triangles of `surface` (see surfaceSamplePoints).
+  explicit SurfaceClosestPoint(const TriangleMesh& surface);
+  ~SurfaceClosestPoint();
+  SurfaceClosestPoint(SurfaceClosestPoint&&) noexcept;
+  SurfaceClosestPoint& operator=(SurfaceClosestPoint&&) noexcept;
+
+  /// True when the surface has no valid triangle (every distance is then infinite).
+  bool empty() const;
+  /// Distance (mm) from `p` to the closest point of the surface; writes that point to `closest`
+  /// and the index of its triangle in the input mesh to `triangle` when they are not null.
+  double distance(const double p[3], double closest[3] = nullptr, uint32_t* triangle = nullptr);
+
+  struct Impl;
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
 
 }  // namespace tetlod::lod
