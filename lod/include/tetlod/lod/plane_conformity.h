@@ -28,6 +28,11 @@ struct PlaneConformityStats {
   size_t crossings = 0;        ///< edge crossings that became vertices
   size_t points_on_edges = 0;  ///< vertices of one side on an edge of the other
   size_t steiner_vertices = 0; ///< new vertices (crossings, after identification)
+  /// Work caused by rounding crossing points to float: crossings rounded to another float
+  /// neighbour than the nearest (which would have folded a face next to one of the two edges),
+  /// plus points on edges and crossings found in a later detection round because a rounded
+  /// point lies off its two edges (each is split again there).
+  size_t rounding_repairs = 0;
   size_t tets_before = 0;
   size_t tets_after = 0;
   double seconds = 0;

@@ -1,0 +1,666 @@
+// Tests of plane conformity (lod/src/plane_conformity.cpp, plane_overlay.cpp): slabs meshed
+// independently (one voxel layer each, on different grids, mirrored, rotated, far from the
+// origin) are made to carry the same triangles on their shared planes and assembled into one
+// valid layered level.
+#include "tetlod/lod/plane_conformity.h"
+
+#include <algorithm>
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <set>
+#include <vector>
+
+#include "../../lod/src/plane_overlay.h"
+#include "mesh_asserts.h"
+#include "random_volumes.h"
+#include "tetlod/lod/layered_model.h"
+#include "tetlod/lod/mesh_check.h"
+#include "tetlod/lod/predicates.h"
+#include "tetlod/lod/voxel_mesher.h"
+
+using namespace tetlod;
+using namespace tetlod::lod;
+
+namespace {
+
+/// How one voxel layer is placed in the plane.
+struct LayerPlacement {
+  double spacing = 1.0;             ///< voxel size in x and y
+  std::array<double, 2> corner{0, 0};  ///< position of the grid corner of voxel (0, 0)
+  bool mirror = false;              ///< mesh the x-mirrored mask, then mirror back (other diagonals)
+  double rotation = 0;              ///< radians about `pivot`, applied last
+  std::array<double, 2> pivot{0, 0};
+  bool make_manifold = true;        ///< voxel mesher's manifold repair on this layer alone
+};
+
+/// A footprint (dims {nx, ny, 1}) as a voxel mask.
+VoxelMask footprint(const std::vector<std::string>& rows) {
+  VoxelMask mask = test::emptyMask({int64_t(rows[0].size()), int64_t(rows.size()), 1});
+  for (size_t y = 0; y < rows.size(); ++y)
+    for (size_t x = 0; x < rows[y].size(); ++x)
+      if (rows[y][x] == '#') mask.inside[mask.index(int64_t(x), int64_t(y), 0)] = 1;
+  return mask;
+}
+
+/// One z slice of a seeded random volume as a footprint (the first non-empty from the middle).
+VoxelMask randomFootprint(uint64_t seed, test::Dims dims) {
+  const VoxelMask volume = test::randomVolume(seed, dims);
+  VoxelMask mask = test::emptyMask({volume.dims[0], volume.dims[1], 1});
+  for (int64_t d = 0; d < volume.dims[2]; ++d) {
+    const int64_t k = (volume.dims[2] / 2 + d) % volume.dims[2];
+    size_t count = 0;
+    for (int64_t y = 0; y < volume.dims[1]; ++y)
+      for (int64_t x = 0; x < volume.dims[0]; ++x) {
+        mask.inside[mask.index(x, y, 0)] = volume.inside[volume.index(x, y, k)];
+        count += mask.inside[mask.index(x, y, 0)];
+      }
+    if (count > 0) return mask;
+  }
+  mask.inside[0] = 1;
+  return mask;
+}
+
+/// The footprint as the voxel mesher's manifold repair leaves it (2D well-composed).
+VoxelMask repaired(const VoxelMask& mask) {
+  auto result = meshVoxels(mask, VoxelMesherOptions{});
+  REQUIRE(result.isOk());
+  return result->mask;
+}
+
+/// Each voxel split into 2 x 2 (same region, half the spacing).
+VoxelMask upsampled(const VoxelMask& mask) {
+  VoxelMask out = test::emptyMask({2 * mask.dims[0], 2 * mask.dims[1], 1});
+  for (int64_t y = 0; y < out.dims[1]; ++y)
+    for (int64_t x = 0; x < out.dims[0]; ++x)
+      out.inside[out.index(x, y, 0)] = mask.inside[mask.index(x / 2, y / 2, 0)];
+  return out;
+}
+
+/// A one-layer slab between planes `bottom_plane` (z_bottom) and bottom_plane + 1 (z_top).
+SlabMesh layerSlab(const VoxelMask& footprint_mask, const LayerPlacement& place,
+                   size_t bottom_plane, float z_bottom, float z_top) {
+  VoxelMask mask = footprint_mask;
+  const int64_t nx = mask.dims[0];
+  if (place.mirror)
+    for (int64_t y = 0; y < mask.dims[1]; ++y)
+      for (int64_t x = 0; x < nx; ++x)
+        mask.inside[mask.index(x, y, 0)] = footprint_mask.inside[footprint_mask.index(nx - 1 - x, y, 0)];
+  // Corners at index * spacing exactly; the mirror maps corner i to nx - i.
+  mask.spacing = {1.0, 1.0, 1.0};
+  mask.origin = {0.5, 0.5, 0.5};
+  VoxelMesherOptions options;
+  options.make_manifold = place.make_manifold;
+  options.fill_cavities = false;
+  auto result = meshVoxels(mask, options);
+  REQUIRE(result.isOk());
+  const TetMesh& mesh = result->mesh;
+  SlabMesh slab;
+  slab.bottom_plane = bottom_plane;
+  slab.top_plane = bottom_plane + 1;
+  slab.z_bottom = z_bottom;
+  slab.z_top = z_top;
+  const double c = std::cos(place.rotation), s = std::sin(place.rotation);
+  for (size_t v = 0; v < mesh.vertexCount(); ++v) {
+    double ix = mesh.positions[3 * v], iy = mesh.positions[3 * v + 1];
+    if (place.mirror) ix = double(nx) - ix;
+    double x = place.corner[0] + ix * place.spacing, y = place.corner[1] + iy * place.spacing;
+    if (place.rotation != 0) {
+      const double dx = x - place.pivot[0], dy = y - place.pivot[1];
+      x = place.pivot[0] + c * dx - s * dy;
+      y = place.pivot[1] + s * dx + c * dy;
+    }
+    const bool top = mesh.positions[3 * v + 2] > 0.5f;
+    slab.addVertex({float(x), float(y), top ? z_top : z_bottom},
+                   uint32_t(top ? slab.top_plane : slab.bottom_plane), uint32_t(v));
+  }
+  slab.tets = mesh.tets;
+  if (place.mirror)
+    for (size_t t = 0; t < slab.tetCount(); ++t) std::swap(slab.tets[4 * t], slab.tets[4 * t + 1]);
+  return slab;
+}
+
+double slabVolume(const SlabMesh& slab) {
+  double sum = 0;
+  for (size_t t = 0; t < slab.tetCount(); ++t) {
+    std::array<double, 3> p[4];
+    for (int k = 0; k < 4; ++k)
+      for (int i = 0; i < 3; ++i) p[k][i] = slab.positions[3 * slab.tets[4 * t + k] + i];
+    const double a[3] = {p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]};
+    const double b[3] = {p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]};
+    const double d[3] = {p[3][0] - p[0][0], p[3][1] - p[0][1], p[3][2] - p[0][2]};
+    sum += (a[0] * (b[1] * d[2] - b[2] * d[1]) - a[1] * (b[0] * d[2] - b[2] * d[0]) +
+            a[2] * (b[0] * d[1] - b[1] * d[0])) / 6.0;
+  }
+  return sum;
+}
+
+using Point2 = std::array<float, 2>;
+using Tri2 = std::array<Point2, 3>;
+
+/// The triangles a slab has on one of its planes, as sorted (x, y) triples.
+std::vector<Tri2> planeTriangles(const SlabMesh& slab, bool top) {
+  const uint32_t plane = uint32_t(top ? slab.top_plane : slab.bottom_plane);
+  std::vector<Tri2> out;
+  for (size_t t = 0; t < slab.tetCount(); ++t) {
+    std::vector<Point2> on;
+    for (int k = 0; k < 4; ++k) {
+      const uint32_t v = slab.tets[4 * t + k];
+      if (slab.vertex_plane[v] == plane) on.push_back({slab.positions[3 * v], slab.positions[3 * v + 1]});
+    }
+    if (on.size() != 3) continue;
+    std::sort(on.begin(), on.end());
+    out.push_back({on[0], on[1], on[2]});
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+bool strictlyInside(const Tri2& t, const double q[2]) {
+  double a[2] = {t[0][0], t[0][1]}, b[2] = {t[1][0], t[1][1]}, c[2] = {t[2][0], t[2][1]};
+  if (orient2d(a, b, c) < 0) std::swap(b, c);
+  return orient2d(a, b, q) > 0 && orient2d(b, c, q) > 0 && orient2d(c, a, q) > 0;
+}
+
+/// Number of triangles of `a` not in `b` whose centroid lies strictly inside a triangle of `b`
+/// (0 when both are parts of one triangulation).
+size_t overlappingTriangles(const std::vector<Tri2>& a, const std::vector<Tri2>& b) {
+  size_t count = 0;
+  for (const Tri2& t : a) {
+    if (std::binary_search(b.begin(), b.end(), t)) continue;
+    const double q[2] = {(double(t[0][0]) + t[1][0] + t[2][0]) / 3.0,
+                         (double(t[0][1]) + t[1][1] + t[2][1]) / 3.0};
+    for (const Tri2& u : b) {
+      const float lo_x = std::min({u[0][0], u[1][0], u[2][0]}), hi_x = std::max({u[0][0], u[1][0], u[2][0]});
+      const float lo_y = std::min({u[0][1], u[1][1], u[2][1]}), hi_y = std::max({u[0][1], u[1][1], u[2][1]});
+      if (q[0] < lo_x || q[0] > hi_x || q[1] < lo_y || q[1] > hi_y) continue;
+      if (strictlyInside(u, q)) {
+        ++count;
+        break;
+      }
+    }
+  }
+  return count;
+}
+
+struct Expectation {
+  std::vector<double> planes;     ///< z of the level's planes
+  bool same_regions = false;      ///< both sides of each shared plane cover the same region
+};
+
+/// Runs conformSlabs on a copy of `slabs` and checks everything the result must satisfy.
+PlaneConformityStats requireConformed(const std::vector<SlabMesh>& slabs, const Expectation& expect) {
+  std::vector<SlabMesh> out = slabs;
+  PlaneConformityStats stats;
+  const Status status = conformSlabs(out, &stats);
+  INFO(status.toString());
+  REQUIRE(status.isOk());
+  // Deterministic: the same result a second time.
+  std::vector<SlabMesh> again = slabs;
+  REQUIRE(conformSlabs(again).isOk());
+  for (size_t i = 0; i < slabs.size(); ++i) {
+    REQUIRE(again[i].positions == out[i].positions);
+    REQUIRE(again[i].tets == out[i].tets);
+  }
+  // The level is valid and layered on the expected planes.
+  const TetMesh level = assembleLevel(out, 7);
+  test::requireValidTetMesh(level);
+  const MeshReport report = checkTetMesh(level);
+  REQUIRE(report.layers.layered);
+  REQUIRE(report.layers.planes.size() == expect.planes.size());
+  for (size_t p = 0; p < expect.planes.size(); ++p)
+    REQUIRE(report.layers.planes[p] == Approx(expect.planes[p]).margin(1e-6));
+  REQUIRE(level.tet_labels == std::vector<int32_t>(level.tetCount(), 7));
+  // Counts.
+  size_t before_tets = 0, after_tets = 0;
+  for (size_t i = 0; i < slabs.size(); ++i) {
+    before_tets += slabs[i].tetCount();
+    after_tets += out[i].tetCount();
+  }
+  REQUIRE(stats.tets_before == before_tets);
+  REQUIRE(stats.tets_after == after_tets);
+  REQUIRE(level.tetCount() == after_tets);
+  REQUIRE(assembleLevel(slabs, 7).vertexCount() + stats.steiner_vertices == level.vertexCount());
+  for (size_t i = 0; i < slabs.size(); ++i) {
+    // Each slab keeps its volume, its invariants, and its own validity.
+    // Rounding a crossing point to float moves the region's boundary by up to half a float
+    // step: far from the origin that is more than 1e-6 of the volume.
+    const double v0 = slabVolume(slabs[i]), v1 = slabVolume(out[i]);
+    double max_coord = 0;
+    for (float c : slabs[i].positions) max_coord = std::max(max_coord, double(std::abs(c)));
+    const double moved = double(out[i].vertexCount() - slabs[i].vertexCount()) * max_coord *
+                         std::ldexp(1.0, -24) * double(slabs[i].z_top - slabs[i].z_bottom);
+    REQUIRE(std::abs(v1 - v0) <= 1e-6 * std::abs(v0) + moved);
+    if (checkTetMesh(toTetMesh(slabs[i])).valid()) test::requireValidTetMesh(toTetMesh(out[i]));
+    for (size_t v = 0; v < out[i].vertexCount(); ++v) {
+      const bool top = out[i].vertex_plane[v] == out[i].top_plane;
+      REQUIRE((top || out[i].vertex_plane[v] == out[i].bottom_plane));
+      REQUIRE(out[i].positions[3 * v + 2] == (top ? out[i].z_top : out[i].z_bottom));
+      if (v >= slabs[i].vertexCount()) {
+        REQUIRE(out[i].input_vertex[v] == kNoInputVertex);
+        REQUIRE(out[i].vertex_flags[v] == 0);
+      } else {
+        REQUIRE(out[i].input_vertex[v] == slabs[i].input_vertex[v]);
+      }
+    }
+  }
+  // Both sides of every shared plane carry the same triangles where they meet.
+  for (size_t i = 0; i + 1 < out.size(); ++i) {
+    if (out[i].top_plane != out[i + 1].bottom_plane) continue;
+    const auto below = planeTriangles(out[i], true), above = planeTriangles(out[i + 1], false);
+    if (expect.same_regions) {
+      REQUIRE(below == above);
+    } else {
+      REQUIRE(overlappingTriangles(below, above) == 0);
+      REQUIRE(overlappingTriangles(above, below) == 0);
+    }
+  }
+  // Conforming again is a no-op.
+  std::vector<SlabMesh> twice = out;
+  PlaneConformityStats stats2;
+  REQUIRE(conformSlabs(twice, &stats2).isOk());
+  REQUIRE(stats2.planes_changed == 0);
+  for (size_t i = 0; i < out.size(); ++i) REQUIRE(twice[i].tets == out[i].tets);
+  return stats;
+}
+
+void printStats(const char* name, const PlaneConformityStats& s) {
+  std::printf("plane conformity %-28s planes %zu changed %zu crossings %zu on-edge %zu "
+              "rounding %zu steiner %zu tets %zu -> %zu (%.1f ms)\n",
+              name, s.planes, s.planes_changed, s.crossings, s.points_on_edges,
+              s.rounding_repairs, s.steiner_vertices, s.tets_before, s.tets_after,
+              1e3 * s.seconds);
+}
+
+const std::vector<std::string> kShapeA = {
+    "..######..",  //
+    ".########.",  //
+    "###....###",  //
+    "###....###",  //
+    "##########",  //
+    "##########",  //
+    "..##..##..",  //
+    "..##..##..",  //
+};
+
+const std::vector<std::string> kShapeB = {
+    "...#######....",  //
+    "..#########...",  //
+    ".####...#####.",  //
+    "####.....#####",  //
+    "####.....#####",  //
+    "##############",  //
+    ".############.",  //
+    "..##########..",  //
+    "...###..###...",  //
+};
+
+}  // namespace
+
+TEST_CASE("plane conformity: slabs of one voxel mesh already agree and are left unchanged") {
+  const VoxelMask volume = test::randomBlobs(11, {12, 11, 4});
+  auto meshed = meshVoxels(volume, VoxelMesherOptions{});
+  REQUIRE(meshed.isOk());
+  auto model = analyzeLayeredModel(meshed->mesh);
+  REQUIRE(model.isOk());
+  std::vector<SlabMesh> slabs;
+  for (size_t layer = 0; layer < model->layerCount(); ++layer) {
+    LayerSlab slab_range;
+    slab_range.first_layer = layer;
+    slab_range.layer_count = 1;
+    auto slab = extractSlab(meshed->mesh, *model, slab_range, layer);
+    REQUIRE(slab.isOk());
+    slabs.push_back(std::move(slab).value());
+  }
+  REQUIRE(slabs.size() >= 2);
+  std::vector<SlabMesh> out = slabs;
+  PlaneConformityStats stats;
+  REQUIRE(conformSlabs(out, &stats).isOk());
+  CHECK(stats.planes == slabs.size() - 1);
+  CHECK(stats.planes_changed == 0);
+  CHECK(stats.crossings == 0);
+  CHECK(stats.points_on_edges == 0);
+  CHECK(stats.steiner_vertices == 0);
+  CHECK(stats.tets_after == stats.tets_before);
+  for (size_t i = 0; i < slabs.size(); ++i) {
+    REQUIRE(out[i].positions == slabs[i].positions);
+    REQUIRE(out[i].tets == slabs[i].tets);
+  }
+  const TetMesh level = assembleLevel(out, 1);
+  test::requireValidTetMesh(level);
+  CHECK(level.tetCount() == meshed->mesh.tetCount());
+  CHECK(level.vertexCount() == meshed->mesh.vertexCount());
+  Expectation expect;
+  expect.planes = model->planes;
+  requireConformed(slabs, expect);
+}
+
+TEST_CASE("plane conformity: mirrored Kuhn split on the same footprint, every cell's diagonals cross") {
+  const VoxelMask shape = repaired(footprint(kShapeA));
+  size_t cells = 0;
+  for (uint8_t v : shape.inside) cells += v;
+  LayerPlacement mirrored;
+  mirrored.mirror = true;
+  const std::vector<SlabMesh> slabs = {layerSlab(shape, LayerPlacement{}, 0, 0.0f, 1.0f),
+                                       layerSlab(shape, mirrored, 1, 1.0f, 2.0f)};
+  Expectation expect;
+  expect.planes = std::vector<double>{0.0, 1.0, 2.0};
+  expect.same_regions = true;
+  const PlaneConformityStats stats = requireConformed(slabs, expect);
+  printStats("mirrored diagonals", stats);
+  CHECK(stats.planes == 1);
+  CHECK(stats.planes_changed == 1);
+  // The diagonals cross at the cell centres, which are floats: one crossing per cell, no more.
+  CHECK(stats.crossings == cells);
+  CHECK(stats.steiner_vertices == cells);
+  CHECK(stats.points_on_edges == 0);
+  CHECK(stats.rounding_repairs == 0);
+  CHECK(stats.tets_after > stats.tets_before);
+}
+
+TEST_CASE("plane conformity: nested grids (spacing 1 and 0.5) give points on edges and collinear "
+          "overlaps, no crossing") {
+  const VoxelMask shape = repaired(footprint(kShapeB));
+  LayerPlacement fine;
+  fine.spacing = 0.5;
+  const std::vector<SlabMesh> slabs = {layerSlab(shape, LayerPlacement{}, 0, 0.0f, 1.0f),
+                                       layerSlab(upsampled(shape), fine, 1, 1.0f, 1.5f)};
+  Expectation expect;
+  expect.planes = std::vector<double>{0.0, 1.0, 1.5};
+  expect.same_regions = true;
+  const PlaneConformityStats stats = requireConformed(slabs, expect);
+  printStats("nested grids", stats);
+  CHECK(stats.planes_changed == 1);
+  CHECK(stats.crossings == 0);
+  CHECK(stats.steiner_vertices == 0);
+  CHECK(stats.points_on_edges > 0);
+  // The coarse side gets every fine vertex; the fine side's triangles are already the overlay.
+  std::vector<SlabMesh> out = slabs;
+  REQUIRE(conformSlabs(out).isOk());
+  CHECK(out[1].tets == slabs[1].tets);
+  CHECK(out[0].tetCount() > slabs[0].tetCount());
+}
+
+TEST_CASE("plane conformity: different grids (spacing 1 and 0.7, offset) cross everywhere") {
+  LayerPlacement offset;
+  offset.spacing = 0.7;
+  offset.corner = {0.31, 0.17};
+  const std::vector<SlabMesh> slabs = {
+      layerSlab(footprint(kShapeA), LayerPlacement{}, 0, 0.0f, 1.0f),
+      layerSlab(footprint(kShapeB), offset, 1, 1.0f, 1.7f)};
+  Expectation expect;
+  expect.planes = std::vector<double>{0.0, 1.0, double(1.7f)};
+  const PlaneConformityStats stats = requireConformed(slabs, expect);
+  printStats("grids 1 / 0.7 offset", stats);
+  CHECK(stats.planes_changed == 1);
+  CHECK(stats.crossings > 100);
+  CHECK(stats.steiner_vertices > 100);
+  CHECK(stats.tets_after > stats.tets_before);
+}
+
+TEST_CASE("plane conformity: three stacked slabs, the middle one refined on both planes") {
+  LayerPlacement middle;
+  middle.spacing = 0.7;
+  middle.corner = {0.31, 0.17};
+  LayerPlacement upper;
+  upper.spacing = 1.1;
+  upper.corner = {-0.23, 0.41};
+  upper.rotation = 0.21;
+  upper.pivot = {5, 4};
+  const std::vector<SlabMesh> slabs = {
+      layerSlab(footprint(kShapeA), LayerPlacement{}, 0, 0.0f, 1.0f),
+      layerSlab(footprint(kShapeB), middle, 1, 1.0f, 1.7f),
+      layerSlab(footprint(kShapeA), upper, 2, 1.7f, 2.5f)};
+  Expectation expect;
+  expect.planes = std::vector<double>{0.0, 1.0, double(1.7f), 2.5};
+  const PlaneConformityStats stats = requireConformed(slabs, expect);
+  printStats("three slabs", stats);
+  CHECK(stats.planes == 2);
+  CHECK(stats.planes_changed == 2);
+  // Some T2 tet of the middle slab was split along both its bottom and its top edge: a piece
+  // has a new vertex on each plane.
+  std::vector<SlabMesh> out = slabs;
+  REQUIRE(conformSlabs(out).isOk());
+  const SlabMesh& m = out[1];
+  const size_t old_vertices = slabs[1].vertexCount();
+  size_t both = 0;
+  for (size_t t = 0; t < m.tetCount(); ++t) {
+    bool new_bottom = false, new_top = false;
+    size_t bottom = 0;
+    for (int k = 0; k < 4; ++k) {
+      const uint32_t v = m.tets[4 * t + k];
+      const bool on_bottom = m.vertex_plane[v] == m.bottom_plane;
+      bottom += on_bottom;
+      if (v >= old_vertices) (on_bottom ? new_bottom : new_top) = true;
+    }
+    if (bottom == 2 && new_bottom && new_top) ++both;
+  }
+  CHECK(both > 0);
+}
+
+TEST_CASE("plane conformity: random footprints on rotated grids, several seeds") {
+  for (uint64_t seed = 1; seed <= 8; ++seed) {
+    INFO("seed " << seed);
+    LayerPlacement upper;
+    upper.spacing = 0.6 + 0.1 * double(seed % 4);
+    upper.corner = {0.13 * double(seed % 3), -0.29};
+    upper.rotation = 0.05 + 0.17 * double(seed);
+    upper.pivot = {6, 6};
+    const std::vector<SlabMesh> slabs = {
+        layerSlab(randomFootprint(seed, {12, 12, 5}), LayerPlacement{}, 3, 2.0f, 3.0f),
+        layerSlab(randomFootprint(seed + 1000, {14, 14, 5}), upper, 4, 3.0f, 3.25f)};
+    Expectation expect;
+    expect.planes = std::vector<double>{2.0, 3.0, 3.25};
+    const PlaneConformityStats stats = requireConformed(slabs, expect);
+    if (seed == 1) printStats("random rotated (seed 1)", stats);
+  }
+}
+
+TEST_CASE("plane conformity: far from the origin, rounded crossing points are split again") {
+  // At x ~ 1000 a float step is 6e-5 mm: rounded crossings land off their edges and cause new
+  // crossings and points on edges, which the later rounds split too.
+  size_t repairs = 0;
+  for (uint64_t seed = 1; seed <= 4; ++seed) {
+    INFO("seed " << seed);
+    LayerPlacement lower;
+    lower.corner = {1000.0, 2000.0};
+    LayerPlacement upper;
+    upper.spacing = 0.7;
+    upper.corner = {1000.31, 2000.17};
+    upper.rotation = 0.37 * double(seed);
+    upper.pivot = {1006, 2006};
+    const std::vector<SlabMesh> slabs = {
+        layerSlab(randomFootprint(seed + 50, {12, 12, 5}), lower, 0, 0.0f, 1.0f),
+        layerSlab(randomFootprint(seed + 60, {16, 16, 5}), upper, 1, 1.0f, 2.0f)};
+    Expectation expect;
+    expect.planes = std::vector<double>{0.0, 1.0, 2.0};
+    const PlaneConformityStats stats = requireConformed(slabs, expect);
+    repairs += stats.rounding_repairs;
+    if (seed == 1) printStats("far from origin (seed 1)", stats);
+  }
+  std::printf("plane conformity far from origin: %zu rounding repairs over 4 seeds\n", repairs);
+}
+
+TEST_CASE("plane conformity: slabs that share no plane are not touched") {
+  LayerPlacement offset;
+  offset.spacing = 0.7;
+  offset.corner = {0.31, 0.17};
+  std::vector<SlabMesh> slabs = {layerSlab(footprint(kShapeA), LayerPlacement{}, 0, 0.0f, 1.0f),
+                                 layerSlab(footprint(kShapeB), offset, 2, 2.0f, 3.0f)};
+  const std::vector<SlabMesh> before = slabs;
+  PlaneConformityStats stats;
+  REQUIRE(conformSlabs(slabs, &stats).isOk());
+  CHECK(stats.planes == 0);
+  for (size_t i = 0; i < slabs.size(); ++i) CHECK(slabs[i].tets == before[i].tets);
+  const TetMesh level = assembleLevel(slabs, 2);
+  CHECK(level.vertexCount() == before[0].vertexCount() + before[1].vertexCount());
+  test::requireValidTetMesh(level);
+}
+
+TEST_CASE("plane conformity: invalid slabs are reported, not crashed on") {
+  const SlabMesh good = layerSlab(footprint(kShapeA), LayerPlacement{}, 0, 0.0f, 1.0f);
+  LayerPlacement mirrored;
+  mirrored.mirror = true;
+  const SlabMesh upper = layerSlab(footprint(kShapeA), mirrored, 1, 1.0f, 2.0f);
+  {
+    std::vector<SlabMesh> slabs = {good, upper};
+    slabs[1].vertex_plane[0] = 7;
+    const Status status = conformSlabs(slabs);
+    CHECK(status.code() == StatusCode::kInvalidArgument);
+    CHECK(status.message().find("plane 7") != std::string::npos);
+  }
+  {
+    std::vector<SlabMesh> slabs = {good, upper};
+    slabs[0].tets[5] = 1u << 30;
+    CHECK(conformSlabs(slabs).code() == StatusCode::kOutOfRange);
+  }
+  {
+    std::vector<SlabMesh> slabs = {good, upper};
+    slabs[0].input_vertex.pop_back();
+    CHECK(conformSlabs(slabs).code() == StatusCode::kInvalidArgument);
+  }
+  {
+    // A second top vertex at the (x, y) of another one.
+    std::vector<SlabMesh> slabs = {good, upper};
+    uint32_t a = UINT32_MAX, b = UINT32_MAX;
+    for (size_t t = 0; t < slabs[0].tetCount() && b == UINT32_MAX; ++t)
+      for (int k = 0; k < 4; ++k) {
+        const uint32_t v = slabs[0].tets[4 * t + k];
+        if (slabs[0].vertex_plane[v] != 1) continue;
+        if (a == UINT32_MAX) a = v;
+        else if (v != a && b == UINT32_MAX) b = v;
+      }
+    REQUIRE(b != UINT32_MAX);
+    slabs[0].positions[3 * b] = slabs[0].positions[3 * a];
+    slabs[0].positions[3 * b + 1] = slabs[0].positions[3 * a + 1];
+    const Status status = conformSlabs(slabs);
+    CHECK(status.code() == StatusCode::kInvalidArgument);
+    CHECK(status.message().find("same (x, y)") != std::string::npos);
+  }
+  {
+    std::vector<SlabMesh> slabs = {good, upper};
+    slabs[1].positions[0] = std::nanf("");
+    CHECK(conformSlabs(slabs).code() == StatusCode::kNonFinite);
+  }
+}
+
+
+TEST_CASE("plane conformity: 10 km from the origin, crossings are rounded to a float neighbour "
+          "that keeps the faces simple") {
+  size_t repairs = 0;
+  for (uint64_t seed = 1; seed <= 6; ++seed) {
+    INFO("seed " << seed);
+    const double far = 1e4;  // a float step is 1e-3 mm here, 1/700 of the upper grid's cell
+    LayerPlacement lower;
+    lower.corner = {far, far};
+    LayerPlacement upper;
+    upper.spacing = 0.7;
+    upper.corner = {far + 0.31, far + 0.17};
+    upper.rotation = 0.37 * double(seed);
+    upper.pivot = {far + 6, far + 6};
+    const std::vector<SlabMesh> slabs = {
+        layerSlab(randomFootprint(seed + 50, {12, 12, 5}), lower, 0, 0.0f, 1.0f),
+        layerSlab(randomFootprint(seed + 60, {16, 16, 5}), upper, 1, 1.0f, 2.0f)};
+    Expectation expect;
+    expect.planes = std::vector<double>{0.0, 1.0, 2.0};
+    repairs += requireConformed(slabs, expect).rounding_repairs;
+  }
+  std::printf("plane conformity 10 km from the origin: %zu crossings rounded to another float\n",
+              repairs);
+  CHECK(repairs > 0);
+}
+
+TEST_CASE("plane conformity: 100 km from the origin (cells of 90 float steps), valid or a clear "
+          "internal error") {
+  size_t ok = 0;
+  for (uint64_t seed = 1; seed <= 6; ++seed) {
+    INFO("seed " << seed);
+    const double far = 1e5;
+    LayerPlacement lower;
+    lower.corner = {far, far};
+    LayerPlacement upper;
+    upper.spacing = 0.7;
+    upper.corner = {far + 0.31, far + 0.17};
+    upper.rotation = 0.37 * double(seed);
+    upper.pivot = {far + 6, far + 6};
+    std::vector<SlabMesh> slabs = {
+        layerSlab(randomFootprint(seed + 50, {12, 12, 5}), lower, 0, 0.0f, 1.0f),
+        layerSlab(randomFootprint(seed + 60, {16, 16, 5}), upper, 1, 1.0f, 2.0f)};
+    const Status status = conformSlabs(slabs);
+    if (status.isOk()) {
+      test::requireValidTetMesh(assembleLevel(slabs, 1));
+      ++ok;
+    } else {
+      CHECK(status.code() == StatusCode::kInternal);
+      CHECK(status.message().find("plane 1 (z = 1)") != std::string::npos);
+    }
+  }
+  std::printf("plane conformity 100 km from the origin: %zu of 6 seeds conform\n", ok);
+}
+
+TEST_CASE("plane conformity: overlay of a dense fan far from the origin splits until no "
+          "crossing is left") {
+  // Side 1: a fan of segments from one vertex, 0.5 to 1.4 float steps apart where side 0's segments
+  // cross them, so the rounded crossing points land past the neighbouring rays and cause new
+  // crossings and points on segments in later rounds.
+  detail::PlaneOverlayInput input;
+  input.plane_name = "fan";
+  const float X = 1e5f, Y = 1e5f;
+  input.points.push_back({X, Y - 1.0f});
+  for (int k = 0; k < 24; ++k) {
+    input.points.push_back({X - 0.2f + 0.016f * float(k), Y + 1.0f});
+    input.sides[1].edges.push_back({0, uint32_t(input.points.size() - 1)});
+  }
+  for (int j = 0; j < 10; ++j) {
+    input.points.push_back({X - 0.2f, Y - 0.5f + 0.1f * float(j)});
+    input.points.push_back({X + 0.2f, Y - 0.49f + 0.1f * float(j)});
+    input.sides[0].edges.push_back(
+        {uint32_t(input.points.size() - 2), uint32_t(input.points.size() - 1)});
+  }
+  auto overlay = detail::overlayPlaneTriangulations(input);
+  INFO(overlay.status().toString());
+  REQUIRE(overlay.isOk());
+  std::printf("plane conformity fan: %zu crossings, %zu later-round events, %zu rounded to "
+              "another float, %zu rounds\n",
+              overlay->crossings, overlay->rounding_repairs, overlay->rounding_choices,
+              overlay->rounds);
+  CHECK(overlay->crossings >= 240);
+  CHECK(overlay->rounds >= 2);
+  // Every polyline runs between its edge's endpoints; the sub-segments meet only at endpoints.
+  std::vector<std::array<uint32_t, 2>> subs;
+  for (int s = 0; s < 2; ++s) {
+    REQUIRE(overlay->edge_pieces[s].size() == input.sides[s].edges.size());
+    for (size_t e = 0; e < input.sides[s].edges.size(); ++e) {
+      const auto& line = overlay->edge_pieces[s][e];
+      REQUIRE(line.front() == input.sides[s].edges[e][0]);
+      REQUIRE(line.back() == input.sides[s].edges[e][1]);
+      for (size_t k = 0; k + 1 < line.size(); ++k)
+        subs.push_back({std::min(line[k], line[k + 1]), std::max(line[k], line[k + 1])});
+    }
+  }
+  std::sort(subs.begin(), subs.end());
+  subs.erase(std::unique(subs.begin(), subs.end()), subs.end());
+  const auto& pts = overlay->points;
+  auto P = [&](uint32_t i) { return std::array<double, 2>{pts[i][0], pts[i][1]}; };
+  size_t bad = 0;
+  for (size_t i = 0; i < subs.size(); ++i) {
+    const auto a = P(subs[i][0]), b = P(subs[i][1]);
+    for (uint32_t q = 0; q < pts.size(); ++q) {
+      if (q == subs[i][0] || q == subs[i][1]) continue;
+      const auto c = P(q);
+      if (orient2d(a.data(), b.data(), c.data()) == 0 && c[0] >= std::min(a[0], b[0]) &&
+          c[0] <= std::max(a[0], b[0]) && c[1] >= std::min(a[1], b[1]) &&
+          c[1] <= std::max(a[1], b[1]))
+        ++bad;
+    }
+    for (size_t j = i + 1; j < subs.size(); ++j) {
+      const auto c = P(subs[j][0]), d = P(subs[j][1]);
+      if (subs[j][0] == subs[i][0] || subs[j][0] == subs[i][1] || subs[j][1] == subs[i][0] ||
+          subs[j][1] == subs[i][1])
+        continue;
+      if (orient2d(a.data(), b.data(), c.data()) * orient2d(a.data(), b.data(), d.data()) < 0 &&
+          orient2d(c.data(), d.data(), a.data()) * orient2d(c.data(), d.data(), b.data()) < 0)
+        ++bad;
+    }
+  }
+  CHECK(bad == 0);
+}
