@@ -400,8 +400,19 @@ Status conformSlabs(std::vector<SlabMesh>& slabs, PlaneConformityStats* stats) {
     above[plane.lower] = &plane;
     below[plane.lower + 1] = &plane;
   }
+  // Into copies, so that an error leaves every slab as it was.
+  std::vector<SlabMesh> refined(slabs.size());
+  std::vector<uint8_t> touched(slabs.size(), 0);
+  for (size_t i = 0; i < slabs.size(); ++i) {
+    const bool changes = (below[i] != nullptr && below[i]->overlay.changed) ||
+                         (above[i] != nullptr && above[i]->overlay.changed);
+    if (!changes) continue;
+    refined[i] = slabs[i];
+    touched[i] = 1;
+    TETLOD_RETURN_IF_ERROR(refineSlab(refined[i], i, below[i], above[i]));
+  }
   for (size_t i = 0; i < slabs.size(); ++i)
-    TETLOD_RETURN_IF_ERROR(refineSlab(slabs[i], i, below[i], above[i]));
+    if (touched[i]) slabs[i] = std::move(refined[i]);
   for (const SlabMesh& slab : slabs) local.tets_after += slab.tetCount();
   local.seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

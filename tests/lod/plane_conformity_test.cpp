@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "../../lod/src/plane_overlay.h"
+#include "liver_fixture.h"
 #include "mesh_asserts.h"
 #include "random_volumes.h"
 #include "tetlod/lod/layered_model.h"
@@ -585,11 +586,13 @@ TEST_CASE("plane conformity: 100 km from the origin (cells of 90 float steps), v
     std::vector<SlabMesh> slabs = {
         layerSlab(randomFootprint(seed + 50, {12, 12, 5}), lower, 0, 0.0f, 1.0f),
         layerSlab(randomFootprint(seed + 60, {16, 16, 5}), upper, 1, 1.0f, 2.0f)};
+    const std::vector<SlabMesh> before = slabs;
     const Status status = conformSlabs(slabs);
     if (status.isOk()) {
       test::requireValidTetMesh(assembleLevel(slabs, 1));
       ++ok;
     } else {
+      for (size_t i = 0; i < slabs.size(); ++i) CHECK(slabs[i].tets == before[i].tets);
       CHECK(status.code() == StatusCode::kInternal);
       CHECK(status.message().find("plane 1 (z = 1)") != std::string::npos);
     }
@@ -663,4 +666,44 @@ TEST_CASE("plane conformity: overlay of a dense fan far from the origin splits u
     }
   }
   CHECK(bad == 0);
+}
+
+TEST_CASE("plane conformity: liver layers, every other one rotated, conform into one level") {
+  const VoxelMeshResult* liver = test::liverVoxelMesh({12, 12, 5});
+  if (liver == nullptr) return;
+  auto model = analyzeLayeredModel(liver->mesh);
+  REQUIRE(model.isOk());
+  double cx = 0, cy = 0;
+  for (size_t v = 0; v < liver->mesh.vertexCount(); ++v) {
+    cx += liver->mesh.positions[3 * v];
+    cy += liver->mesh.positions[3 * v + 1];
+  }
+  cx /= double(liver->mesh.vertexCount());
+  cy /= double(liver->mesh.vertexCount());
+  // The 8 middle layers (the whole liver takes a second per run under the sanitizers' build).
+  std::vector<SlabMesh> slabs;
+  const size_t first = model->layerCount() / 2 - 4;
+  for (size_t layer = first; layer < first + 8; ++layer) {
+    LayerSlab range;
+    range.first_layer = layer;
+    range.layer_count = 1;
+    auto slab = extractSlab(liver->mesh, *model, range, layer);
+    REQUIRE(slab.isOk());
+    if (layer % 2 == 1) {
+      // Rotating in (x, y) keeps every tet positive and the planes flat.
+      const double c = std::cos(0.013), s = std::sin(0.013);
+      for (size_t v = 0; v < slab->vertexCount(); ++v) {
+        const double dx = slab->positions[3 * v] - cx, dy = slab->positions[3 * v + 1] - cy;
+        slab->positions[3 * v] = float(cx + c * dx - s * dy);
+        slab->positions[3 * v + 1] = float(cy + s * dx + c * dy);
+      }
+    }
+    slabs.push_back(std::move(slab).value());
+  }
+  Expectation expect;
+  expect.planes.assign(model->planes.begin() + long(first), model->planes.begin() + long(first) + 9);
+  const PlaneConformityStats stats = requireConformed(slabs, expect);
+  printStats("liver, odd layers rotated", stats);
+  CHECK(stats.planes == 7);
+  CHECK(stats.planes_changed == stats.planes);
 }

@@ -44,10 +44,26 @@ struct PlaneConformityStats {
 /// (x, y). Preconditions: every slab satisfies the SlabMesh invariants. Postcondition: they
 /// still do, and assembleLevel(slabs) is conforming. kInternal if a refined tet would not be
 /// positive (a bug, reported with the plane and position).
+///
+/// Details: vertices are classified by SlabMesh::vertex_plane (bottom_plane or top_plane; any
+/// other plane, a tet not spanning both planes, two vertices of one side at the same (x, y), a
+/// face degenerate in (x, y), bad sizes or indices: kInvalidArgument / kOutOfRange, non-finite
+/// coordinates: kNonFinite; after any error every slab is as it was). New vertices are appended
+/// (addVertex with kNoInputVertex, the plane, flags 0) at the slab's own z of that plane;
+/// existing vertices and
+/// the order of untouched tets are kept, each refined tet is replaced in place by its pieces.
+/// Where both sides already agree nothing changes (planes_changed counts the others), so a
+/// second call is a no-op. Rounding: a crossing point is the nearest float to the exact one
+/// unless that would fold a face next to one of its edges (then another float neighbour);
+/// with cells of only ~100 float steps (coordinates ~1e5 times the cell size) a fold can still
+/// happen and is reported as kInternal naming the plane and position, never a bad mesh.
+/// Cost: tets grow where the two triangulations differ (every crossing splits the touching
+/// tets); slabs that triangulate a shared plane the same way cost nothing.
 Status conformSlabs(std::vector<SlabMesh>& slabs, PlaneConformityStats* stats = nullptr);
 
 /// One tet mesh from the slabs: vertices identified by (plane, exact x, y), numbered bottom-up in
-/// slab order; every tet labelled `label`.
+/// slab order (a shared vertex takes its position from the lowest slab holding it); every tet
+/// labelled `label`. Vertices no tet uses are left out; no tet is dropped.
 TetMesh assembleLevel(const std::vector<SlabMesh>& slabs, int32_t label);
 
 }  // namespace tetlod::lod
