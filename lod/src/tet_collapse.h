@@ -1,0 +1,166 @@
+// Internal: the half-edge collapse engine of the slab surface simplification
+// (surface_simplification.h; Hong, Yan, Shi 2000, section 3.2: removing a vertex and
+// re-triangulating its hole is the collapse v -> u of an edge uv, done here on the tets).
+//
+// A collapse v -> u renames v to u in every tet of star(v), deletes the tets containing the edge
+// and moves nothing. It is accepted only when
+//  1. the link condition holds on the mesh closed by a virtual vertex joined to every boundary
+//     face (Lk(u) ∩ Lk(v) = Lk(uv) for vertices, edges and triangles), so the mesh stays a
+//     combinatorial 3-manifold with boundary;
+//  2. every renamed tet is positively oriented (exact orient3d on the double coordinates) and
+//     its 4 vertices are not on one plane;
+//  3. the boundary faces on the kept planes change only as the PlaneFaceRule allows;
+//  4. no renamed boundary triangle intersects another boundary triangle (exact tests with
+//     orient3d / orient2d; triangles that share vertices may only meet in the shared part),
+//     with the boundary triangles kept in a uniform grid updated on every collapse.
+// Vertex -> tet incidence lists are updated locally (dead tets are dropped lazily), so a
+// collapse costs O(|star(u)| + |star(v)|) plus the grid cells its new boundary faces cover.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "tetlod/lod/slab_mesh.h"
+#include "tetlod/lod/status.h"
+
+namespace tetlod::lod::detail {
+
+/// Why a collapse was refused (kNone: done).
+enum class CollapseRefusal : uint8_t {
+  kNone = 0,
+  kNotEdge,       ///< u and v are not joined by an edge
+  kLink,          ///< link condition
+  kOrientation,   ///< a renamed tet would be flat, inverted, or have 4 vertices on one plane
+  kPlaneFace,     ///< a boundary face on a kept plane would appear, vanish or flip
+  kIntersection,  ///< a renamed boundary face would intersect another boundary face
+};
+
+/// What may happen to the boundary faces lying on the slab's two kept planes.
+enum class PlaneFaceRule : uint8_t {
+  /// No boundary face may appear on or vanish from a kept plane (removing intermediate vertices).
+  kKeepKeptPlaneFaces,
+  /// u and v lie on the same kept plane P: faces on P may be renamed (the region changes by at
+  /// most the triangle between v and its neighbours), each renamed face keeping its strict 2D
+  /// orientation (clockwise seen from +z on the bottom plane, counter-clockwise on the top).
+  kInPlane,
+};
+
+/// A Garland-Heckbert quadric: error(x) = x^T A x + 2 b.x + c, A symmetric.
+struct Quadric {
+  double a00 = 0, a01 = 0, a02 = 0, a11 = 0, a12 = 0, a22 = 0, b0 = 0, b1 = 0, b2 = 0, c = 0;
+  /// Adds w * (n.x + d)^2.
+  void addPlane(const double n[3], double d, double w);
+  void add(const Quadric& q);
+  double error(const double p[3]) const;
+};
+
+/// One outward boundary triangle (counter-clockwise seen from outside).
+using Tri = std::array<uint32_t, 3>;
+
+class TetCollapser {
+ public:
+  /// Copies the slab's tets, builds the vertex -> tet lists and the face adjacency.
+  /// kInvalidArgument for a slab whose arrays disagree, an index out of range or repeated in a
+  /// tet, a non-finite coordinate, a vertex plane outside [bottom_plane, top_plane], or a face
+  /// shared by more than two tets.
+  Status build(const SlabMesh& slab);
+
+  /// The tet across face f (opposite local vertex f) of tet t at build time, or kNoTet.
+  /// Valid between build() and prepare().
+  static constexpr uint32_t kNoTet = UINT32_MAX;
+  uint32_t initialNeighbor(size_t t, int f) const { return adjacency_[4 * t + f]; }
+  /// Removes tet t (before prepare(): drops whole parts; after it only inside flips).
+  void killTet(uint32_t t);
+
+  /// Sets up the boundary: faces, grid, per-vertex quadrics and sharp edges (boundary edges whose
+  /// interior dihedral angle, 180 = flat, is below sharp_angle_deg; 0 turns it off).
+  /// kInvalidArgument when a boundary edge is not shared by exactly two boundary faces.
+  Status prepare(double sharp_angle_deg);
+
+  size_t vertexCount() const { return plane_.size(); }
+  size_t tetCount() const { return alive_tets_; }
+  size_t sharpEdgeCount() const { return sharp_edge_count_; }
+  uint32_t plane(uint32_t v) const { return plane_[v]; }
+  const double* pos(uint32_t v) const { return &pos_[3 * size_t(v)]; }
+  bool isBoundary(uint32_t v) const { return boundary_[v] != 0; }
+  /// The alive tets of v (compacts its list).
+  const std::vector<uint32_t>& star(uint32_t v);
+  bool used(uint32_t v) { return !star(v).empty(); }
+  const uint32_t* tet(uint32_t t) const { return &tets_[4 * size_t(t)]; }
+  /// The vertices joined to v by an edge, increasing.
+  void neighbours(uint32_t v, std::vector<uint32_t>& out);
+  /// The outward boundary faces containing v (empty for an interior vertex).
+  void boundaryFaces(uint32_t v, std::vector<Tri>& out);
+  /// The vertices joined to v by a sharp edge.
+  const std::vector<uint32_t>& sharpNeighbours(uint32_t v) const { return sharp_[v]; }
+  /// The accumulated boundary quadric of v evaluated at u's position.
+  double quadricError(uint32_t v, uint32_t u) const { return quadric_[v].error(pos(u)); }
+
+  /// Tests the collapse v -> u and performs it when every rule holds. When the only obstacle is
+  /// renamed tets of zero volume whose link face is coplanar with u and shares an edge with a
+  /// link face containing u (grid-parallel edges make this common), the planar quad is first
+  /// re-triangulated by a 2-2 (boundary) or 4-4 (interior) flip, which changes no geometry; the
+  /// flips stay done even when the collapse is then refused.
+  CollapseRefusal collapse(uint32_t v, uint32_t u, PlaneFaceRule rule);
+
+  size_t flipCount() const { return flips_; }
+
+  /// Writes the alive tets (in their original order) and the vertices they use (in increasing
+  /// index) back into `slab`, keeping its per-vertex arrays consistent.
+  void writeBack(SlabMesh& slab);
+
+ private:
+  CollapseRefusal collapseOnce(uint32_t v, uint32_t u, PlaneFaceRule rule, int depth);
+  bool flipQuad(uint32_t v, uint32_t u, uint32_t t1);
+  uint32_t addTet(uint32_t a, uint32_t b, uint32_t c, uint32_t d);
+  bool boundaryIntersects(const Tri& face, const std::vector<uint32_t>& skip_ids);
+  uint32_t gridFind(const Tri& face);
+  uint32_t gridAdd(const Tri& face);
+  void gridRemove(uint32_t id);
+  void cellRange(const Tri& face, int lo[3], int hi[3]) const;
+
+  size_t bottom_plane_ = 0, top_plane_ = 0;
+  std::vector<double> pos_;
+  std::vector<uint32_t> plane_;
+  std::vector<uint32_t> tets_;
+  std::vector<uint8_t> tet_alive_;
+  size_t alive_tets_ = 0;
+  std::vector<std::vector<uint32_t>> vertex_tets_;
+  std::vector<uint32_t> adjacency_;
+  std::vector<uint8_t> boundary_;
+  std::vector<Quadric> quadric_;
+  std::vector<std::vector<uint32_t>> sharp_;
+  size_t sharp_edge_count_ = 0;
+  size_t flips_ = 0;
+  std::vector<uint32_t> zero_tets_;
+
+  // Boundary face grid.
+  std::vector<Tri> faces_;
+  std::vector<uint8_t> face_alive_;
+  std::vector<uint32_t> face_stamp_;
+  uint32_t face_stamp_value_ = 0;
+  std::vector<std::vector<uint32_t>> cells_;
+  double grid_origin_[3] = {0, 0, 0};
+  double inv_cell_ = 1;
+  int grid_dims_[3] = {1, 1, 1};
+
+  // Scratch buffers reused by every collapse.
+  std::vector<uint32_t> mark_v_, mark_uv_;
+  uint32_t stamp_ = 0;
+  std::vector<uint32_t> s_uv_, s_v_;
+  std::vector<uint64_t> edges_v_, edges_uv_;
+  std::vector<Tri> faces_v_, faces_u_, new_faces_;
+  std::vector<uint64_t> bedges_u_;
+  std::vector<uint32_t> vanish_ids_;
+  std::vector<std::pair<uint64_t, Tri>> face_scratch_;
+  std::vector<uint32_t> query_;
+};
+
+/// Exact intersection of two triangles given by vertex indices into `pos` (xyz doubles):
+/// triangles that share k vertices intersect when they meet outside the shared vertex / edge
+/// (k = 3: always). Precondition: both non-degenerate.
+bool trianglesIntersect(const double* pos, const Tri& a, const Tri& b);
+
+}  // namespace tetlod::lod::detail
