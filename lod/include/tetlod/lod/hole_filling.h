@@ -38,13 +38,21 @@ struct LateralTriangle {
   bool t0 = true;
 };
 
-/// A closed band of lateral triangles between one bottom contour loop and one top contour loop,
-/// in counter-clockwise order seen from +z around the band (consecutive triangles share a
-/// lateral edge joining the two planes).
+/// A closed band of lateral triangles between one bottom contour loop and one top contour loop
+/// (consecutive triangles share a lateral edge joining the two planes), walked with the solid on
+/// the left seen from +z: counter-clockwise around an outer band (the paper's walk), clockwise
+/// around a hole band. So the ring between a band and its core wall always lies on the band's
+/// left and on the wall's right (CoreLoop runs with the core on the left), and one sweep serves
+/// both. In this direction a T0-triangle (a, b, apex) advances the bottom contour from a to b and
+/// a T1-triangle (a, b, apex) advances the top contour from b to a.
 struct LateralBand {
   std::vector<LateralTriangle> triangles;
-  std::vector<uint32_t> bottom_loop;  ///< V_00, V_01, ... counter-clockwise seen from +z
-  std::vector<uint32_t> top_loop;     ///< V_10, V_11, ... counter-clockwise seen from +z
+  /// V_00, V_01, ...: the bottom vertices in band order, starting with the bottom end of the
+  /// lateral edge before triangles[0]; one per T0-triangle.
+  std::vector<uint32_t> bottom_loop;
+  /// V_10, V_11, ...: the top vertices likewise, starting with the top end of that edge; one per
+  /// T1-triangle.
+  std::vector<uint32_t> top_loop;
   bool hole = false;  ///< the band bounds a hole of the slab (the solid is outside it)
 };
 
@@ -61,9 +69,16 @@ struct TriangleSetUnit {
 StatusOr<std::vector<LateralBand>> lateralBands(const SlabMesh& slab);
 
 /// The triangle-set units of `band`, starting at its first T0-triangle that follows a
-/// T1-triangle; the triangles after the last full unit are returned in `rest` (Fig. 9).
+/// T1-triangle; the triangles after the last full unit are returned in `rest` (Fig. 9). From
+/// that start the rest is always T1-triangles (Fig. 9a: the triangle before the start is a T1).
+/// No unit (and every triangle in `rest`) when the band has no T0-triangle after a T1-triangle.
 std::vector<TriangleSetUnit> triangleSetUnits(const LateralBand& band,
                                               std::vector<size_t>* rest = nullptr);
+
+/// The units from an arbitrary triangle `start` < triangles.size() on, as the paper's "we start
+/// with an arbitrary T0-triangle": the rest may then be T0-triangles too (Fig. 9b).
+std::vector<TriangleSetUnit> triangleSetUnitsFrom(const LateralBand& band, size_t start,
+                                                  std::vector<size_t>* rest = nullptr);
 
 /// Equation 5: max over the unit's triangles of the squared distance from point `m` to the
 /// triangle's plane.
@@ -74,13 +89,30 @@ double pointUnitDistance(const SlabMesh& slab, const LateralBand& band,
 double arrisUnitDistance(const SlabMesh& slab, const LateralBand& band,
                          const TriangleSetUnit& unit, const double m0[3], const double m1[3]);
 
+/// Which grid cells may become core cells (before the clearance, pinch and piece rules).
+enum class CoreCellRule : uint8_t {
+  /// The paper's C-hexahedra: classifyCoreCells against the slab as a one-layer model whose
+  /// border tets are those with a lateral face. Depends on the slab's interior triangulation: a
+  /// slab coned from its contours has no C-cell at all.
+  kPaperC = 0,
+  /// Every cell whose centre lies in a tet of the slab and whose box does not meet the lateral
+  /// surface (exact; such a box lies inside the slab). Independent of the interior tets.
+  kClearOfLateralSurface = 1,
+};
+
 /// Options of the core and hole filling.
 struct HoleFillingOptions {
   HexCoreOptions core;  ///< classification of the column boxes against the simplified slab
+  CoreCellRule cell_rule = CoreCellRule::kPaperC;
   /// Core cells whose box, grown by this fraction of the grid spacing, meets the simplified
   /// slab's lateral surface are not used, so that the ring between surface and core is not
   /// thinner than that.
   double core_clearance = 0.25;
+  /// Before a ring is swept, fill the notches of its core wall (concave corners of the core
+  /// whose triangle is clear of the lateral surface) with prisms of 3 tets, so that the wall
+  /// runs along straight chords a coarse contour can see. The core's C-cells are unchanged;
+  /// the prism tets are counted in core_tets.
+  bool fill_wall_notches = true;
 };
 
 /// What the core and hole filling did (summed over slabs for the level report).
@@ -92,10 +124,19 @@ struct HoleFillingStats {
   size_t rings = 0;                ///< rings filled
   size_t units = 0;                ///< triangle-set units matched to arrises
   size_t pentahedra = 0;           ///< pentahedra (3 tets each) between matched arrises
-  size_t exception_t1 = 0;         ///< Fig. 9a/10a: T1-triangles left, T1-tets inserted
-  size_t exception_t0 = 0;         ///< Fig. 9b/10b: T0-triangles left, T0-tets + one T2-tet
-  size_t core_tets = 0;
+  size_t exception_t1 = 0;         ///< rings closed by Fig. 9a/10a: T1-triangles left
+  size_t exception_t0 = 0;         ///< rings closed by Fig. 9b/10b: T0-triangles left
+  size_t core_tets = 0;             ///< 6 per C-cell, plus 3 per wall notch filled
   size_t ring_tets = 0;
+  size_t wall_notches = 0;         ///< notches of core walls filled by a prism (3 tets)
+  size_t core_cells_cleared = 0;   ///< C-cells unused: their grown box meets the lateral surface
+  size_t core_cells_pinched = 0;   ///< C-cells dropped so that every core wall is a simple loop
+  size_t core_pieces_dropped = 0;  ///< smaller core pieces of a component, left to its ring
+  /// Rings whose sweep needed more room than the matched arrises (windows widened: see
+  /// fillSlab).
+  size_t relaxed_rings = 0;
+  size_t flips = 0;                ///< T2-tets switching the sweep front's diagonal
+  size_t split_advances = 0;       ///< front advances made across the other diagonal (2 tets)
   /// Components kept for the fallback, by reason (short phrases such as "branching between the
   /// planes", "inverted tet in ring fill"), with counts.
   std::vector<std::pair<std::string, size_t>> fallbacks;
@@ -108,6 +149,17 @@ struct HoleFillingStats {
 /// only contour and core vertices, so the fallback (coarsenSlabInterior, which moves neither)
 /// leaves it alone. The result satisfies the SlabMesh invariants. Errors: kInvalidArgument when `slab` breaks
 /// them (a bug in the caller).
+///
+/// Per component (see hole_filling.cpp for the whole argument): core cells (options.cell_rule,
+/// clearance, pinch rule, the largest 4-connected piece only); one ring per band, the outer
+/// band with the piece's outer wall, each hole band with the hole wall around it; no core cell:
+/// one arris that sees every contour edge. Units are matched to arrises by eq. 4 (ties: the
+/// nearer arris in xy), unit 0 over the whole wall, unit k over a window after unit k - 1's
+/// arris; with more units than arrises consecutive units may share one. The sweep first makes
+/// each unit's moves at its arris (the paper's Fig. 8 / pentahedra when those tets are
+/// positive), then widens the windows and shifts the start arris (relaxed_rings). Tets are
+/// emitted per component in order: core cells (cell index order, voxel mesher's Kuhn order),
+/// wall notch prisms, rings (outer first); stats are added to `stats`.
 StatusOr<SlabMesh> fillSlab(const SlabMesh& slab, const CoreGrid& grid,
                             const HoleFillingOptions& options = {},
                             HoleFillingStats* stats = nullptr);
