@@ -52,13 +52,15 @@ std::string vertexName(const SlabMesh& slab, uint32_t v) {
 
 /// Refusals seen while trying to remove one vertex (for the error message).
 struct Reasons {
-  size_t tried = 0, link = 0, orientation = 0, plane_face = 0, intersection = 0, not_edge = 0;
+  size_t tried = 0, link = 0, orientation = 0, plane_face = 0, intersection = 0, dead_end = 0,
+         not_edge = 0;
   std::string text() const {
     return std::to_string(tried) + " collapses tried: " + std::to_string(link) +
            " refused by the link condition, " + std::to_string(orientation) +
            " by a flat or inverted tet, " + std::to_string(plane_face) +
            " by a change of the faces on a kept plane, " + std::to_string(intersection) +
-           " by a self-intersection of the boundary";
+           " by a self-intersection of the boundary, " + std::to_string(dead_end) +
+           " because a neighbour would be left hanging from one kept plane";
   }
 };
 
@@ -85,6 +87,10 @@ void count(CollapseRefusal r, SurfaceSimplificationStats& stats, Reasons* reason
       ++stats.rejected_intersection;
       if (reasons) ++reasons->intersection;
       break;
+    case CollapseRefusal::kDeadEnd:
+      ++stats.rejected_dead_end;
+      if (reasons) ++reasons->dead_end;
+      break;
   }
 }
 
@@ -102,6 +108,7 @@ void addStats(SurfaceSimplificationStats* out, const SurfaceSimplificationStats&
   out->rejected_orientation += s.rejected_orientation;
   out->rejected_plane_face += s.rejected_plane_face;
   out->rejected_intersection += s.rejected_intersection;
+  out->rejected_dead_end += s.rejected_dead_end;
   out->seconds += s.seconds;
 }
 
@@ -319,7 +326,8 @@ class IntermediateRemover {
 
   /// Removes every intermediate vertex, or returns kUnreachable naming the first one left
   /// (`left` receives how many are left).
-  Status run(const Strategy& strategy, size_t& left) {
+  Status run(const Strategy& strategy, const std::vector<uint32_t>& first,
+             std::vector<uint32_t>& left_vertices) {
     std::vector<uint32_t> pending;
     for (uint32_t v = 0; v < engine_.vertexCount(); ++v) {
       const uint32_t p = engine_.plane(v);
@@ -329,6 +337,10 @@ class IntermediateRemover {
     // Nearest to a kept plane first, so that the next ranks find kept-plane neighbours.
     std::stable_sort(pending.begin(), pending.end(),
                      [&](uint32_t a, uint32_t b) { return rank(a) < rank(b); });
+    // Vertices a previous attempt got stuck on go first, while their stars are still regular.
+    std::stable_partition(pending.begin(), pending.end(), [&](uint32_t v) {
+      return std::binary_search(first.begin(), first.end(), v);
+    });
     // Vertical collapses first: on Kuhn columns they never invert a tet (every tet keeps one
     // vertical edge, and moving a vertex along z keeps the volume or grows it), so the general
     // collapses are left for the staircase parts where no vertical one applies.
@@ -371,7 +383,8 @@ class IntermediateRemover {
       }
       break;
     }
-    left = pending.size();
+    left_vertices = pending;
+    const size_t left = pending.size();
     if (pending.empty()) return Status::ok();
     // Nothing works: report the first vertex left and why its collapses are refused.
     const uint32_t v = pending.front();
@@ -442,11 +455,17 @@ Status removeIntermediateVertices(SlabMesh& slab, const SurfaceSimplificationOpt
     return Status(StatusCode::kInvalidArgument,
                   "sharp_angle_deg must be finite and >= 0, got " + number(options.sharp_angle_deg));
   // Greedy collapses can paint themselves into a corner (a last vertex whose every collapse
-  // inverts a tet); each strategy starts again from the input slab, the first success wins.
-  static constexpr Strategy kStrategies[] = {{false, true}, {true, true}, {false, false}};
+  // inverts a tet); each attempt starts again from the input slab with the vertices earlier
+  // attempts got stuck on moved to the front, alternating the visiting order; the first
+  // success wins.
+  constexpr int kAttempts = 3;
   Status status;
   size_t best_left = SIZE_MAX;
-  for (const Strategy& strategy : kStrategies) {
+  std::vector<uint32_t> first, left_vertices;
+  for (int a = 0; a < kAttempts; ++a) {
+    Strategy strategy;
+    strategy.reverse = (a % 2) == 1;
+    strategy.vertical_first = a != kAttempts - 1;
     SurfaceSimplificationStats attempt;
     TetCollapser engine;
     Status built = engine.build(slab);
@@ -464,14 +483,16 @@ Status removeIntermediateVertices(SlabMesh& slab, const SurfaceSimplificationOpt
       break;
     }
     attempt.sharp_edges = engine.sharpEdgeCount();
+    engine.setRefuseDeadEnds(true);
     IntermediateRemover remover(slab, engine, attempt);
-    size_t left = 0;
-    s = remover.run(strategy, left);
+    s = remover.run(strategy, first, left_vertices);
+    const size_t left = left_vertices.size();
     // Refusals of failed attempts were real work: they are summed; the rest is the last attempt.
     attempt.rejected_link += local.rejected_link;
     attempt.rejected_orientation += local.rejected_orientation;
     attempt.rejected_plane_face += local.rejected_plane_face;
     attempt.rejected_intersection += local.rejected_intersection;
+    attempt.rejected_dead_end += local.rejected_dead_end;
     local = attempt;
     if (s) {
       engine.writeBack(slab);
@@ -482,6 +503,9 @@ Status removeIntermediateVertices(SlabMesh& slab, const SurfaceSimplificationOpt
       best_left = left;
       status = s;
     }
+    first.insert(first.end(), left_vertices.begin(), left_vertices.end());
+    std::sort(first.begin(), first.end());
+    first.erase(std::unique(first.begin(), first.end()), first.end());
   }
   local.seconds = now() - start;
   addStats(stats, local);

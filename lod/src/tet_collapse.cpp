@@ -824,6 +824,39 @@ CollapseRefusal TetCollapser::collapseOnce(uint32_t v, uint32_t u, PlaneFaceRule
     }
   }
 
+  // Look-ahead: no intermediate neighbour may end up hanging from one kept plane.
+  if (refuse_dead_ends_) {
+    dead_check_.clear();
+    for (uint32_t t : star(v))
+      for (int k = 0; k < 4; ++k) {
+        const uint32_t w = tet(t)[k];
+        if (w != v && w != u && plane_[w] > bottom_plane_ && plane_[w] < top_plane_)
+          dead_check_.push_back(w);
+      }
+    std::sort(dead_check_.begin(), dead_check_.end());
+    dead_check_.erase(std::unique(dead_check_.begin(), dead_check_.end()), dead_check_.end());
+    for (uint32_t w : dead_check_) {
+      bool bottom = false, top = false, mid = false;
+      for (uint32_t t : star(w)) {
+        const uint32_t* q = tet(t);
+        if (hasVertex(q, u) && hasVertex(q, v)) continue;  // dies
+        for (int k = 0; k < 4; ++k) {
+          const uint32_t x = q[k] == v ? u : q[k];
+          if (x == w) continue;
+          const uint32_t p = plane_[x];
+          if (p == bottom_plane_)
+            bottom = true;
+          else if (p == top_plane_)
+            top = true;
+          else
+            mid = true;
+        }
+        if (mid) break;
+      }
+      if (!mid && bottom != top) return CollapseRefusal::kDeadEnd;
+    }
+  }
+
   // Commit.
   for (uint32_t t : s_uv_) {
     tet_alive_[t] = 0;

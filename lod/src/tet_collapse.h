@@ -35,6 +35,8 @@ enum class CollapseRefusal : uint8_t {
   kOrientation,   ///< a renamed tet would be flat, inverted, or have 4 vertices on one plane
   kPlaneFace,     ///< a boundary face on a kept plane would appear, vanish or flip
   kIntersection,  ///< a renamed boundary face would intersect another boundary face
+  kDeadEnd,       ///< an intermediate neighbour would be left with neighbours on one kept plane
+                  ///< only (a cone hanging from that plane: no collapse could remove it)
 };
 
 /// What may happen to the boundary faces lying on the slab's two kept planes.
@@ -106,6 +108,9 @@ class TetCollapser {
   CollapseRefusal collapse(uint32_t v, uint32_t u, PlaneFaceRule rule);
 
   size_t flipCount() const { return flips_; }
+  /// Refuse collapses that leave a vertex strictly between the kept planes whose neighbours all
+  /// lie on one kept plane (removeIntermediateVertices turns this on).
+  void setRefuseDeadEnds(bool on) { refuse_dead_ends_ = on; }
 
   /// Writes the alive tets (in their original order) and the vertices they use (in increasing
   /// index) back into `slab`, keeping its per-vertex arrays consistent.
@@ -134,6 +139,8 @@ class TetCollapser {
   std::vector<std::vector<uint32_t>> sharp_;
   size_t sharp_edge_count_ = 0;
   size_t flips_ = 0;
+  bool refuse_dead_ends_ = false;
+  std::vector<uint32_t> dead_check_;
   std::vector<uint32_t> zero_tets_;
 
   // Boundary face grid.

@@ -51,6 +51,9 @@ struct SurfaceSimplificationStats {
   size_t rejected_orientation = 0; ///< refused: a tet would be flat or inverted
   size_t rejected_plane_face = 0;  ///< refused: a face on a kept plane would appear or vanish
   size_t rejected_intersection = 0;///< refused: the boundary would intersect itself
+  /// Refused: a vertex between the kept planes would be left with all its neighbours on one
+  /// kept plane (hanging from it, it could never be removed).
+  size_t rejected_dead_end = 0;
   double seconds = 0;              ///< wall time of the calls that filled these stats
 };
 
