@@ -14,6 +14,9 @@
 //   manifold when its link (the edges opposite it in its boundary triangles) is one cycle.
 //   Shells are unions of boundary faces through edges; genus per shell from the Euler
 //   characteristic V - E + F = 2 - 2g.
+// - Self-intersections: boundary faces in a uniform grid (cell ~ mean face extent), each pair of
+//   faces whose boxes meet tested once with exact orient3d / orient2d segment-triangle tests;
+//   faces sharing a vertex or an edge are tested for a common point beyond it.
 // - Layers (paper section 2): z values clustered with a chain tolerance; each tet must have its
 //   vertices on two adjacent planes; T0 = 3 upper + 1 lower, T1 = 1 upper + 3 lower, T2 = 2 + 2.
 #include "tetlod/lod/mesh_check.h"
@@ -26,6 +29,7 @@
 #include <numeric>
 #include <optional>
 #include <sstream>
+#include <thread>
 
 #include "mesh_quality.h"
 #include "tetlod/lod/predicates.h"
@@ -403,6 +407,383 @@ void addProblem(std::vector<std::string>& out, const ProblemList& list, const ch
   out.push_back(line);
 }
 
+// ---- Boundary self-intersections --------------------------------------------------------------
+// Two closed triangles meet exactly when an edge of one meets the other (their intersection is
+// convex, and its extreme points lie on the boundary of one of them), so every test reduces to
+// exact segment/triangle tests: orient3d for the side of the plane and the side of the edges,
+// orient2d in a coordinate projection (exact: coplanar points keep their orientation signs in
+// any projection where the triangle stays non-degenerate) when everything is coplanar. Faces
+// that share vertices are tested for a common point other than the shared vertex or edge.
+
+using Pt = const double*;
+
+// Exact predicates with an exact shortcut for the axis-aligned configurations of voxel and
+// layered meshes (four points on a plane x_k = const, three on a line x_k = const in the
+// projection): there the floating-point filter cannot certify the zero and the adaptive
+// predicates would fall through to their slow exact stage on almost every neighbour pair.
+inline int orient3dAxis(Pt a, Pt b, Pt c, Pt d) {
+  for (int k = 0; k < 3; ++k)
+    if (a[k] == b[k] && a[k] == c[k] && a[k] == d[k]) return 0;
+  return orient3d(a, b, c, d);
+}
+inline int orient2dAxis(const double a[2], const double b[2], const double c[2]) {
+  if ((a[0] == b[0] && a[0] == c[0]) || (a[1] == b[1] && a[1] == c[1])) return 0;
+  return orient2d(a, b, c);
+}
+
+/// The coordinate axis to drop so that (a, b, c) stays non-degenerate; -1 when collinear.
+int projectionAxis(Pt a, Pt b, Pt c) {
+  for (int drop = 2; drop >= 0; --drop) {
+    const int i = (drop + 1) % 3, j = (drop + 2) % 3;
+    const double pa[2] = {a[i], a[j]}, pb[2] = {b[i], b[j]}, pc[2] = {c[i], c[j]};
+    if (orient2dAxis(pa, pb, pc) != 0) return drop;
+  }
+  return -1;
+}
+
+inline void project(Pt p, int drop, double out[2]) {
+  out[0] = p[(drop + 1) % 3];
+  out[1] = p[(drop + 2) % 3];
+}
+
+/// p on the closed segment [a, b], given that the three are collinear.
+inline bool onCollinearSegment2(const double p[2], const double a[2], const double b[2]) {
+  return std::min(a[0], b[0]) <= p[0] && p[0] <= std::max(a[0], b[0]) &&
+         std::min(a[1], b[1]) <= p[1] && p[1] <= std::max(a[1], b[1]);
+}
+
+/// Closed segments [p, q] and [a, b] in the plane meet.
+bool segmentsMeet2(const double p[2], const double q[2], const double a[2], const double b[2]) {
+  const int o1 = orient2dAxis(p, q, a), o2 = orient2dAxis(p, q, b);
+  const int o3 = orient2dAxis(a, b, p), o4 = orient2dAxis(a, b, q);
+  if (o1 * o2 < 0 && o3 * o4 < 0) return true;
+  return (o1 == 0 && onCollinearSegment2(a, p, q)) || (o2 == 0 && onCollinearSegment2(b, p, q)) ||
+         (o3 == 0 && onCollinearSegment2(p, a, b)) || (o4 == 0 && onCollinearSegment2(q, a, b));
+}
+
+/// p in the closed triangle (a, b, c) of orientation sign s != 0.
+inline bool inTriangle2(const double p[2], const double a[2], const double b[2],
+                        const double c[2], int s) {
+  return orient2dAxis(a, b, p) * s >= 0 && orient2dAxis(b, c, p) * s >= 0 && orient2dAxis(c, a, p) * s >= 0;
+}
+
+/// The drop axis of a triangle (projectionAxis) and the sign of its projected orientation.
+struct Projection {
+  int drop;
+  int sign;
+};
+
+Projection triangleProjection(Pt a, Pt b, Pt c) {
+  const int drop = projectionAxis(a, b, c);
+  if (drop < 0) return {-1, 0};
+  double a2[2], b2[2], c2[2];
+  project(a, drop, a2);
+  project(b, drop, b2);
+  project(c, drop, c2);
+  return {drop, orient2dAxis(a2, b2, c2)};
+}
+
+/// Closed segment [p, q] meets the closed triangle (a, b, c), all coplanar; `proj` is the
+/// triangle's projection (the same for any cyclic rotation of a, b, c).
+bool segmentMeetsTriangleCoplanar(Pt p, Pt q, Pt a, Pt b, Pt c, Projection proj) {
+  const int drop = proj.drop;
+  double p2[2], q2[2], a2[2], b2[2], c2[2];
+  project(p, drop, p2);
+  project(q, drop, q2);
+  project(a, drop, a2);
+  project(b, drop, b2);
+  project(c, drop, c2);
+  const int s = proj.sign;
+  return inTriangle2(p2, a2, b2, c2, s) || inTriangle2(q2, a2, b2, c2, s) ||
+         segmentsMeet2(p2, q2, a2, b2) || segmentsMeet2(p2, q2, b2, c2) ||
+         segmentsMeet2(p2, q2, c2, a2);
+}
+
+/// Closed segment [p, q] meets the closed non-degenerate triangle (a, b, c); op and oq are
+/// orient3d(a, b, c, p) and orient3d(a, b, c, q).
+bool segmentMeetsTriangle(Pt p, Pt q, int op, int oq, Pt a, Pt b, Pt c, Projection proj) {
+  if (op == oq && op != 0) return false;  // strictly on one side of the plane
+  if (op == 0 && oq == 0) return segmentMeetsTriangleCoplanar(p, q, a, b, c, proj);
+  // The segment meets the plane in one point; it is in the closed triangle when the line pq
+  // passes on the same side (or through) all three edges.
+  const int s1 = orient3dAxis(p, q, a, b), s2 = orient3dAxis(p, q, b, c), s3 = orient3dAxis(p, q, c, a);
+  const bool positive = s1 > 0 || s2 > 0 || s3 > 0, negative = s1 < 0 || s2 < 0 || s3 < 0;
+  return !(positive && negative);
+}
+
+/// Point x (coplanar with the non-degenerate triangle (v, c, d)) lies in the closed angle of
+/// that triangle at v, other than at v itself; `proj` is the triangle's projection.
+bool inAngleCoplanar(Pt x, Pt v, Pt c, Pt d, Projection proj) {
+  const int drop = proj.drop;
+  double x2[2], v2[2], c2[2], d2[2];
+  project(x, drop, x2);
+  project(v, drop, v2);
+  project(c, drop, c2);
+  project(d, drop, d2);
+  if (x2[0] == v2[0] && x2[1] == v2[1]) return false;
+  const int s = proj.sign;
+  return orient2dAxis(v2, c2, x2) * s >= 0 && orient2dAxis(v2, x2, d2) * s >= 0;
+}
+
+/// Closed coplanar triangles meet: no edge line of either has the other strictly outside (the
+/// separating axis theorem in the plane: disjoint convex polygons are strictly separated by
+/// the line of one of their edges). `proj` is pi's projection (valid for pj too: same plane).
+bool coplanarTrianglesMeet(const double pi[3][3], Projection proj, const double pj[3][3]) {
+  double a[3][2], b[3][2];
+  for (int k = 0; k < 3; ++k) {
+    project(pi[k], proj.drop, a[k]);
+    project(pj[k], proj.drop, b[k]);
+  }
+  const int sb = orient2dAxis(b[0], b[1], b[2]);
+  if (sb == 0) return false;  // degenerate in this projection: cannot happen when coplanar
+  for (int side = 0; side < 2; ++side) {
+    const double(*t)[2] = side == 0 ? a : b;
+    const double(*o)[2] = side == 0 ? b : a;
+    const int s = side == 0 ? proj.sign : sb;
+    for (int k = 0; k < 3; ++k) {
+      const double* p = t[k];
+      const double* q = t[(k + 1) % 3];
+      if (orient2dAxis(p, q, o[0]) * s < 0 && orient2dAxis(p, q, o[1]) * s < 0 &&
+          orient2dAxis(p, q, o[2]) * s < 0)
+        return false;
+    }
+  }
+  return true;
+}
+
+/// Boundary triangles with vertex ids ti, tj, points pi, pj (3 x 3 doubles) and projections
+/// share a point other than their common vertices (common vertex or edge). Degenerate
+/// triangles: false.
+bool boundaryFacesIntersect(const std::array<uint32_t, 3>& ti, const double pi[3][3],
+                            Projection proj_i, const std::array<uint32_t, 3>& tj,
+                            const double pj[3][3], Projection proj_j) {
+  if (proj_i.drop < 0 || proj_j.drop < 0) return false;
+  int shared = 0, si = -1, sj = -1;  // si, sj: local index of one common vertex in each
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b)
+      if (ti[a] == tj[b]) {
+        ++shared;
+        si = a;
+        sj = b;
+      }
+  if (shared == 0) {
+    int oi[3], oj[3];  // sides of each triangle's vertices to the other's plane
+    for (int k = 0; k < 3; ++k) oi[k] = orient3dAxis(pj[0], pj[1], pj[2], pi[k]);
+    if (oi[0] == oi[1] && oi[1] == oi[2] && oi[0] != 0) return false;
+    for (int k = 0; k < 3; ++k) oj[k] = orient3dAxis(pi[0], pi[1], pi[2], pj[k]);
+    if (oj[0] == oj[1] && oj[1] == oj[2] && oj[0] != 0) return false;
+    if (oi[0] == 0 && oi[1] == 0 && oi[2] == 0) return coplanarTrianglesMeet(pi, proj_i, pj);
+    for (int k = 0; k < 3; ++k) {
+      const int l = (k + 1) % 3;
+      if (segmentMeetsTriangle(pi[k], pi[l], oi[k], oi[l], pj[0], pj[1], pj[2], proj_j))
+        return true;
+      if (segmentMeetsTriangle(pj[k], pj[l], oj[k], oj[l], pi[0], pi[1], pi[2], proj_i))
+        return true;
+    }
+    return false;
+  }
+  if (shared == 2) {
+    // A common edge (u, w): the planes of two non-coplanar triangles meet only in its line, so
+    // they meet beyond the edge only when coplanar with the far vertices on the same side.
+    int ai = 0, aj = 0;  // the vertices not on the common edge
+    for (int k = 0; k < 3; ++k) {
+      if (ti[k] != tj[0] && ti[k] != tj[1] && ti[k] != tj[2]) ai = k;
+      if (tj[k] != ti[0] && tj[k] != ti[1] && tj[k] != ti[2]) aj = k;
+    }
+    const double* u = pi[(ai + 1) % 3];
+    const double* w = pi[(ai + 2) % 3];
+    if (orient3dAxis(u, w, pi[ai], pj[aj]) != 0) return false;
+    double u2[2], w2[2], a2[2], b2[2];
+    project(u, proj_i.drop, u2);
+    project(w, proj_i.drop, w2);
+    project(pi[ai], proj_i.drop, a2);
+    project(pj[aj], proj_i.drop, b2);
+    return orient2dAxis(u2, w2, a2) * orient2dAxis(u2, w2, b2) > 0;
+  }
+  if (shared == 3) return false;  // the same face twice is an over-shared face, not this
+  // One common vertex v: triangles (v, a, b) and (v, c, d). Their intersection is convex and
+  // holds v, so it holds another point exactly when the far edge of one meets the other, or an
+  // edge at v of one runs into the other (its far vertex coplanar and inside the other's angle
+  // at v).
+  const double* v = pi[si];
+  const double* a = pi[(si + 1) % 3];
+  const double* b = pi[(si + 2) % 3];
+  const double* c = pj[(sj + 1) % 3];
+  const double* d = pj[(sj + 2) % 3];
+  const int oa = orient3dAxis(v, c, d, a), ob = orient3dAxis(v, c, d, b);
+  const int oc = orient3dAxis(v, a, b, c), od = orient3dAxis(v, a, b, d);
+  if (oa == 0 && ob == 0)  // coplanar: only the angles at v can overlap
+    return inAngleCoplanar(a, v, c, d, proj_j) || inAngleCoplanar(b, v, c, d, proj_j) ||
+           inAngleCoplanar(c, v, a, b, proj_i) || inAngleCoplanar(d, v, a, b, proj_i);
+  if ((oa == 0 && inAngleCoplanar(a, v, c, d, proj_j)) ||
+      (ob == 0 && inAngleCoplanar(b, v, c, d, proj_j)) ||
+      (oc == 0 && inAngleCoplanar(c, v, a, b, proj_i)) ||
+      (od == 0 && inAngleCoplanar(d, v, a, b, proj_i)))
+    return true;
+  return segmentMeetsTriangle(a, b, oa, ob, v, c, d, proj_j) ||
+         segmentMeetsTriangle(c, d, oc, od, v, a, b, proj_i);
+}
+
+/// Intersecting pairs of boundary faces (pair keys, increasing), from a uniform grid: each face
+/// is entered in every cell its bounding box meets, and a pair is tested once, in the cell
+/// holding the lower corner of the intersection of the two boxes. Faces with a non-finite
+/// vertex are skipped.
+std::vector<uint64_t> intersectingBoundaryPairs(const TetMesh& mesh,
+                                                const std::vector<BoundaryFace>& faces,
+                                                const std::vector<uint8_t>& finite) {
+  const size_t nf = faces.size();
+  std::vector<uint64_t> pairs;
+  if (nf < 2) return pairs;
+  // Float boxes are exact: the coordinates are floats.
+  std::vector<float> box(6 * nf);
+  std::vector<uint32_t> used;
+  used.reserve(nf);
+  float lo_all[3] = {0, 0, 0}, hi_all[3] = {0, 0, 0};
+  double mean_extent = 0;
+  for (size_t f = 0; f < nf; ++f) {
+    const auto& v = faces[f].v;
+    if (!finite[v[0]] || !finite[v[1]] || !finite[v[2]]) continue;
+    float extent = 0;
+    for (int k = 0; k < 3; ++k) {
+      const float a = mesh.positions[3 * size_t(v[0]) + k], b = mesh.positions[3 * size_t(v[1]) + k],
+                  c = mesh.positions[3 * size_t(v[2]) + k];
+      box[6 * f + k] = std::min({a, b, c});
+      box[6 * f + 3 + k] = std::max({a, b, c});
+      extent = std::max(extent, box[6 * f + 3 + k] - box[6 * f + k]);
+      if (used.empty() || box[6 * f + k] < lo_all[k]) lo_all[k] = box[6 * f + k];
+      if (used.empty() || box[6 * f + 3 + k] > hi_all[k]) hi_all[k] = box[6 * f + 3 + k];
+    }
+    mean_extent += extent;
+    used.push_back(uint32_t(f));
+  }
+  if (used.size() < 2) return pairs;
+  mean_extent /= double(used.size());
+
+  // Cell size about the mean face extent, grown while there would be more than ~2 cells per
+  // face (a closed surface fills few of them).
+  double extent[3];
+  for (int k = 0; k < 3; ++k) extent[k] = double(hi_all[k]) - double(lo_all[k]);
+  double h = mean_extent > 0 ? mean_extent : std::max({extent[0], extent[1], extent[2], 1.0});
+  auto cellsAt = [&](double size) {
+    double cells = 1;
+    for (int k = 0; k < 3; ++k) cells *= std::max(1.0, std::ceil(extent[k] / size));
+    return cells;
+  };
+  const double max_cells = 2.0 * double(used.size()) + 1024;
+  while (cellsAt(h) > max_cells) h *= 1.25;
+  int n[3];
+  for (int k = 0; k < 3; ++k) n[k] = int(std::max(1.0, std::ceil(extent[k] / h)));
+  const double inv_h = 1.0 / h;
+  auto cellCoord = [&](float x, int k) {
+    const double c = std::floor((double(x) - double(lo_all[k])) * inv_h);
+    return c <= 0 ? 0 : (c >= n[k] - 1 ? n[k] - 1 : int(c));
+  };
+  auto cellRange = [&](uint32_t f, int lo[3], int hi[3]) {
+    for (int k = 0; k < 3; ++k) {
+      lo[k] = cellCoord(box[6 * size_t(f) + k], k);
+      hi[k] = cellCoord(box[6 * size_t(f) + 3 + k], k);
+    }
+  };
+  const size_t cells = size_t(n[0]) * size_t(n[1]) * size_t(n[2]);
+  auto cellIndex = [&](int x, int y, int z) {
+    return (size_t(z) * size_t(n[1]) + size_t(y)) * size_t(n[0]) + size_t(x);
+  };
+  std::vector<uint32_t> start(cells + 1, 0);
+  size_t references = 0;
+  for (uint32_t f : used) {
+    int lo[3], hi[3];
+    cellRange(f, lo, hi);
+    for (int z = lo[2]; z <= hi[2]; ++z)
+      for (int y = lo[1]; y <= hi[1]; ++y)
+        for (int x = lo[0]; x <= hi[0]; ++x) ++start[cellIndex(x, y, z) + 1];
+    references += size_t(hi[0] - lo[0] + 1) * size_t(hi[1] - lo[1] + 1) * (hi[2] - lo[2] + 1);
+  }
+  if (references >= UINT32_MAX) {
+    // Pathological boxes (a few faces spanning the whole mesh): one cell, all pairs by box.
+    n[0] = n[1] = n[2] = 1;
+    start.assign(2, uint32_t(used.size()));
+    start[0] = 0;
+  } else {
+    for (size_t c = 0; c < cells; ++c) start[c + 1] += start[c];
+  }
+  std::vector<uint32_t> entries(start.back());
+  {
+    std::vector<uint32_t> cursor(start.begin(), start.end() - 1);
+    for (uint32_t f : used) {
+      int lo[3], hi[3];
+      cellRange(f, lo, hi);
+      for (int z = lo[2]; z <= hi[2]; ++z)
+        for (int y = lo[1]; y <= hi[1]; ++y)
+          for (int x = lo[0]; x <= hi[0]; ++x) entries[cursor[cellIndex(x, y, z)]++] = f;
+    }
+  }
+
+  auto load = [&](uint32_t f, double p[3][3]) {
+    for (int k = 0; k < 3; ++k)
+      for (int c = 0; c < 3; ++c) p[k][c] = mesh.positions[3 * size_t(faces[f].v[k]) + c];
+  };
+  // Per face: its projection, and the cell of its box's lower corner (cellCoord is monotone,
+  // so the cell of the lower corner of two boxes' intersection is the max of theirs).
+  std::vector<Projection> projection(nf, Projection{-1, 0});
+  std::vector<std::array<int, 3>> low_cell(nf);
+  for (uint32_t f : used) {
+    double p[3][3];
+    load(f, p);
+    projection[f] = triangleProjection(p[0], p[1], p[2]);
+    for (int k = 0; k < 3; ++k) low_cell[f][k] = cellCoord(box[6 * size_t(f) + k], k);
+  }
+  const size_t cell_count = start.size() - 1;
+  auto scanCells = [&](size_t begin, size_t end, std::vector<uint64_t>& out) {
+    double pi[3][3], pj[3][3];
+    for (size_t cell = begin; cell < end; ++cell) {
+      const int cx = int(cell % size_t(n[0])), cy = int((cell / size_t(n[0])) % size_t(n[1])),
+                cz = int(cell / (size_t(n[0]) * size_t(n[1])));
+      for (uint32_t i = start[cell]; i < start[cell + 1]; ++i) {
+        const uint32_t fi = entries[i];
+        const float* bi = &box[6 * size_t(fi)];
+        bool loaded = false;
+        for (uint32_t j = i + 1; j < start[cell + 1]; ++j) {
+          const uint32_t fj = entries[j];
+          const float* bj = &box[6 * size_t(fj)];
+          if (bi[0] > bj[3] || bj[0] > bi[3] || bi[1] > bj[4] || bj[1] > bi[4] ||
+              bi[2] > bj[5] || bj[2] > bi[5])
+            continue;
+          // Tested only in the cell of the lower corner of the common box.
+          if (std::max(low_cell[fi][0], low_cell[fj][0]) != cx ||
+              std::max(low_cell[fi][1], low_cell[fj][1]) != cy ||
+              std::max(low_cell[fi][2], low_cell[fj][2]) != cz)
+            continue;
+          if (projection[fi].drop < 0 || projection[fj].drop < 0) continue;
+          if (!loaded) {
+            load(fi, pi);
+            loaded = true;
+          }
+          load(fj, pj);
+          if (boundaryFacesIntersect(faces[fi].v, pi, projection[fi], faces[fj].v, pj,
+                                     projection[fj]))
+            out.push_back(edgeKey(fi, fj));
+        }
+      }
+    }
+  };
+  unsigned threads = 1;
+  if (used.size() > 200000) threads = std::clamp(std::thread::hardware_concurrency(), 1u, 8u);
+  if (threads == 1) {
+    scanCells(0, cell_count, pairs);
+  } else {
+    std::vector<std::vector<uint64_t>> parts(threads);
+    std::vector<std::thread> pool;
+    for (unsigned k = 0; k < threads; ++k)
+      pool.emplace_back([&, k] {
+        scanCells(cell_count * k / threads, cell_count * (k + 1) / threads, parts[k]);
+      });
+    for (std::thread& t : pool) t.join();
+    for (const auto& part : parts) pairs.insert(pairs.end(), part.begin(), part.end());
+  }
+  std::sort(pairs.begin(), pairs.end());
+  return pairs;
+}
+
 }  // namespace
 
 size_t PlaneClusters::clusterOf(double z) const {
@@ -516,6 +897,11 @@ MeshReport checkTetMesh(const TetMesh& mesh, const CheckOptions& options) {
     boundary = boundaryFromIds(mesh.tets.data(), match.boundary_ids);
   }
   analyseBoundary(boundary, vertex_count, listed, r);
+  if (options.self_intersections) {
+    r.self_intersections_checked = true;
+    for (uint64_t pair : intersectingBoundaryPairs(mesh, boundary, finite))
+      r.intersecting_faces.add(pair, listed);
+  }
 
   // Layers.
   const double dx = r.bbox_max[0] - r.bbox_min[0], dy = r.bbox_max[1] - r.bbox_min[1],
@@ -575,6 +961,8 @@ std::vector<std::string> MeshReport::problems() const {
                "non-manifold boundary vertices", " vertices: ");
     addProblem(out, misoriented_edges, "misoriented boundary edge", "misoriented boundary edges",
                " edges: ", true);
+    addProblem(out, intersecting_faces, "pair of boundary faces intersects",
+               "pairs of boundary faces intersect", ": ", true);
   }
   return out;
 }
@@ -616,6 +1004,13 @@ std::string formatMeshReport(const MeshReport& r) {
   row("edge-manifold", yes(r.edge_manifold));
   row("vertex-manifold", yes(r.vertex_manifold));
   row("oriented", yes(r.oriented));
+  row("self-intersections",
+      !r.self_intersections_checked
+          ? std::string("not checked")
+          : r.intersecting_faces.count == 0
+                ? std::string("none")
+                : std::to_string(r.intersecting_faces.count) + " face pairs (first: " +
+                      listFirst(r.intersecting_faces, true) + ")");
   out << "Topology\n";
   row("tet components", std::to_string(r.components));
   row("boundary shells", std::to_string(r.boundary_components));

@@ -9,7 +9,10 @@
 #include <random>
 #include <string>
 
+#include "liver_fixture.h"
 #include "mesh_asserts.h"
+#include "random_volumes.h"
+#include "tetlod/lod/voxel_mesher.h"
 
 using tetlod::lod::BoundaryFace;
 using tetlod::lod::checkTetMesh;
@@ -407,6 +410,285 @@ TEST_CASE("mesh_check: formatted report names sections and problems") {
   const size_t at = ok.find("tets per layer:");
   REQUIRE(at != std::string::npos);
   CHECK(ok.find("24 24", at) != std::string::npos);
+}
+
+namespace {
+
+/// `b` appended to `a` with its own vertices (no index shared), shifted by `offset`.
+TetMesh withSeparateCopy(const TetMesh& a, const TetMesh& b, std::array<float, 3> offset) {
+  TetMesh out = a;
+  const auto base = uint32_t(a.vertexCount());
+  for (size_t v = 0; v < b.vertexCount(); ++v)
+    for (int k = 0; k < 3; ++k) out.positions.push_back(b.positions[3 * v + k] + offset[k]);
+  for (uint32_t v : b.tets) out.tets.push_back(base + v);
+  return out;
+}
+
+/// Every problem count but the self-intersections is zero and the surface is closed, manifold
+/// and oriented (what the checker said of such meshes before it tested intersections).
+void requireValidButForIntersections(const MeshReport& r) {
+  CHECK(r.inverted_tets.count == 0);
+  CHECK(r.degenerate_tets.count == 0);
+  CHECK(r.overshared_faces.count == 0);
+  CHECK(r.non_manifold_edges.count == 0);
+  CHECK(r.non_manifold_vertices.count == 0);
+  CHECK(r.misoriented_edges.count == 0);
+  CHECK(r.closed);
+  CHECK(r.oriented);
+}
+
+/// A fan of positive tets around the edge (0,0,0)-(0,0,1), apexes on the circle of radius 1 at
+/// z = 0.5 at the given angles (degrees), consecutive tets sharing a face.
+TetMesh fanAroundEdge(const std::vector<double>& degrees) {
+  TetMesh mesh;
+  mesh.positions = {0, 0, 0, 0, 0, 1};
+  for (double d : degrees) {
+    const double a = d * M_PI / 180;
+    mesh.positions.insert(mesh.positions.end(),
+                          {float(std::cos(a)), float(std::sin(a)), 0.5f});
+  }
+  for (uint32_t i = 0; i + 1 < degrees.size(); ++i) {
+    mesh.tets.insert(mesh.tets.end(), {0, 1, 2 + i, 3 + i});
+    if (checkTetMesh(mesh, {}).inverted_tets.count > 0) std::swap(mesh.tets[mesh.tets.size() - 1],
+                                                                  mesh.tets[mesh.tets.size() - 2]);
+  }
+  return mesh;
+}
+
+}  // namespace
+
+TEST_CASE("mesh_check: valid meshes have no boundary self-intersection") {
+  for (int n = 1; n <= 3; ++n) {
+    const MeshReport r = checkTetMesh(unitCubeMesh(n));
+    CHECK(r.self_intersections_checked);
+    CHECK(r.intersecting_faces.count == 0);
+  }
+  // Edge- and vertex-touching cubes share those vertices: other problems, but no intersection.
+  CHECK(checkTetMesh(cubeCellsMesh({{0, 0, 0}, {1, 1, 0}})).intersecting_faces.count == 0);
+  CHECK(checkTetMesh(cubeCellsMesh({{0, 0, 0}, {1, 1, 1}})).intersecting_faces.count == 0);
+  // A ring (genus 1), separate cubes, and a cube with a corner pulled out.
+  CHECK(checkTetMesh(cubeCellsMesh({{0, 0, 0}, {1, 0, 0}, {2, 0, 0}, {2, 1, 0}, {2, 2, 0},
+                                    {1, 2, 0}, {0, 2, 0}, {0, 1, 0}}))
+            .valid());
+  CHECK(checkTetMesh(cubeCellsMesh({{0, 0, 0}, {2, 0, 0}})).valid());
+  // Seeded random voxel volumes (holes, tunnels, thin parts, cavities) meshed by the mesher.
+  for (uint64_t seed = 1; seed <= 12; ++seed) {
+    std::string kind;
+    const auto mask = tetlod::test::randomVolume(seed, {0, 0, 0}, &kind);
+    INFO("seed " << seed << " (" << kind << ")");
+    tetlod::lod::VoxelMesherOptions options;
+    options.fill_cavities = seed % 2 == 0;
+    auto meshed = tetlod::lod::meshVoxels(mask, options);
+    if (!meshed.isOk()) continue;  // an empty volume
+    const MeshReport r = checkTetMesh(meshed->mesh);
+    CHECK(r.intersecting_faces.count == 0);
+    CHECK(r.valid());
+  }
+  if (const auto* liver = tetlod::test::liverVoxelMesh({12, 12, 5})) {
+    const MeshReport r = checkTetMesh(liver->mesh);
+    CHECK(r.intersecting_faces.count == 0);
+    CHECK(r.valid());
+  }
+}
+
+TEST_CASE("mesh_check: two overlapping cubes without shared vertices intersect") {
+  const TetMesh cube = unitCubeMesh(1);
+  const TetMesh mesh = withSeparateCopy(cube, cube, {0.5f, 0.25f, 0.125f});
+  const MeshReport r = checkTetMesh(mesh);
+  requireValidButForIntersections(r);
+  CHECK(r.components == 2);
+  CHECK(r.intersecting_faces.count > 0);
+  CHECK_FALSE(r.valid());
+  CHECK(hasProblem(r, "pairs of boundary faces intersect (first: "));
+  // Every listed pair is one face of each cube (boundary faces 0..11 belong to the first).
+  for (uint64_t key : r.intersecting_faces.first) {
+    const auto pair = tetlod::lod::edgeKeyVertices(key);
+    CHECK(pair[0] < 12);
+    CHECK(pair[1] >= 12);
+  }
+  // One cube inside the other, not touching: no face meets another (volumes overlap, the
+  // surface does not intersect; nested shells are a cavity-like configuration).
+  TetMesh small = cube;
+  for (float& x : small.positions) x = 0.25f + 0.5f * x;
+  const MeshReport nested = checkTetMesh(withSeparateCopy(cube, small, {0, 0, 0}));
+  CHECK(nested.intersecting_faces.count == 0);
+  // Disjoint by one float step: nothing; exactly touching: reported.
+  const float gap = std::nextafter(1.0f, 2.0f);
+  CHECK(checkTetMesh(withSeparateCopy(cube, cube, {gap, 0, 0})).intersecting_faces.count == 0);
+}
+
+TEST_CASE("mesh_check: shells touching with separate vertices intersect") {
+  const TetMesh cube = unitCubeMesh(1);
+  SECTION("at a whole face") {
+    const MeshReport r = checkTetMesh(withSeparateCopy(cube, cube, {1, 0, 0}));
+    requireValidButForIntersections(r);
+    CHECK(r.boundary_components == 2);
+    CHECK(r.intersecting_faces.count >= 2);  // the two coplanar squares overlap
+    CHECK_FALSE(r.valid());
+  }
+  SECTION("at part of a face") {
+    const MeshReport r = checkTetMesh(withSeparateCopy(cube, cube, {1, 0.5f, 0.5f}));
+    CHECK(r.intersecting_faces.count > 0);
+  }
+  SECTION("along an edge") {
+    const MeshReport r = checkTetMesh(withSeparateCopy(cube, cube, {1, 1, 0}));
+    CHECK(r.intersecting_faces.count > 0);
+  }
+  SECTION("at one point") {
+    const MeshReport r = checkTetMesh(withSeparateCopy(cube, cube, {1, 1, 1}));
+    CHECK(r.intersecting_faces.count > 0);
+  }
+  SECTION("a vertex of one on a face of the other") {
+    TetMesh tip = singleTet();  // vertex 0 at the origin
+    const MeshReport r = checkTetMesh(withSeparateCopy(cube, tip, {0.5f, 0.5f, 1}));
+    CHECK(r.intersecting_faces.count > 0);
+  }
+}
+
+TEST_CASE("mesh_check: folded but positively oriented meshes intersect themselves") {
+  SECTION("a fan of tets winding more than once around its edge") {
+    // Five apexes at 0, 100, 200, 300 and 400 degrees: the last tet overlaps the first.
+    const TetMesh mesh = fanAroundEdge({0, 100, 200, 300, 400});
+    const MeshReport r = checkTetMesh(mesh);
+    requireValidButForIntersections(r);
+    CHECK(r.components == 1);
+    CHECK(r.boundary_components == 1);
+    CHECK(r.intersecting_faces.count > 0);
+    CHECK_FALSE(r.valid());
+    // The same fan stopping at 300 degrees is valid.
+    CHECK(checkTetMesh(fanAroundEdge({0, 100, 200, 300})).valid());
+  }
+  SECTION("a fan closing on itself through a duplicated apex (a crack)") {
+    // Apexes at 0, 120, 240 and 360 degrees: the first and last coincide in space, so the two
+    // end faces lie on each other (same edge, coplanar, same side: a fold).
+    TetMesh mesh = fanAroundEdge({0, 120, 240, 360});
+    for (int k = 0; k < 3; ++k) mesh.positions[3 * 5 + k] = mesh.positions[3 * 2 + k];  // exact
+    tetlod::lod::CheckOptions all;
+    all.max_listed = 1000;
+    const MeshReport r = checkTetMesh(mesh, all);
+    requireValidButForIntersections(r);
+    CHECK(r.intersecting_faces.count > 0);
+    // The end faces are the boundary faces through the edge 0-1.
+    const auto faces = tetlod::lod::extractBoundary(mesh);
+    std::vector<uint32_t> end_faces;
+    for (uint32_t f = 0; f < faces.size(); ++f) {
+      const auto& v = faces[f].v;
+      if (std::count(v.begin(), v.end(), 0u) + std::count(v.begin(), v.end(), 1u) == 2)
+        end_faces.push_back(f);
+    }
+    REQUIRE(end_faces.size() == 2);
+    const auto& listed = r.intersecting_faces.first;
+    CHECK(std::find(listed.begin(), listed.end(), edgeKey(end_faces[0], end_faces[1])) !=
+          listed.end());
+  }
+  SECTION("a tet piercing its neighbour through a shared vertex") {
+    TetMesh mesh = singleTet();
+    // A long thin tet from vertex 0 through the opposite face of the first.
+    mesh.positions.insert(mesh.positions.end(), {1, 1, 0.9f, 1, 0.9f, 1, 0.9f, 1, 1});
+    mesh.tets.insert(mesh.tets.end(), {0, 4, 5, 6});
+    if (checkTetMesh(mesh, {}).inverted_tets.count > 0) std::swap(mesh.tets[5], mesh.tets[6]);
+    const MeshReport r = checkTetMesh(mesh);
+    CHECK(r.inverted_tets.count == 0);
+    CHECK(r.intersecting_faces.count > 0);
+  }
+}
+
+TEST_CASE("mesh_check: self-intersection test can be turned off and is formatted") {
+  const TetMesh cube = unitCubeMesh(1);
+  const TetMesh touching = withSeparateCopy(cube, cube, {1, 0, 0});
+  tetlod::lod::CheckOptions off;
+  off.self_intersections = false;
+  const MeshReport r = checkTetMesh(touching, off);
+  CHECK_FALSE(r.self_intersections_checked);
+  CHECK(r.intersecting_faces.count == 0);
+  CHECK(r.valid());
+  CHECK(tetlod::lod::formatMeshReport(r).find("self-intersections:     not checked") !=
+        std::string::npos);
+  const MeshReport on = checkTetMesh(touching);
+  const std::string text = tetlod::lod::formatMeshReport(on);
+  CHECK(text.find("pairs of boundary faces intersect (first: ") != std::string::npos);
+  CHECK(text.find("face pairs (first: ") != std::string::npos);
+  CHECK(tetlod::lod::formatMeshReport(checkTetMesh(cube)).find("self-intersections:     none") !=
+        std::string::npos);
+  // Listing is bounded by max_listed and in increasing pair order.
+  tetlod::lod::CheckOptions one;
+  one.max_listed = 1;
+  const MeshReport listed = checkTetMesh(touching, one);
+  CHECK(listed.intersecting_faces.first.size() == 1);
+  CHECK(listed.intersecting_faces.count == on.intersecting_faces.count);
+  CHECK(std::is_sorted(on.intersecting_faces.first.begin(), on.intersecting_faces.first.end()));
+}
+
+TEST_CASE("mesh_check: random rigid copies agree with a separating-axis oracle") {
+  // Two unit cubes, the second rotated about z and shifted: their boundaries meet exactly when
+  // the convex solids overlap or touch and neither is strictly inside the other (never here:
+  // same size). Separating-axis test of two boxes in the plane (z ranges overlap fully).
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> angle(0, M_PI / 2), shift(-1.6, 1.6);
+  const TetMesh cube = unitCubeMesh(1);
+  int hits = 0, misses = 0;
+  for (int iter = 0; iter < 200; ++iter) {
+    const double a = angle(rng), dx = shift(rng), dy = shift(rng);
+    TetMesh other = cube;
+    for (size_t v = 0; v < other.vertexCount(); ++v) {
+      const double x = other.positions[3 * v] - 0.5, y = other.positions[3 * v + 1] - 0.5;
+      other.positions[3 * v] = float(0.5 + dx + std::cos(a) * x - std::sin(a) * y);
+      other.positions[3 * v + 1] = float(0.5 + dy + std::sin(a) * x + std::cos(a) * y);
+    }
+    // Oracle on the float corners: squares overlap unless a separating axis (an edge normal of
+    // either) keeps them apart with a margin; skip near-touching cases.
+    std::vector<std::array<double, 2>> p, q;
+    for (size_t v = 0; v < cube.vertexCount(); ++v)
+      if (cube.positions[3 * v + 2] == 0) {
+        p.push_back({cube.positions[3 * v], cube.positions[3 * v + 1]});
+        q.push_back({other.positions[3 * v], other.positions[3 * v + 1]});
+      }
+    double separation = -1e9;
+    for (const double axis_angle : {0.0, M_PI / 2, a, a + M_PI / 2}) {
+      const double ux = std::cos(axis_angle), uy = std::sin(axis_angle);
+      double pmin = 1e9, pmax = -1e9, qmin = 1e9, qmax = -1e9;
+      for (const auto& c : p) {
+        pmin = std::min(pmin, c[0] * ux + c[1] * uy);
+        pmax = std::max(pmax, c[0] * ux + c[1] * uy);
+      }
+      for (const auto& c : q) {
+        qmin = std::min(qmin, c[0] * ux + c[1] * uy);
+        qmax = std::max(qmax, c[0] * ux + c[1] * uy);
+      }
+      separation = std::max(separation, std::max(qmin - pmax, pmin - qmax));
+    }
+    if (std::abs(separation) < 1e-4) continue;
+    const bool expected = separation < 0;
+    const MeshReport r = checkTetMesh(withSeparateCopy(cube, other, {0, 0, 0}));
+    INFO("iteration " << iter << " angle " << a << " shift " << dx << ", " << dy);
+    CHECK((r.intersecting_faces.count > 0) == expected);
+    (expected ? hits : misses)++;
+  }
+  CHECK(hits > 20);
+  CHECK(misses > 20);
+}
+
+TEST_CASE("mesh_check: self-intersection timings on the liver", "[.][perf]") {
+  for (const std::array<int, 3> factors :
+       {std::array<int, 3>{12, 12, 5}, std::array<int, 3>{2, 2, 2}}) {
+    const auto* liver = tetlod::test::liverVoxelMesh(factors);
+    if (liver == nullptr) return;
+    tetlod::lod::CheckOptions off;
+    off.self_intersections = false;
+    double seconds[2];
+    MeshReport reports[2];
+    for (int with = 0; with < 2; ++with) {
+      const auto start = std::chrono::steady_clock::now();
+      reports[with] = checkTetMesh(liver->mesh, with ? tetlod::lod::CheckOptions{} : off);
+      seconds[with] =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    }
+    std::printf("liver %dx%dx%d: %zu tets, %zu boundary faces: check %.3f s without, %.3f s with "
+                "self-intersections (%zu pairs)\n",
+                factors[0], factors[1], factors[2], reports[1].tets, reports[1].boundary_faces,
+                seconds[0], seconds[1], reports[1].intersecting_faces.count);
+    CHECK(reports[1].intersecting_faces.count == 0);
+  }
 }
 
 TEST_CASE("mesh_check: full-resolution scale benchmark", "[.][perf]") {

@@ -34,6 +34,10 @@ struct CheckOptions {
   size_t max_listed = 8;
   /// Compute dihedral angles and radius ratios (O(tets), but the slowest part).
   bool quality = true;
+  /// Test the boundary surface for self-intersections (exact; candidate pairs from a uniform
+  /// grid, O(boundary faces)). A mesh of positive tets can still overlap itself, or have two
+  /// shells touching, when its boundary intersects itself.
+  bool self_intersections = true;
 };
 
 /// A count of problems and the first few elements (tet, vertex or face indices) showing them.
@@ -93,6 +97,14 @@ struct MeshReport {
   ProblemList non_manifold_edges;     ///< boundary edges not used by exactly two boundary faces
   ProblemList non_manifold_vertices;  ///< boundary vertices whose boundary star is not one disk
   ProblemList misoriented_edges;      ///< boundary edges not used equally often in each direction
+  /// Pairs of boundary faces that share a point other than a common vertex or a common edge of
+  /// both: two shells crossing or touching, a fold (faces on one edge, coplanar, same side), a
+  /// face through another. `first` holds pair keys (i << 32) | j, i < j, of face indices in the
+  /// order of extractBoundary (decode with edgeKeyVertices). Zero when not checked (see
+  /// self_intersections_checked). Degenerate (collinear) faces are not tested: they belong to
+  /// degenerate tets, reported above.
+  ProblemList intersecting_faces;
+  bool self_intersections_checked = false;  ///< CheckOptions::self_intersections was set
   bool size_mismatch = false;         ///< positions not a multiple of 3, tets not of 4, bad labels
   bool too_large = false;  ///< more than 2^30 tets or 2^32 vertices: topology was not checked
 
