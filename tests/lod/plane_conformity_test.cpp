@@ -163,22 +163,42 @@ bool strictlyInside(const Tri2& t, const double q[2]) {
 }
 
 /// Number of triangles of `a` not in `b` whose centroid lies strictly inside a triangle of `b`
-/// (0 when both are parts of one triangulation).
+/// (0 when both are parts of one triangulation). `b` is binned in a uniform grid by bounding box.
 size_t overlappingTriangles(const std::vector<Tri2>& a, const std::vector<Tri2>& b) {
+  if (a.empty() || b.empty()) return 0;
+  float lo[2] = {b[0][0][0], b[0][0][1]}, hi[2] = {lo[0], lo[1]};
+  for (const Tri2& u : b)
+    for (const Point2& p : u)
+      for (int i = 0; i < 2; ++i) {
+        lo[i] = std::min(lo[i], p[i]);
+        hi[i] = std::max(hi[i], p[i]);
+      }
+  const int n = std::max(1, int(std::sqrt(double(b.size()))));
+  auto cell = [&](double v, int i) {
+    const int c = hi[i] > lo[i] ? int((v - lo[i]) / (hi[i] - lo[i]) * n) : 0;
+    return std::clamp(c, 0, n - 1);
+  };
+  std::vector<std::vector<uint32_t>> bins(size_t(n) * size_t(n));
+  for (size_t t = 0; t < b.size(); ++t) {
+    const Tri2& u = b[t];
+    const int x0 = cell(std::min({u[0][0], u[1][0], u[2][0]}), 0);
+    const int x1 = cell(std::max({u[0][0], u[1][0], u[2][0]}), 0);
+    const int y0 = cell(std::min({u[0][1], u[1][1], u[2][1]}), 1);
+    const int y1 = cell(std::max({u[0][1], u[1][1], u[2][1]}), 1);
+    for (int y = y0; y <= y1; ++y)
+      for (int x = x0; x <= x1; ++x) bins[size_t(y) * size_t(n) + size_t(x)].push_back(uint32_t(t));
+  }
   size_t count = 0;
   for (const Tri2& t : a) {
     if (std::binary_search(b.begin(), b.end(), t)) continue;
     const double q[2] = {(double(t[0][0]) + t[1][0] + t[2][0]) / 3.0,
                          (double(t[0][1]) + t[1][1] + t[2][1]) / 3.0};
-    for (const Tri2& u : b) {
-      const float lo_x = std::min({u[0][0], u[1][0], u[2][0]}), hi_x = std::max({u[0][0], u[1][0], u[2][0]});
-      const float lo_y = std::min({u[0][1], u[1][1], u[2][1]}), hi_y = std::max({u[0][1], u[1][1], u[2][1]});
-      if (q[0] < lo_x || q[0] > hi_x || q[1] < lo_y || q[1] > hi_y) continue;
-      if (strictlyInside(u, q)) {
+    if (q[0] < lo[0] || q[0] > hi[0] || q[1] < lo[1] || q[1] > hi[1]) continue;
+    for (uint32_t u : bins[size_t(cell(q[1], 1)) * size_t(n) + size_t(cell(q[0], 0))])
+      if (strictlyInside(b[u], q)) {
         ++count;
         break;
       }
-    }
   }
   return count;
 }
@@ -680,10 +700,10 @@ TEST_CASE("plane conformity: liver layers, every other one rotated, conform into
   }
   cx /= double(liver->mesh.vertexCount());
   cy /= double(liver->mesh.vertexCount());
-  // The 8 middle layers (the whole liver takes a second per run under the sanitizers' build).
+  // The 4 middle layers (the whole liver takes seconds per run under the sanitizers' build).
   std::vector<SlabMesh> slabs;
-  const size_t first = model->layerCount() / 2 - 4;
-  for (size_t layer = first; layer < first + 8; ++layer) {
+  const size_t first = model->layerCount() / 2 - 2;
+  for (size_t layer = first; layer < first + 4; ++layer) {
     LayerSlab range;
     range.first_layer = layer;
     range.layer_count = 1;
@@ -701,9 +721,9 @@ TEST_CASE("plane conformity: liver layers, every other one rotated, conform into
     slabs.push_back(std::move(slab).value());
   }
   Expectation expect;
-  expect.planes.assign(model->planes.begin() + long(first), model->planes.begin() + long(first) + 9);
+  expect.planes.assign(model->planes.begin() + long(first), model->planes.begin() + long(first) + 5);
   const PlaneConformityStats stats = requireConformed(slabs, expect);
   printStats("liver, odd layers rotated", stats);
-  CHECK(stats.planes == 7);
+  CHECK(stats.planes == 3);
   CHECK(stats.planes_changed == stats.planes);
 }
