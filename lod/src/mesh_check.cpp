@@ -14,9 +14,10 @@
 //   manifold when its link (the edges opposite it in its boundary triangles) is one cycle.
 //   Shells are unions of boundary faces through edges; genus per shell from the Euler
 //   characteristic V - E + F = 2 - 2g.
-// - Self-intersections: boundary faces in a uniform grid (cell ~ mean face extent), each pair of
-//   faces whose boxes meet tested once with exact orient3d / orient2d segment-triangle tests;
-//   faces sharing a vertex or an edge are tested for a common point beyond it.
+// - Self-intersections: boundary faces in a sparse uniform grid (sorted (cell, face) entries,
+//   cell ~ mean face extent); each pair of faces whose boxes meet is tested once with exact
+//   orient3d / orient2d segment-triangle tests; faces sharing a vertex or an edge are tested for
+//   a common point beyond it.
 // - Layers (paper section 2): z values clustered with a chain tolerance; each tet must have its
 //   vertices on two adjacent planes; T0 = 3 upper + 1 lower, T1 = 1 upper + 3 lower, T2 = 2 + 2.
 #include "tetlod/lod/mesh_check.h"
@@ -624,8 +625,8 @@ bool boundaryFacesIntersect(const std::array<uint32_t, 3>& ti, const double pi[3
          segmentMeetsTriangle(c, d, oc, od, v, a, b, proj_i);
 }
 
-/// Intersecting pairs of boundary faces (pair keys, increasing), from a uniform grid: each face
-/// is entered in every cell its bounding box meets, and a pair is tested once, in the cell
+/// Intersecting pairs of boundary faces (pair keys, increasing), from a sparse uniform grid: each
+/// face is entered in every cell its bounding box meets, and a pair is tested once, in the cell
 /// holding the lower corner of the intersection of the two boxes. Faces with a non-finite
 /// vertex are skipped.
 std::vector<uint64_t> intersectingBoundaryPairs(const TetMesh& mesh,
@@ -659,96 +660,82 @@ std::vector<uint64_t> intersectingBoundaryPairs(const TetMesh& mesh,
   if (used.size() < 2) return pairs;
   mean_extent /= double(used.size());
 
-  // Cell size about the mean face extent, grown while there would be more than ~2 cells per
-  // face (a closed surface fills few of them).
+  // Sparse grid: (cell key, face) entries sorted by cell, one entry per cell a face's box
+  // meets. Cell size: the mean face extent, grown only while the entries would exceed ~8 per
+  // face (faces much larger than the mean) or the keys 62 bits.
   double extent[3];
   for (int k = 0; k < 3; ++k) extent[k] = double(hi_all[k]) - double(lo_all[k]);
   double h = mean_extent > 0 ? mean_extent : std::max({extent[0], extent[1], extent[2], 1.0});
-  auto cellsAt = [&](double size) {
-    double cells = 1;
-    for (int k = 0; k < 3; ++k) cells *= std::max(1.0, std::ceil(extent[k] / size));
-    return cells;
-  };
-  const double max_cells = 2.0 * double(used.size()) + 1024;
-  while (cellsAt(h) > max_cells) h *= 1.25;
-  int n[3];
-  for (int k = 0; k < 3; ++k) n[k] = int(std::max(1.0, std::ceil(extent[k] / h)));
-  const double inv_h = 1.0 / h;
+  int64_t n[3];
   auto cellCoord = [&](float x, int k) {
-    const double c = std::floor((double(x) - double(lo_all[k])) * inv_h);
-    return c <= 0 ? 0 : (c >= n[k] - 1 ? n[k] - 1 : int(c));
+    const double c = std::floor((double(x) - double(lo_all[k])) / h);
+    return c <= 0 ? int64_t(0) : (c >= double(n[k] - 1) ? n[k] - 1 : int64_t(c));
   };
-  auto cellRange = [&](uint32_t f, int lo[3], int hi[3]) {
+  for (;;) {
+    double cells = 1;
+    for (int k = 0; k < 3; ++k) {
+      n[k] = int64_t(std::max(1.0, std::ceil(extent[k] / h)));
+      cells *= double(n[k]);
+    }
+    double entries = 0;
+    if (cells < 4e18) {
+      for (uint32_t f : used) {
+        double c = 1;
+        for (int k = 0; k < 3; ++k)
+          c *= double(cellCoord(box[6 * size_t(f) + 3 + k], k) - cellCoord(box[6 * size_t(f) + k], k) + 1);
+        entries += c;
+      }
+      if (entries <= 8.0 * double(used.size()) + 1e6) break;
+    }
+    h *= 1.5;
+  }
+  auto key = [&](int64_t x, int64_t y, int64_t z) { return uint64_t((z * n[1] + y) * n[0] + x); };
+  std::vector<std::pair<uint64_t, uint32_t>> entries;
+  std::vector<std::array<int64_t, 3>> low_cell(nf);
+  for (uint32_t f : used) {
+    int64_t lo[3], hi[3];
     for (int k = 0; k < 3; ++k) {
       lo[k] = cellCoord(box[6 * size_t(f) + k], k);
       hi[k] = cellCoord(box[6 * size_t(f) + 3 + k], k);
+      low_cell[f][k] = lo[k];
     }
-  };
-  const size_t cells = size_t(n[0]) * size_t(n[1]) * size_t(n[2]);
-  auto cellIndex = [&](int x, int y, int z) {
-    return (size_t(z) * size_t(n[1]) + size_t(y)) * size_t(n[0]) + size_t(x);
-  };
-  std::vector<uint32_t> start(cells + 1, 0);
-  size_t references = 0;
-  for (uint32_t f : used) {
-    int lo[3], hi[3];
-    cellRange(f, lo, hi);
-    for (int z = lo[2]; z <= hi[2]; ++z)
-      for (int y = lo[1]; y <= hi[1]; ++y)
-        for (int x = lo[0]; x <= hi[0]; ++x) ++start[cellIndex(x, y, z) + 1];
-    references += size_t(hi[0] - lo[0] + 1) * size_t(hi[1] - lo[1] + 1) * (hi[2] - lo[2] + 1);
+    for (int64_t z = lo[2]; z <= hi[2]; ++z)
+      for (int64_t y = lo[1]; y <= hi[1]; ++y)
+        for (int64_t x = lo[0]; x <= hi[0]; ++x) entries.emplace_back(key(x, y, z), f);
   }
-  if (references >= UINT32_MAX) {
-    // Pathological boxes (a few faces spanning the whole mesh): one cell, all pairs by box.
-    n[0] = n[1] = n[2] = 1;
-    start.assign(2, uint32_t(used.size()));
-    start[0] = 0;
-  } else {
-    for (size_t c = 0; c < cells; ++c) start[c + 1] += start[c];
-  }
-  std::vector<uint32_t> entries(start.back());
-  {
-    std::vector<uint32_t> cursor(start.begin(), start.end() - 1);
-    for (uint32_t f : used) {
-      int lo[3], hi[3];
-      cellRange(f, lo, hi);
-      for (int z = lo[2]; z <= hi[2]; ++z)
-        for (int y = lo[1]; y <= hi[1]; ++y)
-          for (int x = lo[0]; x <= hi[0]; ++x) entries[cursor[cellIndex(x, y, z)]++] = f;
-    }
-  }
+  std::sort(entries.begin(), entries.end());
 
   auto load = [&](uint32_t f, double p[3][3]) {
     for (int k = 0; k < 3; ++k)
       for (int c = 0; c < 3; ++c) p[k][c] = mesh.positions[3 * size_t(faces[f].v[k]) + c];
   };
-  // Per face: its projection, and the cell of its box's lower corner (cellCoord is monotone,
-  // so the cell of the lower corner of two boxes' intersection is the max of theirs).
   std::vector<Projection> projection(nf, Projection{-1, 0});
-  std::vector<std::array<int, 3>> low_cell(nf);
   for (uint32_t f : used) {
     double p[3][3];
     load(f, p);
     projection[f] = triangleProjection(p[0], p[1], p[2]);
-    for (int k = 0; k < 3; ++k) low_cell[f][k] = cellCoord(box[6 * size_t(f) + k], k);
   }
-  const size_t cell_count = start.size() - 1;
-  auto scanCells = [&](size_t begin, size_t end, std::vector<uint64_t>& out) {
+  // Pairs within each run of one cell; a pair is tested only in the cell of the lower corner of
+  // the intersection of the two boxes (cellCoord is monotone: the max of the two low cells).
+  auto scanRuns = [&](size_t begin, size_t end, std::vector<uint64_t>& out) {
     double pi[3][3], pj[3][3];
-    for (size_t cell = begin; cell < end; ++cell) {
-      const int cx = int(cell % size_t(n[0])), cy = int((cell / size_t(n[0])) % size_t(n[1])),
-                cz = int(cell / (size_t(n[0]) * size_t(n[1])));
-      for (uint32_t i = start[cell]; i < start[cell + 1]; ++i) {
-        const uint32_t fi = entries[i];
+    for (size_t run = begin; run < end;) {
+      size_t run_end = run + 1;
+      while (run_end < end && entries[run_end].first == entries[run].first) ++run_end;
+      const uint64_t cell = entries[run].first;
+      const int64_t cx = int64_t(cell % uint64_t(n[0])),
+                    cy = int64_t((cell / uint64_t(n[0])) % uint64_t(n[1])),
+                    cz = int64_t(cell / (uint64_t(n[0]) * uint64_t(n[1])));
+      for (size_t i = run; i < run_end; ++i) {
+        const uint32_t fi = entries[i].second;
         const float* bi = &box[6 * size_t(fi)];
         bool loaded = false;
-        for (uint32_t j = i + 1; j < start[cell + 1]; ++j) {
-          const uint32_t fj = entries[j];
+        for (size_t j = i + 1; j < run_end; ++j) {
+          const uint32_t fj = entries[j].second;
           const float* bj = &box[6 * size_t(fj)];
           if (bi[0] > bj[3] || bj[0] > bi[3] || bi[1] > bj[4] || bj[1] > bi[4] ||
               bi[2] > bj[5] || bj[2] > bi[5])
             continue;
-          // Tested only in the cell of the lower corner of the common box.
           if (std::max(low_cell[fi][0], low_cell[fj][0]) != cx ||
               std::max(low_cell[fi][1], low_cell[fj][1]) != cy ||
               std::max(low_cell[fi][2], low_cell[fj][2]) != cz)
@@ -764,19 +751,26 @@ std::vector<uint64_t> intersectingBoundaryPairs(const TetMesh& mesh,
             out.push_back(edgeKey(fi, fj));
         }
       }
+      run = run_end;
     }
   };
   unsigned threads = 1;
   if (used.size() > 200000) threads = std::clamp(std::thread::hardware_concurrency(), 1u, 8u);
   if (threads == 1) {
-    scanCells(0, cell_count, pairs);
+    scanRuns(0, entries.size(), pairs);
   } else {
+    // Split at run boundaries.
+    std::vector<size_t> cuts{0};
+    for (unsigned k = 1; k < threads; ++k) {
+      size_t c = std::max(cuts.back(), entries.size() * k / threads);
+      while (c > 0 && c < entries.size() && entries[c].first == entries[c - 1].first) ++c;
+      cuts.push_back(c);
+    }
+    cuts.push_back(entries.size());
     std::vector<std::vector<uint64_t>> parts(threads);
     std::vector<std::thread> pool;
     for (unsigned k = 0; k < threads; ++k)
-      pool.emplace_back([&, k] {
-        scanCells(cell_count * k / threads, cell_count * (k + 1) / threads, parts[k]);
-      });
+      pool.emplace_back([&, k] { scanRuns(cuts[k], cuts[k + 1], parts[k]); });
     for (std::thread& t : pool) t.join();
     for (const auto& part : parts) pairs.insert(pairs.end(), part.begin(), part.end());
   }

@@ -669,8 +669,9 @@ TEST_CASE("mesh_check: random rigid copies agree with a separating-axis oracle")
 }
 
 TEST_CASE("mesh_check: self-intersection timings on the liver", "[.][perf]") {
-  for (const std::array<int, 3> factors :
-       {std::array<int, 3>{12, 12, 5}, std::array<int, 3>{2, 2, 2}}) {
+  for (const std::array<int, 3> factors : {std::array<int, 3>{12, 12, 5},
+                                            std::array<int, 3>{2, 2, 2},
+                                            std::array<int, 3>{1, 1, 1}}) {
     const auto* liver = tetlod::test::liverVoxelMesh(factors);
     if (liver == nullptr) return;
     tetlod::lod::CheckOptions off;
