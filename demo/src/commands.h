@@ -24,6 +24,8 @@ struct Command {
 Command addMeshCommand(CLI::App& parent);
 Command addCheckCommand(CLI::App& parent);
 Command addConvertCommand(CLI::App& parent);
+Command addSimplifyCommand(CLI::App& parent);
+Command addTableCommand(CLI::App& parent);
 
 /// Prints "tetlod <command>: <message>" on stderr and returns kExitError.
 int reportError(const std::string& command, const Status& status);

@@ -18,6 +18,8 @@ int main(int argc, char** argv) {
       tetlod::cli::addMeshCommand(app),
       tetlod::cli::addCheckCommand(app),
       tetlod::cli::addConvertCommand(app),
+      tetlod::cli::addSimplifyCommand(app),
+      tetlod::cli::addTableCommand(app),
   };
 
   try {

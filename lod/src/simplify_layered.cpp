@@ -83,6 +83,22 @@ void addStats(HoleFillingStats& sum, const HoleFillingStats& s) {
   }
 }
 
+// With options.check_steps: kInternal naming the step when `slab` is not a valid two-plane mesh.
+Status checkSlab(const SlabMesh& slab, const LayeredSimplifyOptions& options, const char* step) {
+  if (!options.check_steps) return Status();
+  CheckOptions check;
+  check.quality = false;
+  const MeshReport report = checkTetMesh(toTetMesh(slab), check);
+  std::string why;
+  if (!report.valid()) why = report.problems().empty() ? "invalid" : report.problems().front();
+  else if (!report.layers.layered || report.layers.planes.size() != 2) why = "not on two planes";
+  if (why.empty()) return Status();
+  return Status(StatusCode::kInternal, std::string("after ") + step + ", slab " +
+                                           std::to_string(slab.slab_index) + " (planes " +
+                                           std::to_string(slab.bottom_plane) + " .. " +
+                                           std::to_string(slab.top_plane) + "): " + why);
+}
+
 /// The input-independent part of the pipeline: slabs whose intermediate vertices are removed.
 struct LayeredSlabs {
   std::vector<SlabMesh> slabs;       ///< bottom-up, non-empty
@@ -132,6 +148,7 @@ StatusOr<LayeredSlabs> layerSlabs(const TetMesh& input, const LayeredModel& mode
                                        std::to_string(slab.first_layer + slab.layer_count) +
                                        ": " + status.message());
     addStats(out.stats, stats);
+    TETLOD_RETURN_IF_ERROR(checkSlab(*extracted, options, "removeIntermediateVertices"));
     extracted->slab_index = out.slabs.size();
     out.slabs.push_back(std::move(*extracted));
     out.slab_tets.push_back(slab.input_tets);
@@ -195,14 +212,17 @@ StatusOr<Attempt> buildLevel(const TetMesh& input, const LayeredSlabs& layered,
     SlabMesh slab = layered.slabs[i];
     TETLOD_RETURN_IF_ERROR(thinSlabContours(slab, keep_above[slab.bottom_plane],
                                             keep_below[slab.top_plane], &attempt.surface));
+    TETLOD_RETURN_IF_ERROR(checkSlab(slab, options, "thinSlabContours"));
     HoleFillingStats fill_stats;
     auto filled = fillSlab(slab, *grid, options.fill, &fill_stats);
     if (!filled) return filled.status();
     addStats(attempt.fill, fill_stats);
+    TETLOD_RETURN_IF_ERROR(checkSlab(*filled, options, "fillSlab"));
     if (fill_stats.components_filled < fill_stats.components) {
       const double share = target_tets * double(layered.slab_tets[i]) / double(input_tets);
       TETLOD_RETURN_IF_ERROR(coarsenSlabInterior(
           *filled, static_cast<size_t>(std::max(1.0, std::floor(share))), &attempt.surface));
+      TETLOD_RETURN_IF_ERROR(checkSlab(*filled, options, "coarsenSlabInterior"));
     }
     slabs.push_back(std::move(*filled));
   }
@@ -311,7 +331,9 @@ StatusOr<LayeredLevel> simplifyLayered(const TetMesh& input, const LayeredSimpli
     ++steps;
     auto attempt = buildLevel(input, *layered, *sections, scale, options, target,
                               input.tetCount(), label);
-    if (!attempt) return attempt.status();
+    if (!attempt)
+      return attempt.status().withContext("rate " + fmt("%g", options.rate) + ", core spacing " +
+                                          fmt("%.6g", scale) + " mm");
     const double count = double(attempt->mesh.tetCount());
     const double miss = std::abs(count - target) / target;
     if (miss < best_miss) {

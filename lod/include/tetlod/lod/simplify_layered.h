@@ -59,6 +59,9 @@ struct LayeredSimplifyOptions {
   double distance_spacing = -1.0;
   /// Most times a slab is split when it cannot be layered, over the whole level.
   int max_slab_splits = 64;
+  /// Check every slab after every step (checkTetMesh) and fail with kInternal naming the step
+  /// and slab at the first invalid one. Slow; for tests and debugging.
+  bool check_steps = false;
 };
 
 /// How often a local step fell back, and why.

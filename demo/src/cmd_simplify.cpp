@@ -1,0 +1,191 @@
+// `tetlod simplify` and `tetlod table`: the layered simplifier (Hong, Yan, Shi 2000) on a
+// layered tet mesh, or on a volume / surface meshed first as `tetlod mesh` would.
+#include <cmath>
+#include <cstdio>
+#include <optional>
+#include <sstream>
+#include <vector>
+
+#include "commands.h"
+#include "mesh_input.h"
+#include "tetlod/io/report_json.h"
+#include "tetlod/io/tet_mesh_io.h"
+#include "tetlod/lod/simplify_layered.h"
+
+namespace tetlod::cli {
+
+namespace {
+
+struct SimplifyArgs {
+  std::string input;
+  std::string output;
+  double rate = 0.9;
+  std::string method = "layered";
+  std::string report;
+  std::string format;
+  MeshInputArgs mesh;
+  std::optional<double> scale;
+  std::optional<double> tolerance_ratio;
+};
+
+struct TableArgs {
+  std::string input;
+  std::string rates = "0.5,0.75,0.9,0.95,0.99";
+  std::string json;
+  MeshInputArgs mesh;
+};
+
+// Writes `text` to `path` atomically enough for a report (whole file or nothing on error).
+Status writeText(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp";
+  std::FILE* f = std::fopen(tmp.c_str(), "wb");
+  if (!f) return Status(StatusCode::kIoError, path + ": cannot open for writing");
+  const bool ok = std::fwrite(text.data(), 1, text.size(), f) == text.size();
+  const bool closed = std::fclose(f) == 0;
+  if (!ok || !closed || std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    return Status(StatusCode::kIoError, path + ": write failed");
+  }
+  return Status();
+}
+
+int runSimplify(const SimplifyArgs& args) {
+  const std::string cmd = "simplify";
+  if (args.method != "layered")
+    return reportError(cmd, "unknown --method '" + args.method + "' (available: layered)");
+  if (!(args.rate >= 0 && args.rate < 1))
+    return reportError(cmd, "--rate must be in [0, 1), got " + std::to_string(args.rate));
+  std::optional<io::TetMeshFormat> format;
+  if (!args.format.empty()) {
+    format = io::tetMeshFormatFromName(args.format);
+    if (!format) return reportError(cmd, "unknown --format '" + args.format + "'");
+  } else if (!io::tetMeshFormatForPath(args.output)) {
+    return reportError(cmd, args.output +
+                                ": unknown mesh extension (use .msh, .vtk, .vtu, .mesh or .node)");
+  }
+  auto input = loadLayeredInput(args.input, args.mesh, /*verbose=*/true);
+  if (!input) return reportError(cmd, input.status());
+  lod::LayeredSimplifyOptions options;
+  options.rate = args.rate;
+  if (args.scale) options.fixed_scale = *args.scale;
+  if (args.tolerance_ratio) options.tolerance_ratio = *args.tolerance_ratio;
+  auto level = lod::simplifyLayered(*input, options);
+  if (!level) return reportError(cmd, level.status().withContext(args.input));
+  std::printf("\n%s\n", lod::formatLevelReport(level->report).c_str());
+  Status written = io::writeTetMesh(args.output, level->mesh, format);
+  if (!written.isOk()) return reportError(cmd, written);
+  std::printf("wrote      %s (%s, %s bytes)\n", args.output.c_str(),
+              io::tetMeshFormatName(format ? *format : *io::tetMeshFormatForPath(args.output)),
+              groupDigits(fileSize(args.output)).c_str());
+  if (!args.report.empty()) {
+    Status r = writeText(args.report, io::levelReportToJson(level->report) + "\n");
+    if (!r.isOk()) return reportError(cmd, r);
+    std::printf("wrote      %s (level report)\n", args.report.c_str());
+  }
+  return kExitOk;
+}
+
+bool parseRates(const std::string& text, std::vector<double>* rates, std::string* error) {
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    char* end = nullptr;
+    const double v = std::strtod(item.c_str(), &end);
+    if (item.empty() || end == item.c_str() || *end != '\0' || !(v >= 0 && v < 1)) {
+      *error = "'" + item + "' is not a rate in [0, 1)";
+      return false;
+    }
+    rates->push_back(v);
+  }
+  if (rates->empty()) *error = "empty list";
+  return !rates->empty();
+}
+
+int runTable(const TableArgs& args) {
+  const std::string cmd = "table";
+  std::vector<double> rates;
+  std::string error;
+  if (!parseRates(args.rates, &rates, &error)) return reportError(cmd, "--rates: " + error);
+  auto input = loadLayeredInput(args.input, args.mesh, /*verbose=*/true);
+  if (!input) return reportError(cmd, input.status());
+  lod::CheckOptions quick;
+  quick.quality = false;
+  const lod::MeshReport in = lod::checkTetMesh(*input, quick);
+  std::printf("\n%-9s %6s %9s %9s %9s %8s %10s %9s %8s %8s\n", "rate", "layers", "vertices",
+              "tets", "target", "reached", "vol.err", "Hausdorff", "min.dih", "time");
+  std::printf("%-9s %6zu %9zu %9zu %9s %8s %10s %9s %8s %8s\n", "original",
+              in.layers.tets_per_layer.size(), input->vertexCount(), input->tetCount(), "", "",
+              "", "", "", "");
+  std::string json = "[";
+  int status = kExitOk;
+  for (size_t i = 0; i < rates.size(); ++i) {
+    lod::LayeredSimplifyOptions options;
+    options.rate = rates[i];
+    auto level = lod::simplifyLayered(*input, options);
+    if (!level) {
+      std::printf("%-9.4g %s\n", rates[i], level.status().message().c_str());
+      status = kExitError;
+      continue;
+    }
+    const lod::LevelReport& r = level->report;
+    char rate[16], reached[16], vol[16], haus[16], dih[16], time[16];
+    std::snprintf(rate, sizeof rate, "%g%%", 100 * r.rate);
+    std::snprintf(reached, sizeof reached, "%.1f%%", 100 * r.achieved_rate);
+    std::snprintf(vol, sizeof vol, "%+.2f%%", 100 * r.volume_error);
+    std::snprintf(haus, sizeof haus, "%.2f%%", r.hausdorff_percent);
+    std::snprintf(dih, sizeof dih, "%.1f", r.dihedral_min);
+    std::snprintf(time, sizeof time, "%.2fs", r.seconds);
+    std::printf("%-9s %6zu %9zu %9zu %9.0f %8s %10s %9s %8s %8s\n", rate, r.layers, r.vertices,
+                r.tets, r.target_tets, reached, vol, haus, dih, time);
+    if (json.size() > 1) json += ",";
+    json += io::levelReportToJson(r, -1);
+  }
+  json += "]\n";
+  std::printf("\nHausdorff: two-sided boundary distance to the input, %% of its bounding-box "
+              "diagonal; vol.err: volume change; min.dih: smallest dihedral angle (deg)\n");
+  if (!args.json.empty()) {
+    Status r = writeText(args.json, json);
+    if (!r.isOk()) return reportError(cmd, r);
+    std::printf("wrote      %s\n", args.json.c_str());
+  }
+  return status;
+}
+
+}  // namespace
+
+Command addSimplifyCommand(CLI::App& parent) {
+  auto args = std::make_shared<SimplifyArgs>();
+  CLI::App* app = parent.add_subcommand(
+      "simplify", "Simplify a layered tet mesh (or a volume, meshed first) at a rate");
+  app->add_option("input", args->input,
+                  "layered tet mesh (.msh .vtk .vtu .mesh .node), label volume or closed surface")
+      ->required();
+  app->add_option("-o,--output", args->output, "tet mesh to write (format from the extension)")
+      ->required();
+  app->add_option("--rate", args->rate, "reduction r in [0, 1): keep (1 - r) of the tets")
+      ->required();
+  app->add_option("--method", args->method, "simplification method (layered)");
+  app->add_option("--report", args->report, "write the level report as JSON to this file");
+  app->add_option("--format", args->format, "output variant (see tetlod mesh --help)");
+  app->add_option("--scale", args->scale,
+                  "fixed core grid spacing in mm instead of the budget search");
+  app->add_option("--tolerance-ratio", args->tolerance_ratio,
+                  "contour thinning tolerance as a fraction of the core spacing (default 0.5)");
+  addMeshInputOptions(app, &args->mesh);
+  return {app, [args] { return runSimplify(*args); }};
+}
+
+Command addTableCommand(CLI::App& parent) {
+  auto args = std::make_shared<TableArgs>();
+  CLI::App* app = parent.add_subcommand(
+      "table", "The paper's Table 1 for an input: levels at several rates, with fidelity");
+  app->add_option("input", args->input,
+                  "layered tet mesh, label volume or closed surface")
+      ->required();
+  app->add_option("--rates", args->rates, "rates to build, comma separated");
+  app->add_option("--json", args->json, "also write every level report as a JSON array");
+  addMeshInputOptions(app, &args->mesh);
+  return {app, [args] { return runTable(*args); }};
+}
+
+}  // namespace tetlod::cli
