@@ -1,0 +1,331 @@
+// Benchmark of the layered simplifier (Hong, Yan, Shi 2000) on the segmented liver CT
+// (data/liver.inr.gz, label 255, largest component) at 12x12x5, 4x4x5 and 2x2x2, at the rates of
+// the paper's Table 1, side by side with VTK's vtkUnstructuredGridQuadricDecimation
+// (bench/peers/vtk_decimate.py, python3-vtk9) on the same inputs and rates.
+//
+// Ours: each case runs in a fresh child process (fork). The input is meshed, then for each rate
+// the peak resident set is reset (/proc/self/clear_refs) and simplifyLayered runs; "peak" is the
+// high-water mark above the RSS before the call, compared with the input mesh and the level.
+// "build" is the final level's construction (thinning, core, hole filling, conformity) and
+// "total" includes the budget search and the level's checks and Hausdorff distance; input tets/s
+// are N0 / total and N0 / (surface simplification + build) (target >= 1 M per core, one thread).
+//
+// VTK: the input is written as .vtu, the peer decimates it at the same target reduction with its
+// default boundary weight and with 0.1, and its output is checked with our checker and measured
+// with the same Hausdorff distance. Inputs above --peer-max-tets (default 300 000) are skipped
+// for VTK (it is much slower).
+//
+// Usage: bench_layered_simplifier [--liver PATH] [--peer-max-tets N] [--no-peer] [--cases A,B]
+#include <malloc.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "tetlod/io/tet_mesh_io.h"
+#include "tetlod/io/volume_io.h"
+#include "tetlod/lod/mesh_check.h"
+#include "tetlod/lod/simplify_layered.h"
+#include "tetlod/lod/surface_distance.h"
+#include "tetlod/lod/voxel_mesher.h"
+
+namespace {
+
+using namespace tetlod;
+
+const double kRates[] = {0.5, 0.75, 0.9, 0.95, 0.99};
+constexpr int kRateCount = 5;
+
+struct RateResult {
+  int ok = 0;
+  char error[400] = {0};
+  size_t layers = 0, vertices = 0, tets = 0;
+  double target = 0, volume_error = 0, hausdorff_pct = 0, dihedral_min = 0;
+  double total_s = 0, build_s = 0, surface_s = 0;
+  double peak_over_baseline_mib = 0, level_mib = 0;
+  size_t fallbacks = 0, splits = 0, steiner = 0;
+};
+
+struct CaseResult {
+  int ok = 0;
+  char error[400] = {0};
+  size_t input_tets = 0, input_vertices = 0, input_layers = 0;
+  double input_mib = 0, baseline_mib = 0;
+  RateResult rates[kRateCount];
+};
+
+double procStatusMiB(const char* key) {
+  std::ifstream in("/proc/self/status");
+  std::string line;
+  const size_t n = std::strlen(key);
+  while (std::getline(in, line))
+    if (line.compare(0, n, key) == 0 && line.size() > n && line[n] == ':')
+      return std::stod(line.substr(n + 1)) / 1024.0;
+  return -1;
+}
+
+bool resetPeak() {
+  std::ofstream out("/proc/self/clear_refs");
+  if (!out) return false;
+  out << "5";
+  out.close();
+  return bool(out);
+}
+
+double meshMiB(const lod::TetMesh& m) {
+  return (12.0 * double(m.vertexCount()) + 20.0 * double(m.tetCount())) / 1048576.0;
+}
+
+StatusOr<lod::TetMesh> meshLiver(const std::string& path, std::array<int, 3> f) {
+  auto volume = io::readLabelVolume(path);
+  if (!volume) return volume.status();
+  lod::VoxelMesherOptions options;
+  options.downsample = f;
+  options.largest_component = true;
+  auto voxels = lod::meshLabelVolume(*volume, {{255}, std::nullopt}, options);
+  if (!voxels) return voxels.status();
+  return std::move(voxels->mesh);
+}
+
+CaseResult runCase(const std::string& path, std::array<int, 3> f) {
+  CaseResult r;
+  auto mesh = meshLiver(path, f);
+  if (!mesh) {
+    std::snprintf(r.error, sizeof r.error, "%s", mesh.status().toString().c_str());
+    return r;
+  }
+  malloc_trim(0);
+  r.ok = 1;
+  r.input_tets = mesh->tetCount();
+  r.input_vertices = mesh->vertexCount();
+  r.input_mib = meshMiB(*mesh);
+  lod::CheckOptions quick;
+  quick.quality = false;
+  r.input_layers = lod::checkTetMesh(*mesh, quick).layers.tets_per_layer.size();
+  for (int i = 0; i < kRateCount; ++i) {
+    RateResult& rr = r.rates[i];
+    malloc_trim(0);
+    resetPeak();
+    const double baseline = procStatusMiB("VmRSS");
+    r.baseline_mib = baseline;
+    lod::LayeredSimplifyOptions options;
+    options.rate = kRates[i];
+    auto level = lod::simplifyLayered(*mesh, options);
+    const double peak = procStatusMiB("VmHWM");
+    if (!level) {
+      std::snprintf(rr.error, sizeof rr.error, "%s", level.status().toString().c_str());
+      continue;
+    }
+    const lod::LevelReport& rep = level->report;
+    rr.ok = 1;
+    rr.layers = rep.layers;
+    rr.vertices = rep.vertices;
+    rr.tets = rep.tets;
+    rr.target = rep.target_tets;
+    rr.volume_error = rep.volume_error;
+    rr.hausdorff_pct = rep.hausdorff_percent;
+    rr.dihedral_min = rep.dihedral_min;
+    rr.total_s = rep.seconds;
+    rr.build_s = rep.build_seconds;
+    rr.surface_s = rep.surface.seconds;
+    rr.peak_over_baseline_mib = peak - baseline;
+    rr.level_mib = meshMiB(level->mesh);
+    for (const auto& fb : rep.fallbacks) rr.fallbacks += fb.count;
+    rr.splits = rep.slab_splits;
+    rr.steiner = rep.conformity.steiner_vertices;
+  }
+  return r;
+}
+
+template <class Result, class Fn>
+Result inChild(Fn fn) {
+  Result r;
+  int fds[2];
+  if (pipe(fds) != 0) return r;
+  std::fflush(stdout);
+  const pid_t pid = fork();
+  if (pid < 0) return r;
+  if (pid == 0) {
+    close(fds[0]);
+    const Result child = fn();
+    const char* p = reinterpret_cast<const char*>(&child);
+    size_t left = sizeof(child);
+    while (left > 0) {
+      const ssize_t n = write(fds[1], p, left);
+      if (n <= 0) break;
+      p += n;
+      left -= size_t(n);
+    }
+    close(fds[1]);
+    _exit(0);
+  }
+  close(fds[1]);
+  char* p = reinterpret_cast<char*>(&r);
+  size_t got = 0;
+  while (got < sizeof(r)) {
+    const ssize_t n = read(fds[0], p + got, sizeof(r) - got);
+    if (n <= 0) break;
+    got += size_t(n);
+  }
+  close(fds[0]);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  if (got != sizeof(r)) {
+    r = Result();
+    std::snprintf(r.error, sizeof r.error, "the child process died (status %d)", status);
+  }
+  return r;
+}
+
+std::string sourceDir() {
+  std::string here = __FILE__;  // <source>/bench/bench_layered_simplifier.cpp
+  const size_t slash = here.rfind('/');
+  here = slash == std::string::npos ? "." : here.substr(0, slash);
+  return here + "/..";
+}
+
+// Runs the VTK peer on `input_vtu` and prints one row per (rate, weight).
+void runPeer(const lod::TetMesh& input, const std::string& input_vtu, const std::string& label) {
+  const std::string script = sourceDir() + "/bench/peers/vtk_decimate.py";
+  for (const char* weight : {"", "0.1"}) {
+    for (double rate : kRates) {
+      const std::string out = "/tmp/tetlod_bench_vtk_out.vtu";
+      const std::string json = "/tmp/tetlod_bench_vtk.json";
+      std::remove(out.c_str());
+      std::string cmd = "/usr/bin/python3 '" + script + "' '" + input_vtu + "' '" + out +
+                        "' --rate " + std::to_string(rate);
+      if (*weight) cmd += std::string(" --boundary-weight ") + weight;
+      cmd += " > " + json + " 2>&1";
+      const auto start = std::chrono::steady_clock::now();
+      const int status = std::system(cmd.c_str());
+      const double wall =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      std::string all;
+      {
+        std::ifstream json_in(json);
+        std::string line;
+        while (std::getline(json_in, line)) all += line;
+      }
+      double seconds = wall;
+      const size_t at = all.find("\"seconds\":");
+      if (at != std::string::npos) seconds = std::atof(all.c_str() + at + 10);
+      if (status != 0) {
+        std::printf("| %s | VTK%s%s | %g %% | failed: %s |\n", label.c_str(), *weight ? " w=" : "",
+                    weight, 100 * rate, all.substr(0, 200).c_str());
+        continue;
+      }
+      auto level = io::readTetMesh(out);
+      if (!level) {
+        std::printf("| %s | VTK | %g %% | unreadable output: %s |\n", label.c_str(), 100 * rate,
+                    level.status().toString().c_str());
+        continue;
+      }
+      const lod::MeshReport rep = lod::checkTetMesh(*level);
+      const auto problems = rep.problems();
+      const lod::SurfaceDistance d = lod::boundaryDistance(input, *level);
+      const lod::MeshReport in = lod::checkTetMesh(input);
+      double diag = 0;
+      for (int a = 0; a < 3; ++a)
+        diag += (in.bbox_max[a] - in.bbox_min[a]) * (in.bbox_max[a] - in.bbox_min[a]);
+      diag = std::sqrt(diag);
+      std::printf("| %s | VTK%s%s | %g %% | %.0f | %zu | %.1f %% | %s | %.2f %% | %+.2f %% | %.3f |\n",
+                  label.c_str(), *weight ? " w=" : "", weight, 100 * rate,
+                  (1 - rate) * double(input.tetCount()), level->tetCount(),
+                  100.0 * (1.0 - double(level->tetCount()) / double(input.tetCount())),
+                  rep.valid() ? "valid" : (problems.empty() ? "invalid" : problems[0].c_str()),
+                  100.0 * d.hausdorff / diag,
+                  in.tet_volume > 0 ? 100.0 * (rep.tet_volume - in.tet_volume) / in.tet_volume : 0.0,
+                  seconds);
+      std::fflush(stdout);
+    }
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string path = sourceDir() + "/data/liver.inr.gz";
+  size_t peer_max = 300000;
+  bool peer = true;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--liver" && i + 1 < argc) path = argv[++i];
+    else if (a == "--peer-max-tets" && i + 1 < argc) peer_max = std::strtoull(argv[++i], nullptr, 10);
+    else if (a == "--no-peer") peer = false;
+    else {
+      std::fprintf(stderr, "usage: bench_layered_simplifier [--liver PATH] [--peer-max-tets N] [--no-peer]\n");
+      return 2;
+    }
+  }
+  const std::array<int, 3> cases[] = {{12, 12, 5}, {4, 4, 5}, {2, 2, 2}};
+  std::printf("layered simplifier on %s, label 255, largest component, 1 thread\n\n", path.c_str());
+  std::printf("| input | N0 | layers | rate | target | tets | reached | layers out | valid | "
+              "Hausdorff | volume | min dihedral | total (s) | build (s) | surface (s) | "
+              "N0/total (M/s) | N0/(surface+build) (M/s) | peak - base (MiB) | input (MiB) | "
+              "level (MiB) | fallbacks | splits | Steiner |\n");
+  std::printf("|---|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+  int failures = 0;
+  for (const auto& f : cases) {
+    const CaseResult r = inChild<CaseResult>([&] { return runCase(path, f); });
+    char label[32];
+    std::snprintf(label, sizeof label, "%dx%dx%d", f[0], f[1], f[2]);
+    if (!r.ok) {
+      std::printf("| %s | error: %s |\n", label, r.error);
+      ++failures;
+      continue;
+    }
+    for (int i = 0; i < kRateCount; ++i) {
+      const RateResult& rr = r.rates[i];
+      if (!rr.ok) {
+        std::printf("| %s | %zu | %zu | %g %% | %.0f | error: %s |\n", label, r.input_tets,
+                    r.input_layers, 100 * kRates[i], (1 - kRates[i]) * double(r.input_tets),
+                    rr.error);
+        ++failures;
+        continue;
+      }
+      const double n0 = double(r.input_tets);
+      std::printf("| %s | %zu | %zu | %g %% | %.0f | %zu | %.1f %% | %zu | yes | %.2f %% | %+.2f %% | "
+                  "%.1f | %.2f | %.2f | %.2f | %.2f | %.2f | %.1f | %.1f | %.2f | %zu | %zu | %zu |\n",
+                  label, r.input_tets, r.input_layers, 100 * kRates[i], rr.target, rr.tets,
+                  100.0 * (1.0 - double(rr.tets) / n0), rr.layers, rr.hausdorff_pct,
+                  100 * rr.volume_error, rr.dihedral_min, rr.total_s, rr.build_s, rr.surface_s,
+                  n0 / rr.total_s / 1e6, n0 / (rr.surface_s + rr.build_s) / 1e6,
+                  rr.peak_over_baseline_mib, r.input_mib, rr.level_mib, rr.fallbacks, rr.splits,
+                  rr.steiner);
+      std::fflush(stdout);
+    }
+  }
+  if (peer) {
+    std::printf("\nVTK vtkUnstructuredGridQuadricDecimation on the same inputs (default boundary "
+                "weight, and 0.1), checked and measured by tetlod:\n\n");
+    std::printf("| input | method | rate | target | tets | reached | validity | Hausdorff | volume | seconds |\n");
+    std::printf("|---|---|---:|---:|---:|---:|---|---:|---:|---:|\n");
+    for (const auto& f : cases) {
+      char label[32];
+      std::snprintf(label, sizeof label, "%dx%dx%d", f[0], f[1], f[2]);
+      auto mesh = meshLiver(path, f);
+      if (!mesh) continue;
+      if (mesh->tetCount() > peer_max) {
+        std::printf("| %s | VTK | - | skipped: %zu tets > --peer-max-tets %zu |\n", label,
+                    mesh->tetCount(), peer_max);
+        continue;
+      }
+      const std::string vtu = std::string("/tmp/tetlod_bench_") + label + ".vtu";
+      if (!io::writeTetMesh(vtu, *mesh, io::TetMeshFormat::kVtuAppendedRaw).isOk()) continue;
+      runPeer(*mesh, vtu, label);
+    }
+  }
+  std::printf("\nHausdorff: two-sided boundary distance to the input, %% of its bounding-box "
+              "diagonal. peak - base: VmHWM during simplifyLayered above the RSS before it "
+              "(input mesh alive). Targets: >= 1 M input tets/s per core; peak bounded by the "
+              "slab in work plus the output.\n");
+  return failures == 0 ? 0 : 1;
+}
