@@ -322,60 +322,92 @@ StatusOr<LayeredLevel> simplifyLayered(const TetMesh& input, const LayeredSimpli
     scale = std::sqrt(std::max(area, 1e-12) / std::max(1.0, 0.1 * per_slab));
     scale = std::clamp(scale, diag * 1e-4, diag);
   }
-  std::optional<Attempt> best;
+  // A valid level within the budget ends the search. An attempt that fails (a local step
+  // reports an internal inconsistency, or the level is not valid) is retried at a slightly
+  // different scale; the final level is always one that passed checkTetMesh.
+  std::optional<Attempt> best;  // closest count among valid levels
+  std::optional<MeshReport> best_report;
   double best_miss = INFINITY;
   double s_lo = 0, s_hi = 0;  // s_lo: too many tets; s_hi: too few
-  int steps = 0;
-  const int max_steps = options.fixed_scale > 0 ? 1 : std::max(1, options.max_search_steps);
+  int steps = 0, failures = 0;
+  std::string first_failure;
+  const int max_steps = options.fixed_scale > 0 ? 4 : std::max(1, options.max_search_steps);
+  bool accepted = false;
   while (steps < max_steps) {
     ++steps;
     auto attempt = buildLevel(input, *layered, *sections, scale, options, target,
                               input.tetCount(), label);
-    if (!attempt)
-      return attempt.status().withContext("rate " + fmt("%g", options.rate) + ", core spacing " +
-                                          fmt("%.6g", scale) + " mm");
-    const double count = double(attempt->mesh.tetCount());
-    const double miss = std::abs(count - target) / target;
-    if (miss < best_miss) {
-      best_miss = miss;
-      best = std::move(*attempt);
+    std::string failure;
+    std::optional<MeshReport> checked;
+    if (!attempt) {
+      failure = attempt.status().message();
+    } else {
+      const double count = double(attempt->mesh.tetCount());
+      const double miss = std::abs(count - target) / target;
+      const bool in_budget = count >= lo_ok && count <= hi_ok;
+      if (in_budget || miss < best_miss || options.fixed_scale > 0) {
+        checked = checkTetMesh(attempt->mesh);
+        if (!checked->valid()) {
+          const auto problems = checked->problems();
+          failure = "the level is not valid: " +
+                    (problems.empty() ? std::string("?") : problems.front());
+        }
+      }
+      if (failure.empty()) {
+        if (checked && miss < best_miss) {
+          best_miss = miss;
+          best = std::move(*attempt);
+          best_report = std::move(checked);
+        }
+        if (in_budget || options.fixed_scale > 0) {
+          accepted = true;
+          break;
+        }
+        if (count > hi_ok)
+          s_lo = scale;
+        else
+          s_hi = scale;
+      }
     }
-    if (count >= lo_ok && count <= hi_ok) break;
-    if (count > hi_ok)
-      s_lo = scale;
-    else
-      s_hi = scale;
     double next;
-    if (s_lo > 0 && s_hi > 0)
+    if (!failure.empty()) {
+      ++failures;
+      if (first_failure.empty())
+        first_failure = "core spacing " + fmt("%.6g", scale) + " mm: " + failure;
+      // Step aside a little, alternating up and down.
+      next = scale * (failures % 2 ? 1.0 + 0.013 * failures : 1.0 / (1.0 + 0.013 * failures));
+    } else if (s_lo > 0 && s_hi > 0) {
       next = std::sqrt(s_lo * s_hi);
-    else if (s_lo > 0)
+    } else if (s_lo > 0) {
       next = scale * 1.6;
-    else
+    } else {
       next = scale / 1.6;
+    }
     if (next > 4 * diag || next < diag * 1e-5) break;
-    if (s_lo > 0 && s_hi > 0 && s_hi / s_lo < 1.0 + 1e-4) break;
+    if (failure.empty() && s_lo > 0 && s_hi > 0 && s_hi / s_lo < 1.0 + 1e-4) break;
     scale = next;
   }
   report.search_steps = steps;
+  if (!best) {
+    return Status(failures ? StatusCode::kInternal : StatusCode::kUnreachable,
+                  "rate " + fmt("%g", options.rate) + ": no valid level in " +
+                      std::to_string(steps) + " tries" +
+                      (first_failure.empty() ? std::string() : "; first failure at " + first_failure));
+  }
   Attempt& chosen = *best;
-  const double count = double(chosen.mesh.tetCount());
-  if (options.fixed_scale <= 0 && (count < lo_ok || count > hi_ok))
+  if (!accepted)
     return Status(StatusCode::kUnreachable,
                   "rate " + fmt("%g", options.rate) + " needs " + fmt("%.0f", target) +
                       " tets (within " + fmt("%g", 100 * options.budget_tolerance) +
                       " %) of the input's " + std::to_string(input.tetCount()) +
-                      "; the closest level reached had " + std::to_string(chosen.mesh.tetCount()) +
-                      " tets (core spacing " + fmt("%.4g", chosen.scale) + " mm, " +
-                      std::to_string(steps) + " tries)");
-
-  // The level's checks and fidelity numbers.
-  const MeshReport level_report = checkTetMesh(chosen.mesh);
-  if (!level_report.valid()) {
-    const auto problems = level_report.problems();
-    return Status(StatusCode::kInternal,
-                  "the level at rate " + fmt("%g", options.rate) + " is not valid: " +
-                      (problems.empty() ? std::string("?") : problems.front()));
-  }
+                      "; the closest valid level reached had " +
+                      std::to_string(chosen.mesh.tetCount()) + " tets (core spacing " +
+                      fmt("%.4g", chosen.scale) + " mm, " + std::to_string(steps) + " tries" +
+                      (failures ? ", " + std::to_string(failures) + " failed: " + first_failure
+                                : std::string()) +
+                      ")");
+  const MeshReport& level_report = *best_report;
+  report.failed_attempts = size_t(failures);
   report.valid = true;
   report.vertices = chosen.mesh.vertexCount();
   report.tets = chosen.mesh.tetCount();
@@ -405,6 +437,9 @@ StatusOr<LayeredLevel> simplifyLayered(const TetMesh& input, const LayeredSimpli
            report.slab_splits);
   fallback("lobe end dropped: a slab part touching one kept plane only", report.surface.dropped_parts);
   fallback("contour vertex kept: its collapse was refused", report.surface.contour_kept);
+  fallback("budget search attempt failed and was retried at another scale (first: " +
+               first_failure + ")",
+           report.failed_attempts);
   for (const auto& [reason, n] : report.fill.fallbacks)
     fallback("component kept for the fallback coarsening: " + reason, n);
   level.mesh = std::move(chosen.mesh);

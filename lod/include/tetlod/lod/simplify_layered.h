@@ -95,6 +95,7 @@ struct LevelReport {
   double scale = 0;            ///< s: the core grid spacing h (mm)
   double tolerance = 0;        ///< contour thinning tolerance used (mm)
   int search_steps = 0;        ///< budget search evaluations
+  size_t failed_attempts = 0;  ///< evaluations that failed and were retried at another scale
   double seconds = 0;          ///< wall time of simplifyLayered (search and checks included)
   double build_seconds = 0;    ///< wall time of the final level's construction alone
   SurfaceSimplificationStats surface;
