@@ -480,7 +480,9 @@ TEST_CASE("mesh_check: valid meshes have no boundary self-intersection") {
     options.fill_cavities = seed % 2 == 0;
     auto meshed = tetlod::lod::meshVoxels(mask, options);
     if (!meshed.isOk()) continue;  // an empty volume
-    const MeshReport r = checkTetMesh(meshed->mesh);
+    tetlod::lod::CheckOptions fast;
+    fast.quality = false;
+    const MeshReport r = checkTetMesh(meshed->mesh, fast);
     CHECK(r.intersecting_faces.count == 0);
     CHECK(r.valid());
   }
@@ -659,7 +661,9 @@ TEST_CASE("mesh_check: random rigid copies agree with a separating-axis oracle")
     }
     if (std::abs(separation) < 1e-4) continue;
     const bool expected = separation < 0;
-    const MeshReport r = checkTetMesh(withSeparateCopy(cube, other, {0, 0, 0}));
+    tetlod::lod::CheckOptions fast;
+    fast.quality = false;  // the quality histograms cost a fixed ~10 ms per call under ASan
+    const MeshReport r = checkTetMesh(withSeparateCopy(cube, other, {0, 0, 0}), fast);
     INFO("iteration " << iter << " angle " << a << " shift " << dx << ", " << dy);
     CHECK((r.intersecting_faces.count > 0) == expected);
     (expected ? hits : misses)++;

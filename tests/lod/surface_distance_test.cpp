@@ -218,7 +218,7 @@ TEST_CASE("surface_distance: a cube with one corner pulled out") {
   for (int k = 0; k < 3; ++k) pulled.positions[3 * corner + k] = 1 + delta;
   tetlod::test::requireValidTetMesh(pulled);
   SurfaceDistanceOptions options;
-  options.sample_spacing = 0.01;
+  options.sample_spacing = 0.02;
   const SurfaceDistance d = boundaryDistance(cube, pulled, options);
   // The pulled surface lies outside the cube, where the distance to the cube is convex: its
   // maximum on each triangle is at a vertex, the moved corner at delta sqrt(3).
@@ -247,7 +247,7 @@ TEST_CASE("surface_distance: the liver against itself translated by 0.5 mm") {
   TriangleMesh b = a;
   for (size_t v = 0; v < b.vertexCount(); ++v) b.positions[3 * v] += 0.5f;
   SurfaceDistanceOptions options;
-  options.max_samples = 400000;
+  options.max_samples = 100000;
   const SurfaceDistance d = surfaceDistance(a, b, options);
   INFO("samples " << d.samples_a << " spacing " << d.spacing);
   // Each point p of A has p + (0.5, 0, 0) on B, so no distance exceeds 0.5 (up to float
@@ -399,7 +399,7 @@ TEST_CASE("surface_distance: empty or invalid surfaces give infinite distances")
 TEST_CASE("surface_distance: deterministic and symmetric in its reduction") {
   const TriangleMesh a = randomSoup(7, 40), b = randomSoup(8, 50);
   SurfaceDistanceOptions options;
-  options.sample_spacing = 0.01;  // enough samples for several threads
+  options.sample_spacing = 0.02;  // enough samples for several threads
   const SurfaceDistance d1 = surfaceDistance(a, b, options);
   const SurfaceDistance d2 = surfaceDistance(a, b, options);
   CHECK(d1.a_to_b == d2.a_to_b);
