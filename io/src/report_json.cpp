@@ -69,6 +69,8 @@ std::string meshReportToJson(const lod::MeshReport& r, int indent) {
       {"non_manifold_edges", problemList(r.non_manifold_edges, true)},
       {"non_manifold_vertices", problemList(r.non_manifold_vertices)},
       {"misoriented_edges", problemList(r.misoriented_edges, true)},
+      {"self_intersections_checked", r.self_intersections_checked},
+      {"intersecting_faces", problemList(r.intersecting_faces, true)},  // boundary face pairs
   };
   doc["topology"] = {
       {"components", r.components},
