@@ -166,6 +166,49 @@ void computeTetMetrics(const TetMesh& mesh, const std::vector<uint8_t>& usable, 
     for (auto& th : pool) th.join();
   };
 
+  // Small meshes (the simplifier's levels, most tests): the order statistics straight from the
+  // keys by nth_element, the same values the two histogram passes select, without clearing
+  // 65 536-bucket histograms per call.
+  if (tet_count <= kBuckets) {
+    double volume = 0, min_cos = 2, max_cos = -2, min_ratio = 2;
+    std::vector<uint32_t> cos_keys, ratio_keys;
+    if (quality) {
+      cos_keys.reserve(6 * tet_count);
+      ratio_keys.reserve(tet_count);
+    }
+    double cosines[6], ratio = 0;
+    for (size_t t = 0; t < tet_count; ++t) {
+      if (!usable[t]) continue;
+      volume += tetQuality(pos, tets + 4 * t, quality, cosines, ratio) / 6.0;
+      if (!quality) continue;
+      for (double cs : cosines) {
+        min_cos = std::min(min_cos, cs);
+        max_cos = std::max(max_cos, cs);
+        cos_keys.push_back(orderedKey(float(cs)));
+      }
+      min_ratio = std::min(min_ratio, ratio);
+      ratio_keys.push_back(orderedKey(float(ratio)));
+    }
+    report.tet_volume = volume;
+    if (!quality || ratio_keys.empty()) return;
+    auto nth = [](std::vector<uint32_t>& keys, uint64_t rank) {
+      std::nth_element(keys.begin(), keys.begin() + std::ptrdiff_t(rank), keys.end());
+      return fromOrderedKey(keys[size_t(rank)]);
+    };
+    const uint64_t angles = cos_keys.size();
+    const float p5 = nth(cos_keys, angles - 1 - uint64_t(0.05 * double(angles - 1)));
+    const float median = nth(cos_keys, angles - 1 - (angles - 1) / 2);
+    const float ratio_median = nth(ratio_keys, (ratio_keys.size() - 1) / 2);
+    report.dihedral_min = degreesFromCos(max_cos);
+    report.dihedral_max = degreesFromCos(min_cos);
+    report.dihedral_p5 = std::clamp(degreesFromCos(p5), report.dihedral_min, report.dihedral_max);
+    report.dihedral_median =
+        std::clamp(degreesFromCos(median), report.dihedral_min, report.dihedral_max);
+    report.radius_ratio_min = min_ratio;
+    report.radius_ratio_median = std::max<double>(ratio_median, min_ratio);
+    return;
+  }
+
   // Pass 1: volume, extremes, high-bit histograms.
   runParallel([&](size_t begin, size_t end, Partial& part) {
     if (quality) {
