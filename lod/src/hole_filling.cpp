@@ -555,6 +555,8 @@ struct RingOutcome {
   size_t quads = 0;
   size_t flips = 0;
   size_t splits = 0;
+  size_t pockets = 0;
+  size_t pocket_tets = 0;
   bool rest_t1 = false;
   bool rest_t0 = false;
   bool relaxed = false;
@@ -674,6 +676,7 @@ bool fillRing(const Workspace& ws, const LateralBand& band, const std::vector<ui
   const int64_t slacks[] = {0, 1, 2, 4, 8, kFull};
   const int64_t shifts[] = {0, 1, -1, 2, -2};
   detail::RingSweep sweep;
+  detail::RingPocketCache pocket_cache;
   bool done = false;
   std::string reason;
   for (size_t level = 0; level < sizeof(slacks) / sizeof(slacks[0]) && !done; ++level) {
@@ -702,7 +705,7 @@ bool fillRing(const Workspace& ws, const LateralBand& band, const std::vector<ui
           problem.window_hi[i] = k < units_count ? clamp(centre + slack) : uint32_t(m);
         }
       }
-      if (detail::sweepRing(problem, kMaxRingStates, &sweep, &reason)) {
+      if (detail::sweepRing(problem, kMaxRingStates, &sweep, &reason, &pocket_cache)) {
         done = true;
         out->relaxed = level > 0 || shift != 0;
         break;
@@ -720,6 +723,8 @@ bool fillRing(const Workspace& ws, const LateralBand& band, const std::vector<ui
   out->quads = sweep.wall_quads;
   out->flips = sweep.flips;
   out->splits = sweep.split_advances;
+  out->pockets = sweep.pockets;
+  out->pocket_tets = sweep.pocket_tets;
   if (!rest.empty()) {
     (band.triangles[rest[0]].t0 ? out->rest_t0 : out->rest_t1) = true;
   }
@@ -1214,6 +1219,8 @@ StatusOr<SlabMesh> fillSlab(const SlabMesh& slab, const CoreGrid& grid,
           part.ring_tets = tets.size() / 4;
           part.flips = ring.flips;
           part.split_advances = ring.splits;
+          part.pockets = ring.pockets;
+          part.pocket_tets = ring.pocket_tets;
         }
       }
     } else if (reason.empty()) {
@@ -1326,6 +1333,8 @@ StatusOr<SlabMesh> fillSlab(const SlabMesh& slab, const CoreGrid& grid,
         part.ring_tets += ring.tets.size() / 4;
         part.flips += ring.flips;
         part.split_advances += ring.splits;
+        part.pockets += ring.pockets;
+        part.pocket_tets += ring.pocket_tets;
       }
     }
     if (reason.empty()) {
@@ -1357,6 +1366,8 @@ StatusOr<SlabMesh> fillSlab(const SlabMesh& slab, const CoreGrid& grid,
     local.ring_tets += part.ring_tets;
     local.flips += part.flips;
     local.split_advances += part.split_advances;
+    local.pockets += part.pockets;
+    local.pocket_tets += part.pocket_tets;
   }
 
   // Assemble: components in order, S1's tets for the fallbacks; unused vertices dropped.
@@ -1413,6 +1424,8 @@ StatusOr<SlabMesh> fillSlab(const SlabMesh& slab, const CoreGrid& grid,
     stats->relaxed_rings += local.relaxed_rings;
     stats->flips += local.flips;
     stats->split_advances += local.split_advances;
+    stats->pockets += local.pockets;
+    stats->pocket_tets += local.pocket_tets;
     for (const auto& entry : local.fallbacks) {
       for (size_t k = 0; k < entry.second; ++k) countFallback(*stats, entry.first);
     }

@@ -29,6 +29,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace tetlod::lod::detail {
@@ -60,7 +61,29 @@ struct RingProblem {
   /// made. Non-decreasing in both bounds.
   std::vector<uint32_t> window_lo;
   std::vector<uint32_t> window_hi;
+  /// Pocket moves (see below) of at most this many lateral triangles; 0: none.
+  uint32_t max_pocket_moves = 16;
 };
+
+// Pocket moves (ears): a run of consecutive contour moves i .. i + k - 1 whose bottom chain
+// a_0 .. a_m (m >= 2) and / or top chain t_0 .. t_u (u >= 2) is replaced by its chord a_0 -> a_m
+// (t_0 -> t_u): the pocket between the run's lateral triangles and the "virtual" triangles of the
+// shortened run (the chord's triangle and the other chain's triangles, in one of the orders that
+// interleave them) is filled first by a small sweep of its own, then the front makes the virtual
+// moves in one go. A single contour ear (a, b, c) under one apex t is the pocket of two T0-moves
+// a -> b -> c with the one tet (a, b, c, t); a convex corner of a vertical voxel band is the prism
+// over (a, b, c) (bottom and top chords); a staircase is a pocket of several ears. So a notch of
+// the contour that faces away from every wall point is cut off before the front passes it.
+//
+// The pocket's own sweep starts and ends with a degenerate front (p0 = q0 = a_0, p1 = q1 = t_0 at
+// the start, a_m / t_u at the end): a tet with a repeated vertex is the zero chain, emitted as
+// nothing, and every real tet must be positive. The telescoping argument then holds as for the
+// ring: the pocket tets' boundary is the run's lateral triangles, the virtual triangles
+// (reversed) and plane triangles, so the ring's tets together still have boundary band + wall +
+// plane triangles, and the degree argument applies unchanged (it needs no test that an ear holds
+// no other vertex: positive plane triangles whose boundary is the ring's contour cover it once).
+// Pockets cost their tets, so the sweep uses them only where the paper's moves alone cannot stay
+// positive.
 
 /// What a sweep emitted.
 struct RingSweep {
@@ -68,11 +91,31 @@ struct RingSweep {
   size_t flips = 0;            ///< T2-tets that switch the front's diagonal
   size_t split_advances = 0;   ///< advances made in the other diagonal (two tets each)
   size_t wall_quads = 0;       ///< wall quads swept (the pentahedra between arrises)
+  size_t pockets = 0;          ///< pocket moves made (ears cut off the contour)
+  size_t pocket_tets = 0;      ///< tets inside those pockets
+};
+
+/// A pocket move found for a contour (see above): contour moves first .. first + count - 1
+/// replaced by `virtual_moves` (slot 0: the bottom front vertex moves, 2: the top one), after the
+/// pocket's own tets.
+struct RingPocket {
+  size_t first = 0, count = 0;
+  std::vector<std::pair<int, uint32_t>> virtual_moves;  // (slot, to)
+  std::vector<uint32_t> tets;
+};
+
+/// The pockets of one contour (problem.p0, p1, contour and max_pocket_moves), kept between
+/// sweeps of the same contour against other walls or windows.
+struct RingPocketCache {
+  bool computed = false;
+  std::vector<RingPocket> pockets;
 };
 
 /// The cheapest valid sweep of `problem` within its windows. False, with the reason in `why`,
 /// when no order of moves keeps every tet positive, or when the search would visit more than
-/// `max_states` states.
-bool sweepRing(const RingProblem& problem, size_t max_states, RingSweep* out, std::string* why);
+/// `max_states` states. `cache`, when given, must only be shared by problems with the same
+/// contour.
+bool sweepRing(const RingProblem& problem, size_t max_states, RingSweep* out, std::string* why,
+               RingPocketCache* cache = nullptr);
 
 }  // namespace tetlod::lod::detail

@@ -592,3 +592,53 @@ TEST_CASE("hole_filling: one layer of the liver CT", "[hole_filling][data]") {
     }
   }
 }
+
+// Measurement (hidden): every one-layer slab of the liver at several core spacings (mm), the
+// fraction of components filled and the fallback reasons.
+TEST_CASE("measure: hole filling of every liver layer", "[.][hole_filling_measure]") {
+  const VoxelMeshResult* voxels = test::liverVoxelMesh({12, 12, 5});
+  if (!voxels) return;
+  auto model = analyzeLayeredModel(voxels->mesh);
+  REQUIRE(model.isOk());
+  std::printf("voxel %g x %g x %g, %zu layers\n", voxels->stats.voxel_size[0],
+              voxels->stats.voxel_size[1], voxels->stats.voxel_size[2], model->layerCount());
+  size_t all_components = 0, all_filled = 0;
+  for (double h : {2.0, 3.0, 5.0, 10.0, 20.0, 30.0}) {
+    auto grid = makeCoreGrid(voxels->mesh, h);
+    REQUIRE(grid.isOk());
+    HoleFillingStats total;
+    for (size_t layer = 0; layer < model->layerCount(); ++layer) {
+      LayerSlab one;
+      one.first_layer = layer;
+      one.layer_count = 1;
+      auto slab = extractSlab(voxels->mesh, *model, one);
+      REQUIRE(slab.isOk());
+      HoleFillingStats stats;
+      auto out = fillSlab(*slab, *grid, {}, &stats);
+      REQUIRE(out.isOk());
+      INFO("layer " << layer << " h " << h << " fallbacks: " << fallbackText(stats));
+      requireFilledSlab(*slab, *out, *grid, stats);
+      std::printf("  h=%4.1f layer %2zu: %zu/%zu %s\n", h, layer, stats.components_filled,
+                  stats.components, fallbackText(stats).c_str());
+      total.components += stats.components;
+      total.components_filled += stats.components_filled;
+      for (const auto& e : stats.fallbacks) {
+        for (size_t k = 0; k < e.second; ++k) {
+          bool found = false;
+          for (auto& t : total.fallbacks) {
+            if (t.first == e.first) {
+              ++t.second;
+              found = true;
+            }
+          }
+          if (!found) total.fallbacks.push_back({e.first, 1});
+        }
+      }
+    }
+    std::printf("h=%4.1f: %zu/%zu filled; %s\n", h, total.components_filled, total.components,
+                fallbackText(total).c_str());
+    all_components += total.components;
+    all_filled += total.components_filled;
+  }
+  std::printf("all: %zu/%zu filled\n", all_filled, all_components);
+}

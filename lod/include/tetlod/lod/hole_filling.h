@@ -137,6 +137,10 @@ struct HoleFillingStats {
   size_t relaxed_rings = 0;
   size_t flips = 0;                ///< T2-tets switching the sweep front's diagonal
   size_t split_advances = 0;       ///< front advances made across the other diagonal (2 tets)
+  /// Pocket moves of the ring sweeps (ring_fill.h): ears / notches of the contour cut off by
+  /// their own tets before the front passes them (counted in ring_tets too).
+  size_t pockets = 0;
+  size_t pocket_tets = 0;
   /// Components kept for the fallback, by reason (short phrases such as "branching between the
   /// planes", "inverted tet in ring fill"), with counts.
   std::vector<std::pair<std::string, size_t>> fallbacks;
