@@ -638,7 +638,8 @@ void matchUnits(const Workspace& ws, const LateralBand& band,
 // order (or the single arris when !wall_loop).
 bool fillRing(const Workspace& ws, const LateralBand& band, const std::vector<uint32_t>& bottom,
               const std::vector<uint32_t>& top, const std::vector<uint8_t>& top_first,
-              bool wall_loop, RingOutcome* out, std::string* why) {
+              bool wall_loop, RingOutcome* out, std::string* why,
+              detail::RingPocketCache* shared_cache = nullptr) {
   std::vector<size_t> rest;
   const std::vector<TriangleSetUnit> units = triangleSetUnits(band, &rest);
   if (units.empty()) {
@@ -673,7 +674,9 @@ bool fillRing(const Workspace& ws, const LateralBand& band, const std::vector<ui
   // edge and unit 0's arris, or a few arrises off it (the band's first and last triangles may
   // only be seen from arrises on the other side of the start).
   const int64_t kFull = std::numeric_limits<int64_t>::max() / 4;
-  const int64_t slacks[] = {0, 1, 2, 4, 8, kFull};
+  // The paper's windows first; then the whole wall (which holds every narrower window's
+  // paths) from a few start arrises.
+  const int64_t slacks[] = {0, kFull};
   const int64_t shifts[] = {0, 1, -1, 2, -2};
   detail::RingSweep sweep;
   detail::RingPocketCache pocket_cache;
@@ -684,6 +687,7 @@ bool fillRing(const Workspace& ws, const LateralBand& band, const std::vector<ui
     if (!wall_loop && level > 0) break;
     for (int64_t shift : shifts) {
       if (!wall_loop && shift != 0) break;
+      if (level == 0 && shift != 0) break;
       if (wall_loop && std::abs(shift) >= int64_t(arrises)) continue;
       const size_t first = (a0 + size_t(shift + int64_t(arrises))) % arrises;
       problem.arris_bottom.clear();
@@ -705,7 +709,8 @@ bool fillRing(const Workspace& ws, const LateralBand& band, const std::vector<ui
           problem.window_hi[i] = k < units_count ? clamp(centre + slack) : uint32_t(m);
         }
       }
-      if (detail::sweepRing(problem, kMaxRingStates, &sweep, &reason, &pocket_cache)) {
+      if (detail::sweepRing(problem, kMaxRingStates, &sweep, &reason,
+                            shared_cache != nullptr ? shared_cache : &pocket_cache)) {
         done = true;
         out->relaxed = level > 0 || shift != 0;
         break;
@@ -731,11 +736,31 @@ bool fillRing(const Workspace& ws, const LateralBand& band, const std::vector<ui
   return true;
 }
 
-// Section 3.5's degenerate core: one vertical arris. Candidates (the loops' vertex centroids,
-// then a regular sample of their xy bounding box) must see every bottom and every top contour
-// edge from its left (exact orient2d); the widest margin first, a few tried.
+// Closed segments (a, b) and (c, d) in the plane meet (exact orient2d).
+bool segmentsMeet(const double* a, const double* b, const double* c, const double* d) {
+  const int o1 = orient2d(a, b, c), o2 = orient2d(a, b, d);
+  const int o3 = orient2d(c, d, a), o4 = orient2d(c, d, b);
+  if (o1 * o2 < 0 && o3 * o4 < 0) return true;
+  auto onSegment = [](const double* p, const double* q, const double* r) {  // r on [p, q]
+    return std::min(p[0], q[0]) <= r[0] && r[0] <= std::max(p[0], q[0]) &&
+           std::min(p[1], q[1]) <= r[1] && r[1] <= std::max(p[1], q[1]);
+  };
+  return (o1 == 0 && onSegment(a, b, c)) || (o2 == 0 && onSegment(a, b, d)) ||
+         (o3 == 0 && onSegment(c, d, a)) || (o4 == 0 && onSegment(c, d, b));
+}
+
+// Section 3.5's degenerate core. First one vertical arris: candidates (the loops' vertex
+// centroids, then a regular sample of their xy bounding box) ranked by the contour edges they
+// see from the edges' left (exact orient2d; pocket moves of the sweep cut off what none sees),
+// then by margin; a few tried. When no single arris fills the ring (a C-shaped or lobed
+// contour), a path of arrises: greedily the candidate seeing most of the edges not yet seen,
+// joined to an end of the path by a segment that meets no contour edge; the wall is the path
+// walked there and back (2K - 2 arrises, each wall quad between two arrises swept from both
+// sides, so its two triangles are faces shared by ring tets: a core of no volume, the paper's
+// pentahedra between arrises on both sides).
 bool fillSingleArris(Workspace& ws, const LateralBand& band, int samples, RingOutcome* out,
-                     std::string* why) {
+                     bool* path_used, std::string* why) {
+  *path_used = false;
   double lo[2] = {std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
   double hi[2] = {-lo[0], -lo[1]};
   std::array<double, 2> sum_b{0, 0}, sum_t{0, 0};
@@ -765,40 +790,126 @@ bool fillSingleArris(Workspace& ws, const LateralBand& band, int samples, RingOu
                             float(lo[1] + (double(b) + 0.5) * (hi[1] - lo[1]) / double(ns))});
     }
   }
-  std::vector<std::pair<double, size_t>> visible;  // (-margin, candidate)
+  // Contour edges, bottom then top.
+  std::vector<std::pair<uint32_t, uint32_t>> edges;
+  std::vector<double> bottom_poly, top_poly;
+  for (const std::vector<uint32_t>* loop : {&band.bottom_loop, &band.top_loop}) {
+    std::vector<double>& poly = loop == &band.bottom_loop ? bottom_poly : top_poly;
+    for (size_t k = 0; k < loop->size(); ++k) {
+      edges.push_back({(*loop)[k], (*loop)[(k + 1) % loop->size()]});
+      poly.insert(poly.end(), {ws.at((*loop)[k])[0], ws.at((*loop)[k])[1]});
+    }
+  }
+  const size_t ne = edges.size();
+  // Per candidate inside both regions: the edges it sees, their count and the margin.
+  struct Seen {
+    size_t candidate;
+    size_t count;
+    double margin;  // smallest distance to a seen edge's line (for the single arris)
+    std::vector<uint8_t> sees;
+  };
+  std::vector<Seen> seen;
   for (size_t c = 0; c < candidates.size(); ++c) {
     const double q[2] = {double(candidates[c][0]), double(candidates[c][1])};
-    double margin = std::numeric_limits<double>::infinity();
-    for (const std::vector<uint32_t>* loop : {&band.bottom_loop, &band.top_loop}) {
-      for (size_t k = 0; k < loop->size() && margin > 0; ++k) {
-        const double* a = ws.at((*loop)[k]);
-        const double* b = ws.at((*loop)[(k + 1) % loop->size()]);
-        if (orient2d(a, b, q) <= 0) {
-          margin = 0;
-          break;
-        }
-        const double ex = b[0] - a[0], ey = b[1] - a[1];
-        const double cross = ex * (q[1] - a[1]) - ey * (q[0] - a[0]);
-        margin = std::min(margin, cross / std::sqrt(ex * ex + ey * ey));
-      }
+    if (windingNumber(bottom_poly, q) == 0 || windingNumber(top_poly, q) == 0) continue;
+    Seen s{c, 0, std::numeric_limits<double>::infinity(), std::vector<uint8_t>(ne, 0)};
+    for (size_t e = 0; e < ne; ++e) {
+      const double* a = ws.at(edges[e].first);
+      const double* b = ws.at(edges[e].second);
+      if (orient2d(a, b, q) <= 0) continue;
+      s.sees[e] = 1;
+      ++s.count;
+      const double ex = b[0] - a[0], ey = b[1] - a[1];
+      const double cross = ex * (q[1] - a[1]) - ey * (q[0] - a[0]);
+      s.margin = std::min(s.margin, cross / std::sqrt(ex * ex + ey * ey));
     }
-    if (margin > 0) visible.push_back({-margin, c});
+    if (s.count > 0) seen.push_back(std::move(s));
   }
-  if (visible.empty()) {
+  if (seen.empty()) {
     *why = "no single arris sees the whole contour";
     return false;
   }
-  std::stable_sort(visible.begin(), visible.end(),
-                   [](const std::pair<double, size_t>& a, const std::pair<double, size_t>& b) {
-                     return a.first < b.first;
-                   });
-  for (size_t tried = 0; tried < std::min<size_t>(4, visible.size()); ++tried) {
-    const std::array<float, 2>& c = candidates[visible[tried].second];
+  detail::RingPocketCache cache;  // one band: its pockets serve every candidate wall
+  std::stable_sort(seen.begin(), seen.end(), [](const Seen& a, const Seen& b) {
+    if (a.count != b.count) return a.count > b.count;
+    return a.margin > b.margin;
+  });
+  for (size_t tried = 0; tried < std::min<size_t>(4, seen.size()); ++tried) {
+    const std::array<float, 2>& c = candidates[seen[tried].candidate];
     const std::vector<uint32_t> bottom{ws.addCoreVertex(c[0], c[1], false)};
     const std::vector<uint32_t> top{ws.addCoreVertex(c[0], c[1], true)};
-    if (fillRing(ws, band, bottom, top, {}, false, out, why)) return true;
+    if (fillRing(ws, band, bottom, top, {}, false, out, why, &cache)) return true;
   }
-  return false;
+  // A path of arrises.
+  constexpr size_t kMaxPath = 6;
+  std::vector<size_t> path{0};  // indices into `seen`
+  std::vector<uint8_t> covered = seen[0].sees;
+  auto point2 = [&](size_t s) {
+    const std::array<float, 2>& c = candidates[seen[s].candidate];
+    return std::array<double, 2>{double(c[0]), double(c[1])};
+  };
+  auto clearSegment = [&](size_t s, size_t t) {
+    const std::array<double, 2> a = point2(s), b = point2(t);
+    for (const auto& e : edges) {
+      if (segmentsMeet(a.data(), b.data(), ws.at(e.first), ws.at(e.second))) return false;
+    }
+    return true;
+  };
+  while (path.size() < kMaxPath) {
+    size_t best = seen.size(), best_gain = 0;
+    bool at_back = true;
+    double best_len = 0;
+    for (size_t s = 1; s < seen.size(); ++s) {
+      if (std::find(path.begin(), path.end(), s) != path.end()) continue;
+      size_t gain = 0;
+      for (size_t e = 0; e < ne; ++e) gain += (seen[s].sees[e] && !covered[e]) ? 1 : 0;
+      if (gain == 0 || gain < best_gain) continue;
+      for (int end = 0; end < 2; ++end) {
+        const size_t at = end == 0 ? path.back() : path.front();
+        const std::array<double, 2> a = point2(at), b = point2(s);
+        const double len = (a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]);
+        if (gain == best_gain && len >= best_len) continue;
+        if (!clearSegment(at, s)) continue;
+        best = s;
+        best_gain = gain;
+        best_len = len;
+        at_back = end == 0;
+      }
+    }
+    if (best == seen.size()) break;
+    if (at_back) {
+      path.push_back(best);
+    } else {
+      path.insert(path.begin(), best);
+    }
+    for (size_t e = 0; e < ne; ++e) covered[e] = covered[e] || seen[best].sees[e];
+    if (std::find(covered.begin(), covered.end(), uint8_t(0)) == covered.end()) break;
+  }
+  if (path.size() < 2) return false;
+  std::vector<uint32_t> pb, pt;
+  for (size_t s : path) {
+    const std::array<float, 2>& c = candidates[seen[s].candidate];
+    pb.push_back(ws.addCoreVertex(c[0], c[1], false));
+    pt.push_back(ws.addCoreVertex(c[0], c[1], true));
+  }
+  // There and back: arrises 0 .. K - 1, K - 2 .. 1; each path quad keeps one diagonal (bottom
+  // of the earlier path point to the top of the later one).
+  std::vector<uint32_t> bottom, top;
+  std::vector<uint8_t> top_first;
+  const size_t K = path.size();
+  for (size_t k = 0; k < K; ++k) {
+    bottom.push_back(pb[k]);
+    top.push_back(pt[k]);
+    top_first.push_back(k + 1 < K ? 1 : 0);
+  }
+  for (size_t k = K - 1; k-- > 1;) {
+    bottom.push_back(pb[k]);
+    top.push_back(pt[k]);
+    top_first.push_back(0);
+  }
+  if (!fillRing(ws, band, bottom, top, top_first, true, out, why, &cache)) return false;
+  *path_used = true;
+  return true;
 }
 
 // ---- validation ----------------------------------------------------------------------------
@@ -1203,25 +1314,36 @@ StatusOr<SlabMesh> fillSlab(const SlabMesh& slab, const CoreGrid& grid,
     }
     std::vector<uint32_t> tets;
     HoleFillingStats part;
+    // Section 3.5: the core is one arris (or a path of arrises).
+    auto fillDegenerate = [&]() {
+      RingOutcome ring;
+      bool path_used = false;
+      if (!fillSingleArris(ws, bands[outer[0]].band, options.core.arris_samples, &ring,
+                           &path_used, &reason)) {
+        return;
+      }
+      part = HoleFillingStats();
+      part.arris_paths = path_used ? 1 : 0;
+      part.pentahedra = ring.quads;
+      tets = std::move(ring.tets);
+      part.degenerate_cores = 1;
+      part.rings = 1;
+      part.units = ring.units;
+      part.exception_t1 = ring.rest_t1 ? 1 : 0;
+      part.exception_t0 = ring.rest_t0 ? 1 : 0;
+      part.ring_tets = tets.size() / 4;
+      part.flips = ring.flips;
+      part.split_advances = ring.splits;
+      part.pockets = ring.pockets;
+      part.pocket_tets = ring.pocket_tets;
+      reason.clear();
+    };
+    bool ring_failed = false;  // a cell core whose ring the sweep could not fill
     if (reason.empty() && core_piece[c] == kNone) {
-      // Section 3.5: no C-hexahedron here, the core is one arris.
       if (!holes.empty()) {
         reason = "holes around a single arris";
       } else {
-        RingOutcome ring;
-        if (fillSingleArris(ws, bands[outer[0]].band, options.core.arris_samples, &ring, &reason)) {
-          tets = std::move(ring.tets);
-          part.degenerate_cores = 1;
-          part.rings = 1;
-          part.units = ring.units;
-          part.exception_t1 = ring.rest_t1 ? 1 : 0;
-          part.exception_t0 = ring.rest_t0 ? 1 : 0;
-          part.ring_tets = tets.size() / 4;
-          part.flips = ring.flips;
-          part.split_advances = ring.splits;
-          part.pockets = ring.pockets;
-          part.pocket_tets = ring.pocket_tets;
-        }
+        fillDegenerate();
       }
     } else if (reason.empty()) {
       const std::vector<uint32_t>& piece_list = piece_cells[core_piece[c]];
@@ -1321,6 +1443,7 @@ StatusOr<SlabMesh> fillSlab(const SlabMesh& slab, const CoreGrid& grid,
         }
         RingOutcome ring;
         if (!fillRing(ws, bands[ring_pair.first].band, bottom, top, top_first, true, &ring, &reason)) {
+          ring_failed = true;
           break;
         }
         tets.insert(tets.end(), ring.tets.begin(), ring.tets.end());
@@ -1336,6 +1459,14 @@ StatusOr<SlabMesh> fillSlab(const SlabMesh& slab, const CoreGrid& grid,
         part.pockets += ring.pockets;
         part.pocket_tets += ring.pocket_tets;
       }
+    }
+    if (ring_failed && holes.empty()) {
+      // The cells' ring cannot be swept (a lobe the core does not reach, a notch too deep for a
+      // pocket): a degenerate core of arrises may still see the whole contour.
+      const std::string cell_reason = reason;
+      tets.clear();
+      fillDegenerate();
+      if (!reason.empty()) reason = cell_reason;
     }
     if (reason.empty()) {
       std::vector<LateralTriangle> lateral;
@@ -1357,6 +1488,7 @@ StatusOr<SlabMesh> fillSlab(const SlabMesh& slab, const CoreGrid& grid,
     local.wall_notches += part.wall_notches;
     local.core_pieces_dropped += part.core_pieces_dropped;
     local.degenerate_cores += part.degenerate_cores;
+    local.arris_paths += part.arris_paths;
     local.rings += part.rings;
     local.units += part.units;
     local.pentahedra += part.pentahedra;
@@ -1410,6 +1542,7 @@ StatusOr<SlabMesh> fillSlab(const SlabMesh& slab, const CoreGrid& grid,
     stats->components_filled += local.components_filled;
     stats->core_cells += local.core_cells;
     stats->degenerate_cores += local.degenerate_cores;
+    stats->arris_paths += local.arris_paths;
     stats->rings += local.rings;
     stats->units += local.units;
     stats->pentahedra += local.pentahedra;

@@ -593,6 +593,74 @@ TEST_CASE("hole_filling: one layer of the liver CT", "[hole_filling][data]") {
   }
 }
 
+TEST_CASE("hole_filling: pocket moves cut off notches no wall point sees", "[hole_filling]") {
+  // A plus sign of arms three voxels wide: at h = 2 the core sits in the centre and the arms'
+  // far corners face away from it; the sweep cuts them off with pocket tets.
+  const SlabMesh plus = voxelSlab(23, 23, [](int64_t i, int64_t j) {
+    const bool arm_x = j >= 10 && j < 13 && i >= 1 && i < 22;
+    const bool arm_y = i >= 10 && i < 13 && j >= 1 && j < 22;
+    const bool centre = i >= 7 && i < 16 && j >= 7 && j < 16;
+    return arm_x || arm_y || centre;
+  });
+  const Filled f = fill(plus, 2.0);
+  printStats("plus", 2.0, f, plus.tetCount());
+  std::printf("  pockets %zu (%zu tets), arris paths %zu\n", f.stats.pockets, f.stats.pocket_tets,
+              f.stats.arris_paths);
+  CHECK(f.stats.components_filled == 1);
+  CHECK(f.stats.pockets > 0);
+  CHECK(f.stats.pocket_tets >= f.stats.pockets);
+  CHECK(f.stats.pocket_tets <= f.stats.ring_tets);
+  CHECK(f.mesh.tetCount() < plus.tetCount());
+}
+
+TEST_CASE("hole_filling: a C-shaped slab without cells gets a path of arrises",
+          "[hole_filling]") {
+  // A C of bars two voxels thick: no single point sees both tips' inner sides.
+  const SlabMesh c_shape = voxelSlab(14, 14, [](int64_t i, int64_t j) {
+    if (i < 1 || j < 1 || i >= 13 || j >= 13) return false;
+    return i < 3 || j < 3 || j >= 11;
+  });
+  const Filled f = fill(c_shape, 40.0);
+  printStats("C shape", 40.0, f, c_shape.tetCount());
+  std::printf("  pockets %zu (%zu tets), arris paths %zu\n", f.stats.pockets, f.stats.pocket_tets,
+              f.stats.arris_paths);
+  CHECK(f.stats.core_cells == 0);
+  CHECK(f.stats.components_filled == 1);
+  CHECK(f.stats.degenerate_cores == 1);
+  CHECK(f.stats.arris_paths == 1);
+  CHECK(f.stats.pentahedra >= 2);  // K - 1 path quads walked there and back: 2 (K - 1) quads
+}
+
+TEST_CASE("hole_filling: most components of the liver's one-layer slabs are filled",
+          "[hole_filling][data]") {
+  const VoxelMeshResult* voxels = test::liverVoxelMesh({12, 12, 5});
+  if (!voxels) return;
+  auto model = analyzeLayeredModel(voxels->mesh);
+  REQUIRE(model.isOk());
+  for (double h : {30.0}) {
+    auto grid = makeCoreGrid(voxels->mesh, h);
+    REQUIRE(grid.isOk());
+    size_t components = 0, filled = 0;
+    for (size_t layer = 0; layer < model->layerCount(); layer += 3) {
+      LayerSlab one;
+      one.first_layer = layer;
+      one.layer_count = 1;
+      auto slab = extractSlab(voxels->mesh, *model, one);
+      REQUIRE(slab.isOk());
+      HoleFillingStats stats;
+      auto out = fillSlab(*slab, *grid, {}, &stats);
+      REQUIRE(out.isOk());
+      INFO("layer " << layer << ", h = " << h << " mm, fallbacks: " << fallbackText(stats));
+      requireFilledSlab(*slab, *out, *grid, stats);
+      components += stats.components;
+      filled += stats.components_filled;
+    }
+    std::printf("hole_filling liver layers (every 3rd) h=%4.1f mm: %zu/%zu filled\n", h, filled,
+                components);
+    CHECK(double(filled) >= 0.85 * double(components));
+  }
+}
+
 // Measurement (hidden): every one-layer slab of the liver at several core spacings (mm), the
 // fraction of components filled and the fallback reasons.
 TEST_CASE("measure: hole filling of every liver layer", "[.][hole_filling_measure]") {

@@ -120,7 +120,10 @@ struct HoleFillingStats {
   size_t components = 0;           ///< connected parts of the simplified slabs seen
   size_t components_filled = 0;    ///< replaced by core + hole filling
   size_t core_cells = 0;           ///< C-hexahedra used
-  size_t degenerate_cores = 0;     ///< components filled around a single arris
+  size_t degenerate_cores = 0;     ///< components filled around a single arris (or a path)
+  /// Degenerate cores that needed a path of several arrises (a wall of no area walked there
+  /// and back) because no single arris filled the ring; counted in degenerate_cores too.
+  size_t arris_paths = 0;
   size_t rings = 0;                ///< rings filled
   size_t units = 0;                ///< triangle-set units matched to arrises
   size_t pentahedra = 0;           ///< pentahedra (3 tets each) between matched arrises
