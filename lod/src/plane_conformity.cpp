@@ -61,6 +61,9 @@ struct PlaneSide {
   std::vector<uint32_t> vertex_point;         ///< slab vertex -> overlay point, or kNoPoint
   std::vector<std::array<uint32_t, 2>> edges; ///< (lo, hi) slab vertices, sorted
   std::vector<std::array<uint32_t, 3>> faces; ///< sorted slab vertex triples, sorted
+  /// Tets with only an edge on the plane: (lo, hi) of that edge and the opposite edge's two
+  /// vertices (on the other plane).
+  std::vector<std::array<uint32_t, 4>> joins;
 };
 
 struct SharedPlane {
@@ -125,6 +128,15 @@ Status collectSide(const SlabMesh& slab, size_t index, bool top, PlaneSide& side
     for (int i = 0; i < count; ++i)
       for (int j = i + 1; j < count; ++j)
         side.edges.push_back({std::min(on[i], on[j]), std::max(on[i], on[j])});
+    if (count == 2) {
+      std::array<uint32_t, 4> join{std::min(on[0], on[1]), std::max(on[0], on[1]), 0, 0};
+      int other = 2;
+      for (int k = 0; k < 4; ++k) {
+        const uint32_t v = slab.tets[4 * t + size_t(k)];
+        if (slab.vertex_plane[v] != side.plane) join[size_t(other++)] = v;
+      }
+      side.joins.push_back(join);
+    }
     if (count == 3) {
       std::array<uint32_t, 3> f{on[0], on[1], on[2]};
       std::sort(f.begin(), f.end());
@@ -180,6 +192,15 @@ Status overlayShared(const std::vector<SlabMesh>& slabs, SharedPlane& shared) {
     }
     for (const auto& e : side.edges)
       input.sides[s].edges.push_back({side.vertex_point[e[0]], side.vertex_point[e[1]]});
+    for (const auto& j : side.joins) {
+      const std::array<uint32_t, 2> key{j[0], j[1]};
+      detail::PlaneOverlayJoin join;
+      join.edge = static_cast<uint32_t>(
+          std::lower_bound(side.edges.begin(), side.edges.end(), key) - side.edges.begin());
+      join.c = {slab.positions[3 * size_t(j[2])], slab.positions[3 * size_t(j[2]) + 1]};
+      join.d = {slab.positions[3 * size_t(j[3])], slab.positions[3 * size_t(j[3]) + 1]};
+      input.sides[s].joins.push_back(join);
+    }
     for (const auto& f : side.faces) {
       std::array<uint32_t, 3> pf{side.vertex_point[f[0]], side.vertex_point[f[1]],
                                  side.vertex_point[f[2]]};

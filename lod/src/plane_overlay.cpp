@@ -28,7 +28,11 @@ namespace {
 
 /// Rounds of detection before the splitting is declared non-convergent. Rounding of a crossing
 /// point creates new events only near that point, and they vanish after one or two rounds.
-constexpr size_t kMaxRounds = 32;
+constexpr size_t kMaxRounds = 64;
+
+/// Points closer to a segment than this many float steps (at the plane's largest coordinate)
+/// are taken as points on it.
+constexpr double kNearSteps = 4;
 
 constexpr int32_t kUnset = -2;
 constexpr int32_t kNoFace = -1;
@@ -95,19 +99,27 @@ std::array<long double, 2> crossingPoint(const std::array<double, 2>& a,
   return {L(c[0]) + t * (L(d[0]) - L(c[0])), L(c[1]) + t * (L(d[1]) - L(c[1]))};
 }
 
-/// The floats bracketing x: the nearest first, then the other neighbour (once when x is a float).
-std::array<float, 2> bracket(long double x) {
+/// How many float steps each way around the nearest float a crossing may be rounded to.
+constexpr int kRoundingReach = 2;
+
+/// The floats within kRoundingReach steps of the float nearest to x.
+std::vector<float> floatsAround(long double x) {
   const float nearest = static_cast<float>(x);
-  if (static_cast<long double>(nearest) == x) return {nearest, nearest};
-  const float other = std::nextafter(nearest, static_cast<long double>(nearest) < x
-                                                  ? std::numeric_limits<float>::infinity()
-                                                  : -std::numeric_limits<float>::infinity());
-  return {nearest, other};
+  std::vector<float> out{nearest};
+  float up = nearest, down = nearest;
+  for (int k = 0; k < kRoundingReach; ++k) {
+    up = std::nextafter(up, std::numeric_limits<float>::infinity());
+    down = std::nextafter(down, -std::numeric_limits<float>::infinity());
+    out.push_back(up);
+    out.push_back(down);
+  }
+  return out;
 }
 
-/// The four float points around an exact point, nearest first (by distance, then coordinates).
+/// The float points around an exact point (kRoundingReach steps each way in x and y), nearest
+/// first (by distance, then coordinates).
 std::vector<std::array<float, 2>> roundingCandidates(const std::array<long double, 2>& x) {
-  const auto bx = bracket(x[0]), by = bracket(x[1]);
+  const auto bx = floatsAround(x[0]), by = floatsAround(x[1]);
   std::vector<std::pair<long double, std::array<float, 2>>> list;
   for (float cx : bx)
     for (float cy : by) {
@@ -124,12 +136,14 @@ std::vector<std::array<float, 2>> roundingCandidates(const std::array<long doubl
 
 struct Events {
   std::vector<std::pair<uint32_t, uint32_t>> on_segment;  ///< (segment, point)
+  std::vector<std::pair<uint32_t, uint32_t>> near;        ///< (segment, point)
   std::vector<std::pair<uint32_t, uint32_t>> crossing;    ///< (segment, segment), first < second
 };
 
-/// Every point strictly inside a segment and every proper crossing of two segments.
+/// Every point strictly inside a segment, every point off a segment by less than `tolerance`
+/// whose projection lies strictly inside it (`near`), and every proper crossing of two segments.
 Events findEvents(const std::vector<std::array<double, 2>>& pts,
-                  const std::vector<uint64_t>& segments) {
+                  const std::vector<uint64_t>& segments, double tolerance) {
   Events events;
   const size_t n_seg = segments.size();
   if (n_seg == 0) return events;
@@ -158,8 +172,9 @@ Events findEvents(const std::vector<std::array<double, 2>>& pts,
     const auto& b = pts[keySecond(segments[s])];
     boxes[s] = {std::min(a[0], b[0]), std::min(a[1], b[1]), std::max(a[0], b[0]),
                 std::max(a[1], b[1])};
-    ranges[s] = {grid.cellX(boxes[s].lo_x), grid.cellY(boxes[s].lo_y), grid.cellX(boxes[s].hi_x),
-                 grid.cellY(boxes[s].hi_y)};
+    // Cells of the box grown by the tolerance (it holds the box, so crossings are found too).
+    ranges[s] = {grid.cellX(boxes[s].lo_x - tolerance), grid.cellY(boxes[s].lo_y - tolerance),
+                 grid.cellX(boxes[s].hi_x + tolerance), grid.cellY(boxes[s].hi_y + tolerance)};
     for (int64_t y = ranges[s][1]; y <= ranges[s][3]; ++y)
       for (int64_t x = ranges[s][0]; x <= ranges[s][2]; ++x) ++seg_start[grid.cell(x, y) + 1];
   }
@@ -185,10 +200,14 @@ Events findEvents(const std::vector<std::array<double, 2>>& pts,
     for (size_t p = 0; p < pts.size(); ++p) pt_cells[fill[pt_cell[p]]++] = static_cast<uint32_t>(p);
   }
 
-  // Points strictly inside segments.
+  // Points strictly inside segments, and points near them.
   for (size_t s = 0; s < n_seg; ++s) {
     const uint32_t ia = keyFirst(segments[s]), ib = keySecond(segments[s]);
     const SegmentBox& box = boxes[s];
+    const auto& a = pts[ia];
+    const auto& b = pts[ib];
+    const double ux = b[0] - a[0], uy = b[1] - a[1];
+    const double length2 = ux * ux + uy * uy;
     for (int64_t y = ranges[s][1]; y <= ranges[s][3]; ++y)
       for (int64_t x = ranges[s][0]; x <= ranges[s][2]; ++x) {
         const size_t c = grid.cell(x, y);
@@ -196,9 +215,22 @@ Events findEvents(const std::vector<std::array<double, 2>>& pts,
           const uint32_t q = pt_cells[k];
           if (q == ia || q == ib) continue;
           const auto& p = pts[q];
-          if (p[0] < box.lo_x || p[0] > box.hi_x || p[1] < box.lo_y || p[1] > box.hi_y) continue;
-          if (orient2d(pts[ia].data(), pts[ib].data(), p.data()) == 0)
+          if (p[0] < box.lo_x - tolerance || p[0] > box.hi_x + tolerance ||
+              p[1] < box.lo_y - tolerance || p[1] > box.hi_y + tolerance)
+            continue;
+          const bool in_box =
+              p[0] >= box.lo_x && p[0] <= box.hi_x && p[1] >= box.lo_y && p[1] <= box.hi_y;
+          if (in_box && orient2d(a.data(), b.data(), p.data()) == 0) {
             events.on_segment.emplace_back(static_cast<uint32_t>(s), q);
+            continue;
+          }
+          // Near: within the tolerance of the line, projecting strictly inside the segment (a
+          // screening test in floating point; whether the split is taken is decided exactly).
+          const double along = (p[0] - a[0]) * ux + (p[1] - a[1]) * uy;
+          if (!(along > 0 && along < length2)) continue;
+          const double off = (p[1] - a[1]) * ux - (p[0] - a[0]) * uy;
+          if (off * off < tolerance * tolerance * length2)
+            events.near.emplace_back(static_cast<uint32_t>(s), q);
         }
       }
   }
@@ -226,6 +258,7 @@ Events findEvents(const std::vector<std::array<double, 2>>& pts,
     }
   }
   std::sort(events.on_segment.begin(), events.on_segment.end());
+  std::sort(events.near.begin(), events.near.end());
   std::sort(events.crossing.begin(), events.crossing.end());
   return events;
 }
@@ -290,8 +323,11 @@ StatusOr<PlaneOverlay> overlayPlaneTriangulations(const PlaneOverlayInput& input
   }
   // Per line: its input edge (u, v) and the third corners of the faces left and right of it.
   struct LineInfo {
-    uint32_t u, v;
-    int64_t left = -1, right = -1;
+    uint32_t u = 0, v = 0;
+    int64_t left = -1, right = -1;          // third corners of the faces left and right
+    int32_t left_face = -1, right_face = -1;
+    int side = 0;
+    std::vector<std::array<double, 4>> joins;  // (c.x, c.y, d.x, d.y) of the tets along it
   };
   std::vector<LineInfo> line_info;
   for (int s = 0; s < 2; ++s) {
@@ -303,10 +339,47 @@ StatusOr<PlaneOverlay> overlayPlaneTriangulations(const PlaneOverlayInput& input
           if (w != e[0] && w != e[1]) return w;
         return -1;
       };
-      LineInfo info{e[0], e[1]};
-      info.left = third(findSorted(face_of_edge[s], directedKey(e[0], e[1])));
-      info.right = third(findSorted(face_of_edge[s], directedKey(e[1], e[0])));
+      LineInfo info;
+      info.u = e[0];
+      info.v = e[1];
+      info.side = s;
+      info.left_face = findSorted(face_of_edge[s], directedKey(e[0], e[1]));
+      info.right_face = findSorted(face_of_edge[s], directedKey(e[1], e[0]));
+      info.left = third(info.left_face);
+      info.right = third(info.right_face);
       line_info.push_back(info);
+    }
+    const size_t first_line = s == 0 ? 0 : side0_lines;
+    for (const PlaneOverlayJoin& join : input.sides[s].joins) {
+      if (join.edge >= input.sides[s].edges.size() || !std::isfinite(join.c[0]) ||
+          !std::isfinite(join.c[1]) || !std::isfinite(join.d[0]) || !std::isfinite(join.d[1]))
+        return Status(StatusCode::kInvalidArgument,
+                      input.plane_name + ": bad join of edge " + std::to_string(join.edge));
+      line_info[first_line + join.edge].joins.push_back(
+          {double(join.c[0]), double(join.c[1]), double(join.d[0]), double(join.d[1])});
+    }
+  }
+
+  // Per side, per face: its three lines (counter-clockwise) and whether each runs along it.
+  std::vector<std::array<std::pair<uint32_t, bool>, 3>> face_lines[2];
+  for (int s = 0; s < 2; ++s) {
+    const size_t first_line = s == 0 ? 0 : side0_lines;
+    std::vector<std::pair<uint64_t, uint32_t>> line_of_edge;
+    for (size_t e = 0; e < input.sides[s].edges.size(); ++e)
+      line_of_edge.emplace_back(undirectedKey(input.sides[s].edges[e][0], input.sides[s].edges[e][1]),
+                                static_cast<uint32_t>(first_line + e));
+    std::sort(line_of_edge.begin(), line_of_edge.end());
+    for (const auto& f : input.sides[s].faces) {
+      std::array<std::pair<uint32_t, bool>, 3> fl{};
+      for (int k = 0; k < 3; ++k) {
+        const int32_t l = findSorted(line_of_edge, undirectedKey(f[k], f[(k + 1) % 3]));
+        if (l < 0)
+          return Status(StatusCode::kInvalidArgument,
+                        input.plane_name + ": an edge of a face of side " + std::to_string(s) +
+                            " at " + at(pts[f[k]]) + " is not among the side's edges");
+        fl[size_t(k)] = {uint32_t(l), line_info[size_t(l)].u == f[k]};
+      }
+      face_lines[s].push_back(fl);
     }
   }
 
@@ -325,13 +398,16 @@ StatusOr<PlaneOverlay> overlayPlaneTriangulations(const PlaneOverlayInput& input
   };
   // A split point q of segment `seg` keeps every face next to it simple when q lies strictly
   // inside the faces' corners at both ends of each input edge the segment belongs to, and
-  // strictly between the segment's endpoints along it.
+  // strictly between the segment's endpoints along it; it keeps the joins of the tets along
+  // those edges positive when both pieces have the segment's sign against each join's edge
+  // (lifted to z = 0 and z = 1, the sign of cross(q - a, c - d) is an exact orient3d).
   auto keepsFacesSimple = [&](size_t seg, const std::array<double, 2>& q) {
     const auto& a = pts[keyFirst(segments[seg])];
     const auto& b = pts[keySecond(segments[seg])];
     const double ux = b[0] - a[0], uy = b[1] - a[1];
     if ((q[0] - a[0]) * ux + (q[1] - a[1]) * uy <= 0) return false;
     if ((q[0] - b[0]) * ux + (q[1] - b[1]) * uy >= 0) return false;
+    const double a3[3] = {a[0], a[1], 0}, b3[3] = {b[0], b[1], 0}, q3[3] = {q[0], q[1], 0};
     auto it = std::lower_bound(segment_lines.begin(), segment_lines.end(),
                                std::make_pair(segments[seg], uint32_t(0)));
     for (; it != segment_lines.end() && it->first == segments[seg]; ++it) {
@@ -346,8 +422,114 @@ StatusOr<PlaneOverlay> overlayPlaneTriangulations(const PlaneOverlayInput& input
         const double* w = pts[size_t(info.right)].data();
         if (orient2d(u, w, q.data()) <= 0 || orient2d(w, v, q.data()) <= 0) return false;
       }
+      for (const auto& join : info.joins) {
+        const double c3[3] = {join[0], join[1], 1}, d3[3] = {join[2], join[3], 1};
+        const int whole = orient3d(a3, b3, c3, d3);
+        if (whole == 0 || orient3d(a3, q3, c3, d3) != whole || orient3d(q3, b3, c3, d3) != whole)
+          return false;
+      }
     }
     return true;
+  };
+
+  // Snapping tolerance: a few float steps at the largest coordinate.
+  double tolerance = 0;
+  for (const auto& p : input.points)
+    for (float c : p) {
+      const float m = std::fabs(c);
+      tolerance = std::max(tolerance, double(std::nextafter(m, std::numeric_limits<float>::infinity())) - double(m));
+    }
+  tolerance *= kNearSteps;
+
+  // Bending segment (a, b) of a line through q sweeps the triangle (a, b, q) into the face of the
+  // line's side on q's side: the face stays a simple polygon when no other corner of its current
+  // boundary lies in the closed triangle and no boundary edge meets (a, q) or (q, b) elsewhere.
+  auto bendStaysInFace = [&](uint32_t line, uint32_t ia, uint32_t ib,
+                             const std::array<double, 2>& q, bool into_outside) {
+    const LineInfo& info = line_info[line];
+    const auto& poly_line = lines[line];
+    bool forward = true;
+    for (size_t k = 0; k + 1 < poly_line.size(); ++k)
+      if (poly_line[k] == ib && poly_line[k + 1] == ia) forward = false;
+    const double* a = pts[ia].data();
+    const double* b = pts[ib].data();
+    const int o = orient2d(a, b, q.data());
+    if (o == 0) return true;
+    const bool left_of_line = (o > 0) == forward;
+    const int32_t face = left_of_line ? info.left_face : info.right_face;
+    for (uint32_t w : poly_line)
+      if (pts[w] == q) return false;
+    if (face < 0) return into_outside;
+    std::vector<uint32_t> poly;
+    for (const auto& [l, along] : face_lines[info.side][size_t(face)]) {
+      const auto& pl = lines[l];
+      if (along)
+        poly.insert(poly.end(), pl.begin(), pl.end() - 1);
+      else
+        poly.insert(poly.end(), pl.rbegin(), pl.rend() - 1);
+    }
+    auto inClosedTriangle = [&](const double* w) {
+      return o * orient2d(a, b, w) >= 0 && o * orient2d(b, q.data(), w) >= 0 &&
+             o * orient2d(q.data(), a, w) >= 0;
+    };
+    // Closed intersection of segments (p0, p1) and (p2, p3).
+    auto meet = [](const double* p0, const double* p1, const double* p2, const double* p3) {
+      const int o0 = orient2d(p0, p1, p2), o1 = orient2d(p0, p1, p3);
+      const int o2 = orient2d(p2, p3, p0), o3 = orient2d(p2, p3, p1);
+      if (o0 * o1 > 0 || o2 * o3 > 0) return false;
+      if (o0 != 0 || o1 != 0) return true;
+      // Collinear: overlapping boxes.
+      for (int c = 0; c < 2; ++c)
+        if (std::max(p0[c], p1[c]) < std::min(p2[c], p3[c]) ||
+            std::max(p2[c], p3[c]) < std::min(p0[c], p1[c]))
+          return false;
+      return true;
+    };
+    for (uint32_t w : poly) {
+      if (w == ia || w == ib) continue;
+      if (pts[w] == q || inClosedTriangle(pts[w].data())) return false;
+    }
+    for (size_t k = 0; k < poly.size(); ++k) {
+      const uint32_t e = poly[k], f = poly[(k + 1) % poly.size()];
+      if ((e == ia && f == ib) || (e == ib && f == ia)) continue;
+      if (e != ia && f != ia && meet(pts[e].data(), pts[f].data(), a, q.data())) return false;
+      if (e != ib && f != ib && meet(pts[e].data(), pts[f].data(), q.data(), b)) return false;
+    }
+    return true;
+  };
+  // `into_outside`: whether the bend may sweep outside a side's region (a crossing must be
+  // split somewhere; a near point is only taken inside the faces).
+  auto splitIsValid = [&](size_t seg, const std::array<double, 2>& q, bool into_outside) {
+    if (!keepsFacesSimple(seg, q)) return false;
+    const uint32_t ia = keyFirst(segments[seg]), ib = keySecond(segments[seg]);
+    auto it = std::lower_bound(segment_lines.begin(), segment_lines.end(),
+                               std::make_pair(segments[seg], uint32_t(0)));
+    for (; it != segment_lines.end() && it->first == segments[seg]; ++it)
+      if (!bendStaysInFace(it->second, ia, ib, q, into_outside)) return false;
+    return true;
+  };
+
+  // Splits segment `seg` at the points `along` (ordered from its first to its second endpoint)
+  // in every line holding it, at once, so that later checks in the round see the bent lines.
+  std::vector<uint8_t> dirty;  // per segment: split in this round
+  auto applySplit = [&](size_t seg, const std::vector<uint32_t>& along) {
+    const uint32_t ia = keyFirst(segments[seg]), ib = keySecond(segments[seg]);
+    auto it = std::lower_bound(segment_lines.begin(), segment_lines.end(),
+                               std::make_pair(segments[seg], uint32_t(0)));
+    for (; it != segment_lines.end() && it->first == segments[seg]; ++it) {
+      auto& line = lines[it->second];
+      for (size_t k = 0; k + 1 < line.size(); ++k) {
+        if (line[k] == ia && line[k + 1] == ib) {
+          line.insert(line.begin() + std::ptrdiff_t(k + 1), along.begin(), along.end());
+          break;
+        }
+        if (line[k] == ib && line[k + 1] == ia) {
+          line.insert(line.begin() + std::ptrdiff_t(k + 1), along.rbegin(), along.rend());
+          break;
+        }
+      }
+    }
+    dirty[seg] = 1;
   };
 
   bool converged = false;
@@ -355,85 +537,98 @@ StatusOr<PlaneOverlay> overlayPlaneTriangulations(const PlaneOverlayInput& input
   for (size_t round = 0; round < kMaxRounds; ++round) {
     collectSegments();
     out.rounds = round + 1;
-    const Events events = findEvents(pts, segments);
-    if (events.on_segment.empty() && events.crossing.empty()) {
+    const Events events = findEvents(pts, segments, tolerance);
+    dirty.assign(segments.size(), 0);
+    bool split_any = false, deferred = false;
+    // Points exactly on segments: all at once (they bend nothing), ordered along each segment.
+    for (size_t i = 0; i < events.on_segment.size();) {
+      const uint32_t s = events.on_segment[i].first;
+      std::vector<std::pair<double, uint32_t>> order;
+      const auto& a = pts[keyFirst(segments[s])];
+      const auto& b = pts[keySecond(segments[s])];
+      const double ux = b[0] - a[0], uy = b[1] - a[1];
+      for (; i < events.on_segment.size() && events.on_segment[i].first == s; ++i) {
+        const uint32_t q = events.on_segment[i].second;
+        order.emplace_back((pts[q][0] - a[0]) * ux + (pts[q][1] - a[1]) * uy, q);
+        if (round > 0) ++out.rounding_repairs;
+        if (q < input_points) ++out.points_on_edges;
+        last_event = pts[q];
+      }
+      std::sort(order.begin(), order.end());
+      std::vector<uint32_t> along;
+      for (const auto& item : order) along.push_back(item.second);
+      applySplit(s, along);
+      split_any = true;
+    }
+    // Then points near segments, one per segment and round, each checked against the lines
+    // as bent so far.
+    if (!split_any) {
+      for (const auto& [s, q] : events.near) {
+        if (dirty[s]) {
+          deferred = true;
+          continue;
+        }
+        if (!splitIsValid(s, pts[q], false)) continue;
+        applySplit(s, {q});
+        ++out.near_points;
+        last_event = pts[q];
+        split_any = true;
+      }
+    }
+    // Crossings wait until no point is on or near a segment: a crossing next to such a point
+    // is usually one of the segments through it, and vanishes once they are split there.
+    if (!split_any) {
+      for (const auto& [s, t] : events.crossing) {
+        if (dirty[s] || dirty[t]) {
+          deferred = true;
+          continue;
+        }
+        const uint32_t a = keyFirst(segments[s]), b = keySecond(segments[s]);
+        const uint32_t c = keyFirst(segments[t]), d = keySecond(segments[t]);
+        // The nearest float unless it would fold a face or a join next to either segment;
+        // then the nearest float around it that does not (the later rounds repair the rest).
+        const auto candidates =
+            roundingCandidates(crossingPoint(pts[a], pts[b], pts[c], pts[d]));
+        std::array<float, 2> x = candidates[0];
+        for (const auto& candidate : candidates) {
+          const std::array<double, 2> q{double(candidate[0]), double(candidate[1])};
+          if (splitIsValid(s, q, true) && splitIsValid(t, q, true)) {
+            if (candidate != candidates[0]) ++out.rounding_choices;
+            x = candidate;
+            break;
+          }
+        }
+        if (!std::isfinite(x[0]) || !std::isfinite(x[1]))
+          return Status(StatusCode::kInternal,
+                        input.plane_name + ": non-finite crossing point of the edges near " +
+                            at(pts[a]));
+        auto [it, inserted] = point_of_key.emplace(pointKey(x), static_cast<uint32_t>(pts.size()));
+        const uint32_t p = it->second;
+        if (inserted) {
+          out.points.push_back(x);
+          pts.push_back({double(x[0]), double(x[1])});
+        }
+        if (p != a && p != b) applySplit(s, {p});
+        if (p != c && p != d) applySplit(t, {p});
+        dirty[s] = dirty[t] = 1;
+        ++out.crossings;
+        if (round > 0) ++out.rounding_repairs;
+        last_event = pts[p];
+        split_any = true;
+      }
+    }
+    if (!split_any && !deferred) {
       converged = true;
       break;
     }
     out.changed = true;
-    std::vector<std::vector<uint32_t>> splits(segments.size());
-    for (const auto& [s, q] : events.on_segment) {
-      splits[s].push_back(q);
-      if (round > 0) ++out.rounding_repairs;
-      if (q < input_points) ++out.points_on_edges;
-      last_event = pts[q];
-    }
-    for (const auto& [s, t] : events.crossing) {
-      const uint32_t a = keyFirst(segments[s]), b = keySecond(segments[s]);
-      const uint32_t c = keyFirst(segments[t]), d = keySecond(segments[t]);
-      // The nearest float unless it would fold a face next to either segment; then the first
-      // of the other float neighbours that does not (the later rounds repair what is left).
-      const auto candidates = roundingCandidates(crossingPoint(pts[a], pts[b], pts[c], pts[d]));
-      std::array<float, 2> x = candidates[0];
-      for (const auto& candidate : candidates) {
-        const std::array<double, 2> q{double(candidate[0]), double(candidate[1])};
-        if (keepsFacesSimple(s, q) && keepsFacesSimple(t, q)) {
-          if (candidate != candidates[0]) ++out.rounding_choices;
-          x = candidate;
-          break;
-        }
-      }
-      if (!std::isfinite(x[0]) || !std::isfinite(x[1]))
-        return Status(StatusCode::kInternal, input.plane_name +
-                                                 ": non-finite crossing point of the edges near " +
-                                                 at(pts[a]));
-      auto [it, inserted] = point_of_key.emplace(pointKey(x), static_cast<uint32_t>(pts.size()));
-      const uint32_t p = it->second;
-      if (inserted) {
-        out.points.push_back(x);
-        pts.push_back({double(x[0]), double(x[1])});
-      }
-      if (p != a && p != b) splits[s].push_back(p);
-      if (p != c && p != d) splits[t].push_back(p);
-      ++out.crossings;
-      if (round > 0) ++out.rounding_repairs;
-      last_event = pts[p];
-    }
-    // Sort each segment's split points once, from its smaller to its larger endpoint index.
-    for (size_t s = 0; s < segments.size(); ++s) {
-      auto& sp = splits[s];
-      if (sp.empty()) continue;
-      const auto& a = pts[keyFirst(segments[s])];
-      const auto& b = pts[keySecond(segments[s])];
-      const double ux = b[0] - a[0], uy = b[1] - a[1];
-      std::sort(sp.begin(), sp.end());
-      sp.erase(std::unique(sp.begin(), sp.end()), sp.end());
-      std::vector<std::pair<double, uint32_t>> along;
-      along.reserve(sp.size());
-      for (uint32_t q : sp)
-        along.emplace_back((pts[q][0] - a[0]) * ux + (pts[q][1] - a[1]) * uy, q);
-      std::sort(along.begin(), along.end());
-      for (size_t k = 0; k < along.size(); ++k) sp[k] = along[k].second;
-    }
-    for (auto& line : lines) {
-      std::vector<uint32_t> next{line[0]};
-      for (size_t k = 0; k + 1 < line.size(); ++k) {
-        const uint32_t p = line[k], q = line[k + 1];
-        const auto it = std::lower_bound(segments.begin(), segments.end(), undirectedKey(p, q));
-        const auto& sp = splits[static_cast<size_t>(it - segments.begin())];
-        if (p < q)
-          next.insert(next.end(), sp.begin(), sp.end());
-        else
-          next.insert(next.end(), sp.rbegin(), sp.rend());
-        next.push_back(q);
-      }
-      std::vector<uint32_t> sorted = next;
+    for (const auto& line : lines) {
+      std::vector<uint32_t> sorted = line;
       std::sort(sorted.begin(), sorted.end());
       if (std::adjacent_find(sorted.begin(), sorted.end()) != sorted.end())
         return Status(StatusCode::kInternal,
                       input.plane_name + ": an edge from " + at(pts[line.front()]) + " to " +
                           at(pts[line.back()]) + " would pass twice through one point");
-      line = std::move(next);
     }
   }
   if (!converged)

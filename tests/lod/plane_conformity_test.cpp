@@ -642,11 +642,22 @@ TEST_CASE("plane conformity: overlay of a dense fan far from the origin splits u
   auto overlay = detail::overlayPlaneTriangulations(input);
   INFO(overlay.status().toString());
   REQUIRE(overlay.isOk());
-  std::printf("plane conformity fan: %zu crossings, %zu later-round events, %zu rounded to "
-              "another float, %zu rounds\n",
-              overlay->crossings, overlay->rounding_repairs, overlay->rounding_choices,
-              overlay->rounds);
-  CHECK(overlay->crossings >= 240);
+  std::printf("plane conformity fan: %zu crossings, %zu near points, %zu later-round events, "
+              "%zu rounded to another float, %zu rounds\n",
+              overlay->crossings, overlay->near_points, overlay->rounding_repairs,
+              overlay->rounding_choices, overlay->rounds);
+  CHECK(overlay->crossings >= 200);
+  // Every ray meets every segment at a point of both polylines: its crossing point, or another
+  // one a float step from both that they are bent through.
+  size_t pairs_met = 0;
+  for (const auto& ray : overlay->edge_pieces[1])
+    for (const auto& segment : overlay->edge_pieces[0]) {
+      bool met = false;
+      for (uint32_t v : ray)
+        met = met || std::find(segment.begin(), segment.end(), v) != segment.end();
+      pairs_met += met;
+    }
+  CHECK(pairs_met == 240);
   CHECK(overlay->rounds >= 2);
   // Every polyline runs between its edge's endpoints; the sub-segments meet only at endpoints.
   std::vector<std::array<uint32_t, 2>> subs;
@@ -686,6 +697,95 @@ TEST_CASE("plane conformity: overlay of a dense fan far from the origin splits u
     }
   }
   CHECK(bad == 0);
+}
+
+TEST_CASE("plane conformity: a vertex a float step off the other side's diagonal edge is "
+          "snapped onto it, no crossing point is made next to it") {
+  // The liver's failing planes: contour and core points lie on voxel diagonals, which floats
+  // cannot represent exactly, so a vertex of one side sits a fraction of a float step off the
+  // other side's diagonal edge while its own edges cross that edge. Crossing points rounded
+  // next to the vertex gave pieces a float step long pointing anywhere (flat or inverted tets,
+  // faces labelled twice). Side 0: the square (0,0)-(s,0)-(s,s)-(0,s) split by its diagonal.
+  // Side 1: the same square, with a vertex p next to the diagonal's midpoint, fanned.
+  const float sz = 7.40625f * 7.0f + 0.1234567f;
+  detail::PlaneOverlayInput input;
+  input.plane_name = "near";
+  input.points = {{0, 0}, {sz, 0}, {sz, sz}, {0, sz}};
+  // The float point nearest to the diagonal's midpoint that is not exactly on the diagonal.
+  std::array<float, 2> p{0.5f * sz, 0.5f * sz};
+  {
+    const double a[2] = {0, 0}, c[2] = {double(sz), double(sz)};
+    double q[2] = {double(p[0]), double(std::nextafter(p[1], 1e9f))};
+    REQUIRE(orient2d(a, c, q) != 0);
+    p[1] = float(q[1]);
+  }
+  input.points.push_back(p);  // 4
+  input.sides[0].edges = {{0, 1}, {1, 2}, {2, 3}, {3, 0}, {0, 2}};
+  input.sides[0].faces = {{0, 1, 2}, {0, 2, 3}};
+  input.sides[1].edges = {{0, 1}, {1, 2}, {2, 3}, {3, 0}, {0, 4}, {1, 4}, {2, 4}, {3, 4}};
+  input.sides[1].faces = {{0, 1, 4}, {1, 2, 4}, {2, 3, 4}, {3, 0, 4}};
+  auto overlay = detail::overlayPlaneTriangulations(input);
+  INFO(overlay.status().toString());
+  REQUIRE(overlay.isOk());
+  CHECK(overlay->near_points == 1);
+  CHECK(overlay->crossings == 0);
+  CHECK(overlay->points.size() == 5);  // no Steiner point
+  REQUIRE(overlay->edge_pieces[0][4] == std::vector<uint32_t>{0, 4, 2});
+  // Every face of either side is tiled by counter-clockwise triangles, the two sides' triangles
+  // are the same set, and the areas add up to each face's own area.
+  std::vector<std::array<uint32_t, 3>> all[2];
+  for (int s = 0; s < 2; ++s) {
+    for (const auto& list : overlay->face_triangles[s])
+      for (auto t : list) {
+        const double a[2] = {overlay->points[t[0]][0], overlay->points[t[0]][1]};
+        const double b[2] = {overlay->points[t[1]][0], overlay->points[t[1]][1]};
+        const double c[2] = {overlay->points[t[2]][0], overlay->points[t[2]][1]};
+        CHECK(orient2d(a, b, c) > 0);
+        std::rotate(t.begin(), std::min_element(t.begin(), t.end()), t.end());
+        all[s].push_back(t);
+      }
+    std::sort(all[s].begin(), all[s].end());
+  }
+  CHECK(all[0] == all[1]);
+  CHECK(all[0].size() == 4);
+}
+
+TEST_CASE("plane conformity: a crossing on the edge of a sliver tet is rounded inside the "
+          "sliver's strip") {
+  // A tet with one edge on each plane, nearly parallel in (x, y) (a sliver of the voxel
+  // diagonals): a point splitting its plane edge keeps both joins positive only inside a strip
+  // about a float step wide. The overlay takes the joins as constraints on the rounding.
+  detail::PlaneOverlayInput input;
+  input.plane_name = "sliver";
+  const float a0 = 66.3477097f, a1 = 110.785248f, b0 = 58.9414558f, b1 = 118.191505f;
+  input.points = {{a0, a1}, {b0, b1}, {a0 - 3.0f, a1 + 0.5f}, {b0 + 3.0f, b1 - 0.2f}};
+  input.sides[0].edges = {{0, 1}};
+  detail::PlaneOverlayJoin join;
+  join.edge = 0;
+  // The opposite edge: parallel to (b - a) in reals, 7.4 further along x + y.
+  join.c = {58.9414558f, 125.597755f};
+  join.d = {66.3477097f, 118.191505f};
+  input.sides[0].joins = {join};
+  input.sides[1].edges = {{2, 3}};
+  auto overlay = detail::overlayPlaneTriangulations(input);
+  INFO(overlay.status().toString());
+  REQUIRE(overlay.isOk());
+  REQUIRE(overlay->crossings == 1);
+  const auto& line = overlay->edge_pieces[0][0];
+  REQUIRE(line.size() == 3);
+  // Lifted to z = 0 (the plane) and z = 1 (the other plane), both joins have the whole tet's sign.
+  auto lift = [&](uint32_t i, std::array<double, 3>& out) {
+    out = {overlay->points[i][0], overlay->points[i][1], 0};
+  };
+  std::array<double, 3> a, q, b;
+  lift(line[0], a);
+  lift(line[1], q);
+  lift(line[2], b);
+  const double c[3] = {join.c[0], join.c[1], 1}, d[3] = {join.d[0], join.d[1], 1};
+  const int whole = orient3d(a.data(), b.data(), c, d);
+  REQUIRE(whole != 0);
+  CHECK(orient3d(a.data(), q.data(), c, d) == whole);
+  CHECK(orient3d(q.data(), b.data(), c, d) == whole);
 }
 
 TEST_CASE("plane conformity: liver layers, every other one rotated, conform into one level") {
