@@ -64,6 +64,25 @@ struct Reasons {
   }
 };
 
+/// Why carving a star was refused, for the error message.
+std::string carveRefusalText(detail::CarveRefusal r) {
+  switch (r) {
+    case detail::CarveRefusal::kNone:
+      return "not carved: the slab reached its bound on carved plane area";
+    case detail::CarveRefusal::kInterior: return "not carved: an interior vertex";
+    case detail::CarveRefusal::kDisconnects:
+      return "not carved: its star does not meet the rest of the part in one disk";
+    case detail::CarveRefusal::kManifold:
+      return "not carved: a neighbour's boundary would be pinched";
+    case detail::CarveRefusal::kIntersection:
+      return "not carved: the new boundary would intersect itself";
+    case detail::CarveRefusal::kPlaneFace: return "not carved: a kept-plane face would vanish";
+    case detail::CarveRefusal::kPlaneRegion:
+      return "not carved: its part would lose its last faces on a kept plane";
+  }
+  return "";
+}
+
 void count(CollapseRefusal r, SurfaceSimplificationStats& stats, Reasons* reasons) {
   if (reasons) ++reasons->tried;
   switch (r) {
@@ -109,6 +128,14 @@ void addStats(SurfaceSimplificationStats* out, const SurfaceSimplificationStats&
   out->rejected_plane_face += s.rejected_plane_face;
   out->rejected_intersection += s.rejected_intersection;
   out->rejected_dead_end += s.rejected_dead_end;
+  out->carved_stars += s.carved_stars;
+  out->carved_tets += s.carved_tets;
+  out->carved_removed += s.carved_removed;
+  out->carved_bottom_area += s.carved_bottom_area;
+  out->carved_top_area += s.carved_top_area;
+  out->filled_tets += s.filled_tets;
+  out->rejected_carve += s.rejected_carve;
+  out->retries += s.retries;
   out->seconds += s.seconds;
 }
 
@@ -251,6 +278,29 @@ Status snapPlanes(SlabMesh& slab) {
   return Status::ok();
 }
 
+/// Carving may remove at most this fraction of a slab's plane region area (bottom + top): beyond
+/// it the slab is kUnreachable and the caller splits it, rather than losing the model's shape.
+constexpr double kMaxCarvedAreaFraction = 0.1;
+
+/// (x, y) area of the slab's faces on its two kept planes (every such face is a boundary face).
+double regionArea(const SlabMesh& slab) {
+  static constexpr int kFace[4][3] = {{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}};
+  double area = 0;
+  for (size_t t = 0; t < slab.tetCount(); ++t) {
+    const uint32_t* q = &slab.tets[4 * t];
+    for (const auto& f : kFace) {
+      const uint32_t a = q[f[0]], b = q[f[1]], c = q[f[2]];
+      const uint32_t p = slab.vertex_plane[a];
+      if (slab.vertex_plane[b] != p || slab.vertex_plane[c] != p) continue;
+      if (p != slab.bottom_plane && p != slab.top_plane) continue;
+      const auto pa = slab.position(a), pb = slab.position(b), pc = slab.position(c);
+      area += 0.5 * std::abs((double(pb[0]) - pa[0]) * (double(pc[1]) - pa[1]) -
+                             (double(pc[0]) - pa[0]) * (double(pb[1]) - pa[1]));
+    }
+  }
+  return area;
+}
+
 struct Candidate {
   uint32_t tier;  ///< 0: u on a kept plane, 1: u nearer to one than v, 2: no progress
   uint64_t error_bucket;
@@ -262,12 +312,6 @@ struct Candidate {
     return std::tie(tier, error_bucket, rank, not_vertical, dist2, u) <
            std::tie(o.tier, o.error_bucket, o.rank, o.not_vertical, o.dist2, o.u);
   }
-};
-
-/// One way of ordering the collapses; removeIntermediateVertices tries them in turn.
-struct Strategy {
-  bool reverse = false;        ///< visit vertices in decreasing index within a plane rank
-  bool vertical_first = true;  ///< passes of vertical collapses only before general ones
 };
 
 class IntermediateRemover {
@@ -324,35 +368,32 @@ class IntermediateRemover {
     return false;
   }
 
-  /// Removes every intermediate vertex, or returns kUnreachable naming the first one left
-  /// (`left` receives how many are left).
-  Status run(const Strategy& strategy, const std::vector<uint32_t>& first,
-             std::vector<uint32_t>& left_vertices) {
+  /// Removes every intermediate vertex, or returns kUnreachable naming the first one left.
+  /// `reverse`: visit the vertices of one rank in decreasing index.
+  Status run(bool reverse) {
     std::vector<uint32_t> pending;
     for (uint32_t v = 0; v < engine_.vertexCount(); ++v) {
       const uint32_t p = engine_.plane(v);
       if (p > slab_.bottom_plane && p < slab_.top_plane && engine_.used(v)) pending.push_back(v);
     }
-    if (strategy.reverse) std::reverse(pending.begin(), pending.end());
+    if (reverse) std::reverse(pending.begin(), pending.end());
     // Nearest to a kept plane first, so that the next ranks find kept-plane neighbours.
     std::stable_sort(pending.begin(), pending.end(),
                      [&](uint32_t a, uint32_t b) { return rank(a) < rank(b); });
-    // Vertices a previous attempt got stuck on go first, while their stars are still regular.
-    std::stable_partition(pending.begin(), pending.end(), [&](uint32_t v) {
-      return std::binary_search(first.begin(), first.end(), v);
-    });
     // Vertical collapses first: on Kuhn columns they never invert a tet (every tet keeps one
     // vertical edge, and moving a vertex along z keeps the volume or grows it), so the general
     // collapses are left for the staircase parts where no vertical one applies.
     // Sharp features: a vertex on two sharp edges moves along one of them and a sharp corner or
     // sharp edge end waits, until no pass makes progress; then one relaxed pass lets a waiting
-    // vertex go, and strict passes resume.
-    bool vertical = strategy.vertical_first, relaxed = false;
+    // vertex go, and strict passes resume. When even the relaxed pass is stuck, the fallbacks
+    // (carving, filling) change the mesh next to a stuck vertex and the passes start again.
+    bool vertical = true, relaxed = false;
     std::vector<uint32_t> next;
     while (!pending.empty()) {
       bool progress = false;
       next.clear();
       for (uint32_t v : pending) {
+        if (!engine_.used(v)) continue;  // vanished with a carved star (counted there)
         const size_t sharp = engine_.sharpNeighbours(v).size();
         if (!relaxed && (sharp == 1 || sharp >= 3)) {
           next.push_back(v);
@@ -369,7 +410,7 @@ class IntermediateRemover {
       pending.swap(next);
       if (pending.empty()) break;
       if (progress) {
-        vertical = strategy.vertical_first;
+        vertical = true;
         relaxed = false;
         continue;
       }
@@ -381,9 +422,16 @@ class IntermediateRemover {
         relaxed = true;
         continue;
       }
+      if (fallback(pending)) {
+        pending.erase(std::remove_if(pending.begin(), pending.end(),
+                                     [&](uint32_t v) { return !engine_.used(v); }),
+                      pending.end());
+        vertical = true;
+        relaxed = false;
+        continue;
+      }
       break;
     }
-    left_vertices = pending;
     const size_t left = pending.size();
     if (pending.empty()) return Status::ok();
     // Nothing works: report the first vertex left and why its collapses are refused.
@@ -394,20 +442,183 @@ class IntermediateRemover {
     remove(v, false, false, &reasons);  // fails again: it only collects the reasons
     std::swap(ignored, stats_);
     engine_.neighbours(v, neighbours_);
+    const std::string carve =
+        carveRefusalText(engine_.carve(v, true, nullptr, false));
     return Status(StatusCode::kUnreachable,
                   slabName(slab_) + ": cannot remove intermediate " + vertexName(slab_, v) +
                       " (" + (engine_.isBoundary(v) ? "boundary" : "interior") + ", " +
                       std::to_string(neighbours_.size()) + " neighbours, " +
                       std::to_string(engine_.sharpNeighbours(v).size()) +
-                      " sharp edges): " + reasons.text() + "; " + std::to_string(left) +
+                      " sharp edges): " + reasons.text() + (carve.empty() ? "" : "; ") + carve +
+                      "; " + std::to_string(left) +
                       " intermediate vertices left");
   }
+
+  /// The tets of star(v) that block the collapse v -> u: renamed, they would be flat or
+  /// inverted (exact orient3d).
+  void blockers(uint32_t v, uint32_t u, std::vector<uint32_t>& out) {
+    out.clear();
+    for (uint32_t t : engine_.star(v)) {
+      const uint32_t* q = engine_.tet(t);
+      if (q[0] == u || q[1] == u || q[2] == u || q[3] == u) continue;
+      const double* p[4];
+      for (int k = 0; k < 4; ++k) p[k] = engine_.pos(q[k] == v ? u : q[k]);
+      if (orient3d(p[0], p[1], p[2], p[3]) <= 0) out.push_back(t);
+    }
+  }
+
+  /// (x, y) area of the kept-plane faces of a set of tets (the plane area carving it removes).
+  double planeArea(const std::vector<uint32_t>& tets) const {
+    static constexpr int kFace[4][3] = {{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}};
+    double area = 0;
+    for (uint32_t t : tets) {
+      const uint32_t* q = engine_.tet(t);
+      for (const auto& f : kFace) {
+        const uint32_t a = q[f[0]], b = q[f[1]], c = q[f[2]];
+        const uint32_t p = engine_.plane(a);
+        if (engine_.plane(b) != p || engine_.plane(c) != p) continue;
+        if (p != slab_.bottom_plane && p != slab_.top_plane) continue;
+        const double *pa = engine_.pos(a), *pb = engine_.pos(b), *pc = engine_.pos(c);
+        area += 0.5 * std::abs((pb[0] - pa[0]) * (pc[1] - pa[1]) - (pc[0] - pa[0]) * (pb[1] - pa[1]));
+      }
+    }
+    return area;
+  }
+
+  void countCarve(const detail::CarveResult& carved) {
+    ++stats_.carved_stars;
+    stats_.carved_tets += carved.tets;
+    stats_.carved_bottom_area += carved.bottom_area;
+    stats_.carved_top_area += carved.top_area;
+    for (uint32_t w : carved.vanished) {
+      const uint32_t p = engine_.plane(w);
+      if (p > slab_.bottom_plane && p < slab_.top_plane) {
+        ++stats_.carved_removed;
+        ++stats_.intermediate_removed;
+      }
+    }
+  }
+
+  /// One carving candidate: a set of tets next to stuck vertex v (its star, or the tets that
+  /// block its collapse into u, which is then tried at once).
+  struct CarveOption {
+    double area;
+    size_t size;
+    uint32_t v, u;  ///< u == v: the whole star
+    std::vector<uint32_t> tets;
+  };
+
+  /// The carving candidates of v: its star, then the blockers of each neighbour, fewest first.
+  void carveOptions(uint32_t v, std::vector<CarveOption>& out) {
+    out.clear();
+    if (!engine_.isBoundary(v)) return;
+    auto filled = [&](const std::vector<uint32_t>& tets) {
+      for (uint32_t t : tets)
+        if (std::find(filled_.begin(), filled_.end(), t) != filled_.end()) return true;
+      return false;
+    };
+    if (!filled(engine_.star(v))) out.push_back({0, 0, v, v, engine_.star(v)});
+    engine_.neighbours(v, neighbours_);
+    const std::vector<uint32_t> nb = neighbours_;
+    std::vector<uint32_t> b;
+    for (uint32_t u : nb) {
+      blockers(v, u, b);
+      if (!b.empty() && !filled(b)) out.push_back({0, 0, v, u, b});
+    }
+    if (out.empty()) return;
+    for (CarveOption& o : out) {
+      o.area = planeArea(o.tets);
+      o.size = o.tets.size();
+    }
+    const bool star_first = out.front().u == v;
+    std::stable_sort(out.begin() + (star_first ? 1 : 0), out.end(),
+                     [](const CarveOption& x, const CarveOption& y) {
+      return std::tie(x.area, x.size, x.u) < std::tie(y.area, y.size, y.u);
+    });
+  }
+
+  /// Carves one option; for a blocker set, tries the collapse it unblocks.
+  bool applyCarve(const CarveOption& o, bool allow_plane_faces) {
+    detail::CarveResult carved;
+    const detail::CarveRefusal r = engine_.carveTets(o.tets, allow_plane_faces, &carved);
+    if (r != detail::CarveRefusal::kNone) {
+      ++stats_.rejected_carve;
+      return false;
+    }
+    countCarve(carved);
+    if (o.u != o.v && engine_.used(o.v)) {
+      const CollapseRefusal c = engine_.collapse(o.v, o.u, PlaneFaceRule::kKeepKeptPlaneFaces);
+      count(c, stats_, nullptr);
+      if (c == CollapseRefusal::kNone) ++stats_.intermediate_removed;
+    }
+    return true;
+  }
+
+  /// No collapse of any vertex in `pending` is valid. Carves, keeping the kept-plane faces: for
+  /// each stuck boundary vertex its whole star, else the tets blocking its collapse into a
+  /// neighbour (then the collapse), retrying its collapses first once something changed. If
+  /// none is valid, the one carve that removes the least kept-plane area; then filling next to a
+  /// stuck vertex. True when the mesh changed.
+  bool fallback(const std::vector<uint32_t>& pending) {
+    std::vector<CarveOption> options;
+    bool changed = false;
+    for (uint32_t v : pending) {
+      if (!engine_.used(v)) continue;
+      if (changed && remove(v, false, false, nullptr)) {
+        ++stats_.intermediate_removed;
+        continue;
+      }
+      carveOptions(v, options);
+      for (const CarveOption& o : options)
+        if (o.area == 0 && applyCarve(o, false)) {
+          changed = true;
+          break;
+        }
+    }
+    if (changed) return true;
+    std::vector<CarveOption> all;
+    for (uint32_t v : pending) {
+      if (!engine_.used(v)) continue;
+      carveOptions(v, options);
+      for (CarveOption& o : options)
+        if (o.area > 0) all.push_back(std::move(o));
+    }
+    std::stable_sort(all.begin(), all.end(), [](const CarveOption& x, const CarveOption& y) {
+      return std::tie(x.area, x.size) < std::tie(y.area, y.size);
+    });
+    for (const CarveOption& o : all) {
+      const double carved = stats_.carved_bottom_area + stats_.carved_top_area;
+      if (carved + o.area > kMaxCarvedAreaFraction * region_area_) break;  // sorted by area
+      if (applyCarve(o, true)) return true;
+    }
+    // Filling adds a tet, so it is bounded: at most one fill per vertex left at the first
+    // stagnation (plus a few), and a filled tet is never carved again.
+    if (fills_left_ == SIZE_MAX) fills_left_ = pending.size() + 8;
+    if (fills_left_ == 0) return false;
+    for (uint32_t v : pending) {
+      if (!engine_.used(v)) continue;
+      const uint32_t t = engine_.fill(v);
+      if (t != TetCollapser::kNoTet) {
+        filled_.push_back(t);
+        --fills_left_;
+        ++stats_.filled_tets;
+        return true;
+      }
+    }
+    return false;
+  }
+
+  /// The area of the slab's plane regions at the start (bottom + top), which bounds carving.
+  void setRegionArea(double area) { region_area_ = area; }
 
  private:
   const SlabMesh& slab_;
   TetCollapser& engine_;
   SurfaceSimplificationStats& stats_;
   double tolerance_ = 1e-12;
+  size_t fills_left_ = SIZE_MAX;
+  double region_area_ = 0;
+  std::vector<uint32_t> filled_;  ///< tets added by filling (never carved)
   std::vector<uint32_t> neighbours_;
   std::vector<Candidate> candidates_;
 };
@@ -454,58 +665,44 @@ Status removeIntermediateVertices(SlabMesh& slab, const SurfaceSimplificationOpt
   if (!(options.sharp_angle_deg >= 0) || !std::isfinite(options.sharp_angle_deg))
     return Status(StatusCode::kInvalidArgument,
                   "sharp_angle_deg must be finite and >= 0, got " + number(options.sharp_angle_deg));
-  // Greedy collapses can paint themselves into a corner (a last vertex whose every collapse
-  // inverts a tet); each attempt starts again from the input slab with the vertices earlier
-  // attempts got stuck on moved to the front, alternating the visiting order; the first
-  // success wins.
-  constexpr int kAttempts = 3;
+  // Greedy collapses can paint themselves into a corner that even the fallbacks cannot leave;
+  // then a second attempt starts again from the input, visiting the vertices in the reverse
+  // order. Refusals of a failed attempt were real work and are summed; the rest is the last one.
+  const double region_area = regionArea(slab);
   Status status;
-  size_t best_left = SIZE_MAX;
-  std::vector<uint32_t> first, left_vertices;
-  for (int a = 0; a < kAttempts; ++a) {
-    Strategy strategy;
-    strategy.reverse = (a % 2) == 1;
-    strategy.vertical_first = a != kAttempts - 1;
-    SurfaceSimplificationStats attempt;
+  for (int attempt = 0; attempt < 2; ++attempt) {
+    SurfaceSimplificationStats one;
     TetCollapser engine;
     Status built = engine.build(slab);
     if (!built) return built.withContext(slabName(slab));
     for (uint32_t v = 0; v < engine.vertexCount(); ++v) {
       const uint32_t p = engine.plane(v);
-      if (p > slab.bottom_plane && p < slab.top_plane && engine.used(v))
-        ++attempt.intermediate_vertices;
+      if (p > slab.bottom_plane && p < slab.top_plane && engine.used(v)) ++one.intermediate_vertices;
     }
-    Status s = dropOneSidedParts(slab, engine, attempt);
-    if (s) s = engine.prepare(options.sharp_angle_deg).withContext(slabName(slab));
-    if (!s) {  // not a matter of collapse order
-      status = s;
-      local = attempt;
+    status = dropOneSidedParts(slab, engine, one);
+    if (status) status = engine.prepare(options.sharp_angle_deg).withContext(slabName(slab));
+    if (!status) {  // not a matter of collapse order
+      local = one;
       break;
     }
-    attempt.sharp_edges = engine.sharpEdgeCount();
+    one.sharp_edges = engine.sharpEdgeCount();
     engine.setRefuseDeadEnds(true);
-    IntermediateRemover remover(slab, engine, attempt);
-    s = remover.run(strategy, first, left_vertices);
-    const size_t left = left_vertices.size();
-    // Refusals of failed attempts were real work: they are summed; the rest is the last attempt.
-    attempt.rejected_link += local.rejected_link;
-    attempt.rejected_orientation += local.rejected_orientation;
-    attempt.rejected_plane_face += local.rejected_plane_face;
-    attempt.rejected_intersection += local.rejected_intersection;
-    attempt.rejected_dead_end += local.rejected_dead_end;
-    local = attempt;
-    if (s) {
+    IntermediateRemover remover(slab, engine, one);
+    remover.setRegionArea(region_area);
+    status = remover.run(attempt == 1);
+    one.rejected_link += local.rejected_link;
+    one.rejected_orientation += local.rejected_orientation;
+    one.rejected_plane_face += local.rejected_plane_face;
+    one.rejected_intersection += local.rejected_intersection;
+    one.rejected_dead_end += local.rejected_dead_end;
+    one.rejected_carve += local.rejected_carve;
+    one.retries = local.retries + (attempt > 0 ? 1 : 0);
+    local = one;
+    if (status) {
       engine.writeBack(slab);
       status = snapPlanes(slab);
       break;
     }
-    if (left < best_left) {
-      best_left = left;
-      status = s;
-    }
-    first.insert(first.end(), left_vertices.begin(), left_vertices.end());
-    std::sort(first.begin(), first.end());
-    first.erase(std::unique(first.begin(), first.end()), first.end());
   }
   local.seconds = now() - start;
   addStats(stats, local);

@@ -10,6 +10,12 @@
 namespace tetlod::lod::detail {
 namespace {
 
+/// Rounds of geometry-free flips one collapse may do before it is refused.
+constexpr int kMaxFlipRounds = 4;
+/// A collapse leaving more flat tets than this is refused without trying flips (a hub vertex
+/// would otherwise flip its fans back and forth for every candidate).
+constexpr size_t kMaxFlatTets = 8;
+
 /// Local vertices of the face opposite local vertex f, outward for a positive tet.
 constexpr int kFace[4][3] = {{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}};
 
@@ -661,18 +667,27 @@ CollapseRefusal TetCollapser::collapseOnce(uint32_t v, uint32_t u, PlaneFaceRule
   for (uint32_t t : s_v_) {
     uint32_t q[4];
     for (int k = 0; k < 4; ++k) q[k] = tet(t)[k] == v ? u : tet(t)[k];
-    if (plane_[q[0]] == plane_[q[1]] && plane_[q[0]] == plane_[q[2]] &&
-        plane_[q[0]] == plane_[q[3]])
-      return CollapseRefusal::kOrientation;
-    const int o = orient3d(pos(q[0]), pos(q[1]), pos(q[2]), pos(q[3]));
-    if (o < 0) return CollapseRefusal::kOrientation;
+    const bool one_plane = plane_[q[0]] == plane_[q[1]] && plane_[q[0]] == plane_[q[2]] &&
+                           plane_[q[0]] == plane_[q[3]];
+    // Four equal z make the determinant exactly zero (its z column vanishes): no exact stage.
+    const double z = pos(q[0])[2];
+    const int o = (pos(q[1])[2] == z && pos(q[2])[2] == z && pos(q[3])[2] == z)
+                      ? 0
+                      : orient3d(pos(q[0]), pos(q[1]), pos(q[2]), pos(q[3]));
+    if (o < 0 || (one_plane && o != 0)) return CollapseRefusal::kOrientation;
     if (o == 0) zero_tets_.push_back(t);
   }
   if (!zero_tets_.empty()) {
-    if (depth >= 4) return CollapseRefusal::kOrientation;
+    // Flat renamed tets whose link face is coplanar with u (a fan on a kept plane, or a planar
+    // quad of grid-parallel faces): geometry-free flips make u a vertex of their faces. Flips
+    // reach one ring further per round, so a face k edges from u needs k rounds.
+    if (depth >= kMaxFlipRounds || zero_tets_.size() > kMaxFlatTets)
+      return CollapseRefusal::kOrientation;
     const std::vector<uint32_t> zero = zero_tets_;
+    bool flipped = false;
     for (uint32_t t : zero)
-      if (tet_alive_[t] && !flipQuad(v, u, t)) return CollapseRefusal::kOrientation;
+      if (tet_alive_[t] && flipQuad(v, u, t)) flipped = true;
+    if (!flipped) return CollapseRefusal::kOrientation;
     return collapseOnce(v, u, rule, depth + 1);
   }
 
@@ -888,6 +903,392 @@ CollapseRefusal TetCollapser::collapseOnce(uint32_t v, uint32_t u, PlaneFaceRule
     sharp_[v].clear();
   }
   return CollapseRefusal::kNone;
+}
+
+// ---- carving --------------------------------------------------------------------------------
+
+bool TetCollapser::boundaryIsOneDisk(uint32_t w, const std::vector<Tri>& faces) {
+  // Each face (w, a, b) gives the link edge a -> b; one disk <=> these edges form one cycle.
+  if (faces.empty()) return false;
+  cycle_.clear();
+  for (const Tri& f : faces) {
+    int k = 0;
+    while (k < 3 && f[k] != w) ++k;
+    if (k == 3) return false;
+    cycle_.push_back({f[(k + 1) % 3], f[(k + 2) % 3]});
+  }
+  std::sort(cycle_.begin(), cycle_.end());
+  for (size_t i = 1; i < cycle_.size(); ++i)
+    if (cycle_[i].first == cycle_[i - 1].first) return false;  // a starts two link edges
+  auto next = [&](uint32_t a) {
+    auto it = std::lower_bound(cycle_.begin(), cycle_.end(), std::make_pair(a, uint32_t(0)));
+    return it != cycle_.end() && it->first == a ? it->second : UINT32_MAX;
+  };
+  const uint32_t start = cycle_.front().first;
+  uint32_t a = start;
+  for (size_t steps = 0; steps < cycle_.size(); ++steps) {
+    a = next(a);
+    if (a == UINT32_MAX) return false;
+    if (a == start) return steps + 1 == cycle_.size();
+  }
+  return false;
+}
+
+bool TetCollapser::keepsPlaneFace(const std::vector<uint32_t>& from, uint32_t plane,
+                                  const std::vector<Tri>& removed) {
+  // Breadth-first over the vertices joined by alive tets outside carve_star_ (the part is
+  // vertex-manifold, so this is its tet component) until a vertex with a boundary face on
+  // `plane` that is not in `removed` turns up.
+  std::vector<uint32_t> queue;
+  std::vector<uint8_t>& seen = carve_seen_;
+  seen.assign(vertexCount(), 0);
+  for (uint32_t x : from)
+    if (!seen[x]) {
+      seen[x] = 1;
+      queue.push_back(x);
+    }
+  std::vector<Tri> faces;
+  // Bounded: a part whose remaining plane faces are farther than this is refused (safe).
+  constexpr size_t kMaxVisited = 4096;
+  for (size_t i = 0; i < queue.size() && i < kMaxVisited; ++i) {
+    const uint32_t x = queue[i];
+    if (plane_[x] == plane && boundary_[x]) {
+      boundaryFaces(x, faces);
+      for (const Tri& f : faces) {
+        if (plane_[f[0]] != plane || plane_[f[1]] != plane || plane_[f[2]] != plane) continue;
+        const Tri key = sortedTri(f);
+        bool gone = false;
+        for (const Tri& r : removed) gone = gone || sortedTri(r) == key;
+        if (!gone) return true;
+      }
+    }
+    for (uint32_t t : star(x)) {
+      if (std::binary_search(carve_star_.begin(), carve_star_.end(), t)) continue;
+      for (int k = 0; k < 4; ++k) {
+        const uint32_t y = tet(t)[k];
+        if (!seen[y]) {
+          seen[y] = 1;
+          queue.push_back(y);
+        }
+      }
+    }
+  }
+  return false;
+}
+
+CarveRefusal TetCollapser::carve(uint32_t v, bool allow_plane_faces, CarveResult* result,
+                                 bool commit) {
+  if (!boundary_[v] || star(v).empty()) return CarveRefusal::kInterior;
+  const std::vector<uint32_t> tets = star(v);
+  return carveTets(tets, allow_plane_faces, result, commit);
+}
+
+namespace {
+
+/// True when `faces` is one disk: connected through shared edges, Euler characteristic 1.
+bool isOneDisk(const std::vector<Tri>& faces) {
+  if (faces.empty()) return false;
+  std::vector<std::pair<uint64_t, uint32_t>> by_edge;
+  std::vector<uint32_t> verts;
+  by_edge.reserve(3 * faces.size());
+  for (uint32_t i = 0; i < faces.size(); ++i)
+    for (int k = 0; k < 3; ++k) {
+      by_edge.push_back({pairKey(faces[i][k], faces[i][(k + 1) % 3]), i});
+      verts.push_back(faces[i][k]);
+    }
+  std::sort(verts.begin(), verts.end());
+  const long nv = long(std::unique(verts.begin(), verts.end()) - verts.begin());
+  std::sort(by_edge.begin(), by_edge.end());
+  long ne = 0;
+  std::vector<uint32_t> parent(faces.size());
+  for (uint32_t i = 0; i < parent.size(); ++i) parent[i] = i;
+  auto root = [&](uint32_t x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  size_t comps = faces.size();
+  for (size_t i = 0; i < by_edge.size(); ++i) {
+    if (i == 0 || by_edge[i].first != by_edge[i - 1].first) {
+      ++ne;
+      continue;
+    }
+    const uint32_t a = root(by_edge[i].second), b = root(by_edge[i - 1].second);
+    if (a != b) {
+      parent[std::max(a, b)] = std::min(a, b);
+      --comps;
+    }
+  }
+  return comps == 1 && nv - ne + long(faces.size()) == 1;
+}
+
+}  // namespace
+
+CarveRefusal TetCollapser::carveTets(const std::vector<uint32_t>& tets, bool allow_plane_faces,
+                                     CarveResult* result, bool commit) {
+  if (tets.empty()) return CarveRefusal::kDisconnects;
+  carve_star_ = tets;
+  std::sort(carve_star_.begin(), carve_star_.end());
+  carve_star_.erase(std::unique(carve_star_.begin(), carve_star_.end()), carve_star_.end());
+  auto inSet = [&](uint32_t t) {
+    return std::binary_search(carve_star_.begin(), carve_star_.end(), t);
+  };
+  auto onKept = [&](const Tri& f) {
+    const uint32_t p = plane_[f[0]];
+    return (p == bottom_plane_ || p == top_plane_) && plane_[f[1]] == p && plane_[f[2]] == p;
+  };
+  // Each face of the set: a boundary face (it vanishes), shared inside the set, or shared with
+  // a tet outside (it becomes a boundary face, reversed).
+  vanish_ids_.clear();
+  carve_removed_.clear();
+  carve_new_.clear();
+  carve_verts_.clear();
+  double bottom_area = 0, top_area = 0;
+  bool lost_bottom = false, lost_top = false;
+  for (uint32_t t : carve_star_) {
+    if (!tet_alive_[t]) return CarveRefusal::kDisconnects;
+    const uint32_t* q = tet(t);
+    for (int k = 0; k < 4; ++k) carve_verts_.push_back(q[k]);
+    for (int f = 0; f < 4; ++f) {
+      const Tri face{q[kFace[f][0]], q[kFace[f][1]], q[kFace[f][2]]};
+      const uint32_t id = gridFind(face);
+      if (id != UINT32_MAX) {
+        if (onKept(face)) {
+          if (!allow_plane_faces) return CarveRefusal::kPlaneFace;
+          const double *a = pos(face[0]), *b = pos(face[1]), *c = pos(face[2]);
+          const double area =
+              0.5 * std::abs((b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]));
+          if (plane_[face[0]] == bottom_plane_) {
+            bottom_area += area;
+            lost_bottom = true;
+          } else {
+            top_area += area;
+            lost_top = true;
+          }
+        }
+        vanish_ids_.push_back(id);
+        carve_removed_.push_back(face);
+        continue;
+      }
+      uint32_t other = kNoTet;
+      for (uint32_t s : star(face[0]))
+        if (s != t && hasVertex(tet(s), face[1]) && hasVertex(tet(s), face[2])) {
+          other = s;
+          break;
+        }
+      if (other == kNoTet) return CarveRefusal::kManifold;  // inconsistent: not in the grid
+      if (!inSet(other)) carve_new_.push_back({face[0], face[2], face[1]});
+    }
+  }
+  // The set meets the boundary in one disk and the rest of the part in one disk: removing it
+  // is a homeomorphism (no part appears or vanishes, no tunnel opens or closes).
+  if (carve_removed_.empty()) return CarveRefusal::kInterior;
+  if (!isOneDisk(carve_new_) || !isOneDisk(carve_removed_)) return CarveRefusal::kDisconnects;
+  std::sort(carve_verts_.begin(), carve_verts_.end());
+  carve_verts_.erase(std::unique(carve_verts_.begin(), carve_verts_.end()), carve_verts_.end());
+  // Every vertex of the set: left without tets, or with a boundary that is one disk.
+  std::vector<uint32_t> vanished, kept;
+  for (uint32_t w : carve_verts_) {
+    size_t remaining = 0;
+    for (uint32_t t : star(w)) remaining += inSet(t) ? 0 : 1;
+    if (remaining == 0) {
+      if ((plane_[w] == bottom_plane_ || plane_[w] == top_plane_) && !allow_plane_faces)
+        return CarveRefusal::kPlaneFace;
+      vanished.push_back(w);
+      continue;
+    }
+    kept.push_back(w);
+    vertex_faces_.clear();
+    if (boundary_[w]) {
+      boundaryFaces(w, faces_u_);
+      for (const Tri& f : faces_u_) {
+        const Tri key = sortedTri(f);
+        bool gone = false;
+        for (const Tri& r : carve_removed_) gone = gone || sortedTri(r) == key;
+        if (!gone) vertex_faces_.push_back(f);
+      }
+    }
+    for (const Tri& f : carve_new_)
+      if (triHas(f, w)) vertex_faces_.push_back(f);
+    if (!boundaryIsOneDisk(w, vertex_faces_)) return CarveRefusal::kManifold;
+  }
+  // No new face may meet another boundary face outside their shared vertices and edges.
+  for (const Tri& f : carve_new_)
+    if (boundaryIntersects(f, vanish_ids_)) return CarveRefusal::kIntersection;
+  // The part keeps a face on each kept plane it loses faces on.
+  if (lost_bottom && !keepsPlaneFace(kept, uint32_t(bottom_plane_), carve_removed_))
+    return CarveRefusal::kPlaneRegion;
+  if (lost_top && !keepsPlaneFace(kept, uint32_t(top_plane_), carve_removed_))
+    return CarveRefusal::kPlaneRegion;
+  if (!commit) return CarveRefusal::kNone;
+  for (uint32_t t : carve_star_) killTet(t);
+  for (uint32_t id : vanish_ids_) gridRemove(id);
+  for (const Tri& f : carve_new_) {
+    gridAdd(f);
+    const double *a = pos(f[0]), *b = pos(f[1]), *c = pos(f[2]);
+    const double e1[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]};
+    const double e2[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+    double n[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2],
+                   e1[0] * e2[1] - e1[1] * e2[0]};
+    const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    for (uint32_t x : f) boundary_[x] = 1;
+    if (len <= 0) continue;
+    for (double& x : n) x /= len;
+    const double d = -(n[0] * a[0] + n[1] * a[1] + n[2] * a[2]);
+    for (uint32_t x : f) quadric_[x].addPlane(n, d, 0.5 * len);
+  }
+  for (uint32_t w : vanished) {
+    vertex_tets_[w].clear();
+    boundary_[w] = 0;
+    for (uint32_t x : sharp_[w]) {
+      std::vector<uint32_t>& sx = sharp_[x];
+      sx.erase(std::remove(sx.begin(), sx.end(), w), sx.end());
+    }
+    sharp_[w].clear();
+  }
+  if (result) {
+    result->tets = carve_star_.size();
+    result->bottom_area = bottom_area;
+    result->top_area = top_area;
+    result->vanished = std::move(vanished);
+  }
+  return CarveRefusal::kNone;
+}
+
+// ---- filling --------------------------------------------------------------------------------
+
+uint32_t TetCollapser::tryFillTet(const Tri& face, uint32_t w) {
+  // The tet (f0, f1, f2, w) is positive when w lies strictly outside the face.
+  const uint32_t q[4] = {face[0], face[1], face[2], w};
+  if (orient3d(pos(q[0]), pos(q[1]), pos(q[2]), pos(q[3])) <= 0) return kNoTet;
+  if (plane_[q[0]] == plane_[q[1]] && plane_[q[0]] == plane_[q[2]] && plane_[q[0]] == plane_[q[3]])
+    return kNoTet;
+  auto onKept = [&](const Tri& f) {
+    const uint32_t p = plane_[f[0]];
+    return (p == bottom_plane_ || p == top_plane_) && plane_[f[1]] == p && plane_[f[2]] == p;
+  };
+  vanish_ids_.clear();
+  carve_removed_.clear();
+  carve_new_.clear();
+  const uint32_t base = gridFind(face);
+  if (base == UINT32_MAX) return kNoTet;
+  vanish_ids_.push_back(base);
+  carve_removed_.push_back(face);
+  for (int f = 0; f < 3; ++f) {  // the faces opposite f0, f1, f2 (outward from the new tet)
+    const Tri g{q[kFace[f][0]], q[kFace[f][1]], q[kFace[f][2]]};
+    if (onKept(g)) return kNoTet;  // the region on a kept plane would change
+    const uint32_t id = gridFind(g);
+    if (id != UINT32_MAX) {
+      // Glued to a boundary face, which must face the new tet (opposite orientation).
+      const Tri& h = faces_[id];
+      bool opposite = false;
+      for (int r = 0; r < 3; ++r)
+        opposite = opposite || (h[r] == g[0] && h[(r + 1) % 3] == g[2] && h[(r + 2) % 3] == g[1]);
+      if (!opposite) return kNoTet;
+      vanish_ids_.push_back(id);
+      carve_removed_.push_back(h);
+      continue;
+    }
+    for (uint32_t t : star(g[0]))  // an inner face: it would be shared by three tets
+      if (hasVertex(tet(t), g[1]) && hasVertex(tet(t), g[2])) return kNoTet;
+    carve_new_.push_back(g);
+  }
+  if (carve_new_.empty()) return kNoTet;  // closing a cavity changes the boundary's topology
+  // The boundary at each vertex of the tet stays one disk (or the vertex becomes interior).
+  for (uint32_t x : q) {
+    if (!boundary_[x]) return kNoTet;
+    boundaryFaces(x, faces_u_);
+    vertex_faces_.clear();
+    for (const Tri& f : faces_u_) {
+      const Tri key = sortedTri(f);
+      bool gone = false;
+      for (const Tri& r : carve_removed_) gone = gone || sortedTri(r) == key;
+      if (!gone) vertex_faces_.push_back(f);
+    }
+    for (const Tri& f : carve_new_)
+      if (triHas(f, x)) vertex_faces_.push_back(f);
+    if (!vertex_faces_.empty() && !boundaryIsOneDisk(x, vertex_faces_)) return kNoTet;
+  }
+  // The new faces intersect no other boundary face, and no boundary vertex lies in the tet
+  // (which, with the first test, keeps the new tet off every existing one).
+  for (const Tri& f : carve_new_)
+    if (boundaryIntersects(f, vanish_ids_)) return kNoTet;
+  {
+    const double *p0 = pos(q[0]), *p1 = pos(q[1]), *p2 = pos(q[2]), *p3 = pos(q[3]);
+    const Tri box{q[0], q[1], q[3]};
+    int lo[3], hi[3];
+    cellRange(box, lo, hi);
+    int lo2[3], hi2[3];
+    cellRange(Tri{q[1], q[2], q[3]}, lo2, hi2);
+    for (int k = 0; k < 3; ++k) lo[k] = std::min(lo[k], lo2[k]), hi[k] = std::max(hi[k], hi2[k]);
+    for (int z = lo[2]; z <= hi[2]; ++z)
+      for (int y = lo[1]; y <= hi[1]; ++y)
+        for (int x = lo[0]; x <= hi[0]; ++x)
+          for (uint32_t id : cells_[(size_t(z) * grid_dims_[1] + y) * grid_dims_[0] + x]) {
+            if (!face_alive_[id]) continue;
+            for (uint32_t a : faces_[id]) {
+              if (a == q[0] || a == q[1] || a == q[2] || a == q[3]) continue;
+              const double* pa = pos(a);
+              if (orient3d(p1, p2, p3, pa) <= 0 && orient3d(p0, p3, p2, pa) <= 0 &&
+                  orient3d(p0, p1, p3, pa) <= 0 && orient3d(p0, p2, p1, pa) <= 0)
+                return kNoTet;
+            }
+          }
+  }
+  // Commit.
+  const uint32_t added = addTet(q[0], q[1], q[2], q[3]);
+  for (uint32_t id : vanish_ids_) gridRemove(id);
+  for (const Tri& f : carve_new_) gridAdd(f);
+  for (uint32_t x : q) {
+    bool any = false;
+    for (const Tri& f : carve_new_) any = any || triHas(f, x);
+    if (!any) {
+      boundaryFaces(x, faces_u_);
+      any = !faces_u_.empty();
+    }
+    boundary_[x] = any ? 1 : 0;
+  }
+  return added;
+}
+
+uint32_t TetCollapser::fill(uint32_t v) {
+  if (!boundary_[v]) return kNoTet;
+  boundaryFaces(v, vertex_faces_);
+  const std::vector<Tri> faces = vertex_faces_;
+  // Candidates: the boundary vertices two surface steps from v, nearest to v first.
+  std::vector<uint32_t> ring1, ring2;
+  for (const Tri& f : faces)
+    for (uint32_t x : f)
+      if (x != v) ring1.push_back(x);
+  std::sort(ring1.begin(), ring1.end());
+  ring1.erase(std::unique(ring1.begin(), ring1.end()), ring1.end());
+  for (uint32_t x : ring1) {
+    boundaryFaces(x, faces_u_);
+    for (const Tri& f : faces_u_)
+      for (uint32_t y : f)
+        if (y != v && !std::binary_search(ring1.begin(), ring1.end(), y)) ring2.push_back(y);
+  }
+  std::sort(ring2.begin(), ring2.end());
+  ring2.erase(std::unique(ring2.begin(), ring2.end()), ring2.end());
+  std::vector<uint32_t> cand = ring1;
+  cand.insert(cand.end(), ring2.begin(), ring2.end());
+  std::vector<std::pair<double, uint32_t>> order;
+  const double* pv = pos(v);
+  for (uint32_t w : cand) {
+    const double* pw = pos(w);
+    const double d = (pw[0] - pv[0]) * (pw[0] - pv[0]) + (pw[1] - pv[1]) * (pw[1] - pv[1]) +
+                     (pw[2] - pv[2]) * (pw[2] - pv[2]);
+    order.push_back({d, w});
+  }
+  std::sort(order.begin(), order.end());
+  for (const auto& [d, w] : order) {
+    (void)d;
+    for (const Tri& f : faces) {
+      if (triHas(f, w)) continue;
+      const uint32_t t = tryFillTet(f, w);
+      if (t != kNoTet) return t;
+    }
+  }
+  return kNoTet;
 }
 
 void TetCollapser::writeBack(SlabMesh& slab) {

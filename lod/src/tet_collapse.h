@@ -39,6 +39,25 @@ enum class CollapseRefusal : uint8_t {
                   ///< only (a cone hanging from that plane: no collapse could remove it)
 };
 
+/// Why carving a vertex's star was refused (kNone: done).
+enum class CarveRefusal : uint8_t {
+  kNone = 0,
+  kInterior,      ///< the vertex is not on the boundary (carving would open a cavity)
+  kDisconnects,   ///< the star's faces shared with the rest are not one disk (the star is a
+                  ///< separate part, a bridge between parts, or wraps a tunnel)
+  kManifold,      ///< a neighbour's boundary would not be one disk (pinched vertex or edge)
+  kIntersection,  ///< a new boundary face would intersect another boundary face
+  kPlaneFace,     ///< a face on a kept plane would vanish (not allowed by the caller)
+  kPlaneRegion,   ///< the part would keep no face on a kept plane it had faces on
+};
+
+/// What a carve removed.
+struct CarveResult {
+  size_t tets = 0;                   ///< tets of the star
+  double bottom_area = 0, top_area = 0;  ///< (x, y) area of the kept-plane faces removed (mm^2)
+  std::vector<uint32_t> vanished;    ///< vertices left without tets
+};
+
 /// What may happen to the boundary faces lying on the slab's two kept planes.
 enum class PlaneFaceRule : uint8_t {
   /// No boundary face may appear on or vanish from a kept plane (removing intermediate vertices).
@@ -107,6 +126,27 @@ class TetCollapser {
   /// flips stay done even when the collapse is then refused.
   CollapseRefusal collapse(uint32_t v, uint32_t u, PlaneFaceRule rule);
 
+  /// Carving, the fallback for a boundary vertex no collapse can remove: deletes the tets of
+  /// star(v) when the rest stays valid. The new boundary faces are the faces of the star
+  /// opposite v that were shared with other tets; they must form one disk (so the carve is a
+  /// homeomorphism: components and genus stay), every vertex of the star keeps a boundary that
+  /// is one disk, no new face intersects another boundary face (exact), and a part keeps a face
+  /// on each kept plane it touched. Faces on a kept plane that were boundary faces of the star
+  /// vanish only with `allow_plane_faces` (their area is reported). No tet changes shape.
+  /// `commit` false: only the verdict, nothing changes.
+  CarveRefusal carve(uint32_t v, bool allow_plane_faces, CarveResult* result, bool commit = true);
+  /// Carving of any set of alive tets, with the same rules: the set must meet the boundary in
+  /// one disk and the other tets in one disk, so its removal is a homeomorphism.
+  CarveRefusal carveTets(const std::vector<uint32_t>& tets, bool allow_plane_faces,
+                         CarveResult* result, bool commit = true);
+
+  /// Filling, the fallback when carving is refused: adds one tet (a, b, c, w) on the outward
+  /// boundary face abc of v and a vertex w across the gap when it is positive, spans two planes,
+  /// its other faces are boundary faces (glued) or new boundary faces that intersect nothing,
+  /// and the boundary stays manifold. Tries the faces of v and the candidates w nearest first;
+  /// the new tet, or kNoTet.
+  uint32_t fill(uint32_t v);
+
   size_t flipCount() const { return flips_; }
   /// Refuse collapses that leave a vertex strictly between the kept planes whose neighbours all
   /// lie on one kept plane (removeIntermediateVertices turns this on).
@@ -119,6 +159,10 @@ class TetCollapser {
  private:
   CollapseRefusal collapseOnce(uint32_t v, uint32_t u, PlaneFaceRule rule, int depth);
   bool flipQuad(uint32_t v, uint32_t u, uint32_t t1);
+  bool boundaryIsOneDisk(uint32_t w, const std::vector<Tri>& faces);
+  bool keepsPlaneFace(const std::vector<uint32_t>& from, uint32_t plane,
+                      const std::vector<Tri>& removed);
+  uint32_t tryFillTet(const Tri& face, uint32_t w);
   uint32_t addTet(uint32_t a, uint32_t b, uint32_t c, uint32_t d);
   bool boundaryIntersects(const Tri& face, const std::vector<uint32_t>& skip_ids);
   uint32_t gridFind(const Tri& face);
@@ -163,6 +207,10 @@ class TetCollapser {
   std::vector<uint32_t> vanish_ids_;
   std::vector<std::pair<uint64_t, Tri>> face_scratch_;
   std::vector<uint32_t> query_;
+  std::vector<uint32_t> carve_star_, carve_verts_;
+  std::vector<Tri> carve_new_, carve_removed_, vertex_faces_;
+  std::vector<std::pair<uint32_t, uint32_t>> cycle_;
+  std::vector<uint8_t> carve_seen_;
 };
 
 /// Exact intersection of two triangles given by vertex indices into `pos` (xyz doubles):

@@ -38,7 +38,8 @@ struct SurfaceSimplificationOptions {
 /// What the steps did to one slab (summed over slabs for the level report).
 struct SurfaceSimplificationStats {
   size_t intermediate_vertices = 0;  ///< vertices off the kept planes at the start
-  size_t intermediate_removed = 0;   ///< of those, removed by collapse
+  /// Of those, removed (by collapse, or with a carved star: see carved_removed).
+  size_t intermediate_removed = 0;
   size_t sharp_edges = 0;            ///< sharp boundary edges at the start
   /// Connected parts of the slab that touch only one of its kept planes (the end of a lobe inside
   /// the slab): they cannot be layered between the two planes and were removed, with their tets.
@@ -54,6 +55,19 @@ struct SurfaceSimplificationStats {
   /// Refused: a vertex between the kept planes would be left with all its neighbours on one
   /// kept plane (hanging from it, it could never be removed).
   size_t rejected_dead_end = 0;
+  // Fallbacks of removeIntermediateVertices, used only when no collapse of any vertex left is
+  // valid (each keeps the slab valid; see removeIntermediateVertices).
+  /// Carving: stars of stuck boundary vertices whose tets were removed.
+  size_t carved_stars = 0;
+  size_t carved_tets = 0;     ///< tets removed by carving
+  size_t carved_removed = 0;  ///< intermediate vertices that vanished with carved stars
+  /// (x, y) area (mm^2) of the faces carving removed from the bottom / top plane region.
+  double carved_bottom_area = 0, carved_top_area = 0;
+  /// Filling: tets added in a concavity next to a stuck vertex (when no carve was valid).
+  size_t filled_tets = 0;
+  size_t rejected_carve = 0;  ///< carves refused (the star's removal would not stay valid)
+  /// Slabs started again from the input in the reverse visiting order (fallbacks stuck).
+  size_t retries = 0;
   double seconds = 0;              ///< wall time of the calls that filled these stats
 };
 
@@ -64,10 +78,21 @@ struct SurfaceSimplificationStats {
 /// Parts of the slab that touch one kept plane only are dropped first (counted in the stats);
 /// a part that touches neither, or whose removal would disconnect the model (it touches its
 /// plane in more than one contour loop), is an error.
+/// When no collapse of any vertex left is valid (typically the last vertex under an overhang or
+/// on a ledge of the voxel staircase: every collapse would flatten a tet), fallbacks make
+/// progress, in this order, and collapses resume after each:
+///  1. carving: the tets of a stuck boundary vertex's star are removed when the faces they
+///     shared with the rest form one disk, every vertex of the star keeps a one-disk boundary,
+///     no new boundary face intersects another, and the part keeps faces on both planes;
+///     first without, then with losing kept-plane faces of the star (carved_*_area);
+///  2. filling: one tet is added on a boundary face of a stuck vertex and a vertex across the
+///     concavity (positive, spanning two planes, glued or intersection-free, manifold).
+/// Every fallback is counted in the stats; no vertex moves.
 /// Postcondition on success: the SlabMesh invariants hold (all vertices on the two planes).
 /// kUnreachable, naming the first vertex (input index and position) that cannot be removed and
-/// why, when the slab cannot be layered between its two planes; the slab is then unspecified
-/// (the caller splits it into thinner slabs and retries from the input).
+/// why, when the slab cannot be layered between its two planes even with the fallbacks; the
+/// slab is then unspecified (the caller splits it into thinner slabs and retries from the
+/// input).
 Status removeIntermediateVertices(SlabMesh& slab, const SurfaceSimplificationOptions& options,
                                   SurfaceSimplificationStats* stats = nullptr);
 
