@@ -174,6 +174,13 @@ std::string levelReportToJson(const lod::LevelReport& r, int indent) {
                          {"exception_t0", r.fill.exception_t0},
                          {"core_tets", r.fill.core_tets},
                          {"ring_tets", r.fill.ring_tets},
+                         {"arris_paths", r.fill.arris_paths},
+                         {"wall_notches", r.fill.wall_notches},
+                         {"relaxed_rings", r.fill.relaxed_rings},
+                         {"flips", r.fill.flips},
+                         {"split_advances", r.fill.split_advances},
+                         {"pockets", r.fill.pockets},
+                         {"pocket_tets", r.fill.pocket_tets},
                          {"fallbacks", fill_fallbacks}};
   doc["conformity"] = {{"planes", r.conformity.planes},
                        {"planes_changed", r.conformity.planes_changed},

@@ -73,6 +73,16 @@ void addStats(HoleFillingStats& sum, const HoleFillingStats& s) {
   sum.exception_t0 += s.exception_t0;
   sum.core_tets += s.core_tets;
   sum.ring_tets += s.ring_tets;
+  sum.arris_paths += s.arris_paths;
+  sum.wall_notches += s.wall_notches;
+  sum.core_cells_cleared += s.core_cells_cleared;
+  sum.core_cells_pinched += s.core_cells_pinched;
+  sum.core_pieces_dropped += s.core_pieces_dropped;
+  sum.relaxed_rings += s.relaxed_rings;
+  sum.flips += s.flips;
+  sum.split_advances += s.split_advances;
+  sum.pockets += s.pockets;
+  sum.pocket_tets += s.pocket_tets;
   for (const auto& [reason, count] : s.fallbacks) {
     auto it = std::find_if(sum.fallbacks.begin(), sum.fallbacks.end(),
                            [&](const auto& f) { return f.first == reason; });
