@@ -152,7 +152,7 @@ StatusOr<LayeredSlabs> layerSlabs(const TetMesh& input, const LayeredModel& mode
       todo.push_back(lower);
       continue;
     }
-    if (!status.ok())
+    if (!status.isOk())
       return Status(status.code(), "slab of input layers " + std::to_string(slab.first_layer) +
                                        " .. " +
                                        std::to_string(slab.first_layer + slab.layer_count) +
