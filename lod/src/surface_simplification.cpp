@@ -281,6 +281,10 @@ Status snapPlanes(SlabMesh& slab) {
 /// Carving may remove at most this fraction of a slab's plane region area (bottom + top): beyond
 /// it the slab is kUnreachable and the caller splits it, rather than losing the model's shape.
 constexpr double kMaxCarvedAreaFraction = 0.1;
+/// Fallback rounds (stagnations) one attempt may take, and stuck vertices the least-area carve
+/// search looks at, so a hopeless slab costs bounded time.
+constexpr size_t kMaxFallbackRounds = 64;
+constexpr size_t kMaxAreaSearch = 32;
 
 /// (x, y) area of the slab's faces on its two kept planes (every such face is a boundary face).
 double regionArea(const SlabMesh& slab) {
@@ -560,6 +564,9 @@ class IntermediateRemover {
   /// none is valid, the one carve that removes the least kept-plane area; then filling next to a
   /// stuck vertex. True when the mesh changed.
   bool fallback(const std::vector<uint32_t>& pending) {
+    // Bounded work: a slab needing more rounds is left to the caller (kUnreachable: it splits
+    // the slab), and the least-area search looks at the first vertices left only.
+    if (++fallback_rounds_ > kMaxFallbackRounds) return false;
     std::vector<CarveOption> options;
     bool changed = false;
     for (uint32_t v : pending) {
@@ -577,8 +584,10 @@ class IntermediateRemover {
     }
     if (changed) return true;
     std::vector<CarveOption> all;
+    size_t looked = 0;
     for (uint32_t v : pending) {
       if (!engine_.used(v)) continue;
+      if (++looked > kMaxAreaSearch) break;
       carveOptions(v, options);
       for (CarveOption& o : options)
         if (o.area > 0) all.push_back(std::move(o));
@@ -617,6 +626,7 @@ class IntermediateRemover {
   SurfaceSimplificationStats& stats_;
   double tolerance_ = 1e-12;
   size_t fills_left_ = SIZE_MAX;
+  size_t fallback_rounds_ = 0;
   double region_area_ = 0;
   std::vector<uint32_t> filled_;  ///< tets added by filling (never carved)
   std::vector<uint32_t> neighbours_;
