@@ -153,7 +153,12 @@ std::string levelReportToJson(const lod::LevelReport& r, int indent) {
       {"rejected_link", r.surface.rejected_link},
       {"rejected_orientation", r.surface.rejected_orientation},
       {"rejected_plane_face", r.surface.rejected_plane_face},
-      {"rejected_intersection", r.surface.rejected_intersection}};
+      {"rejected_intersection", r.surface.rejected_intersection},
+      {"carved_stars", r.surface.carved_stars},
+      {"carved_tets", r.surface.carved_tets},
+      {"carved_area_mm2", number(r.surface.carved_bottom_area + r.surface.carved_top_area)},
+      {"filled_tets", r.surface.filled_tets},
+      {"retries", r.surface.retries}};
   doc["contour_thinning"] = {{"vertices_before", r.thinning.vertices_before},
                              {"vertices_after", r.thinning.vertices_after},
                              {"kept_junction", r.thinning.kept_junction},

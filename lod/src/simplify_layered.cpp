@@ -45,6 +45,15 @@ void addStats(SurfaceSimplificationStats& sum, const SurfaceSimplificationStats&
   sum.rejected_orientation += s.rejected_orientation;
   sum.rejected_plane_face += s.rejected_plane_face;
   sum.rejected_intersection += s.rejected_intersection;
+  sum.rejected_dead_end += s.rejected_dead_end;
+  sum.carved_stars += s.carved_stars;
+  sum.carved_tets += s.carved_tets;
+  sum.carved_removed += s.carved_removed;
+  sum.carved_bottom_area += s.carved_bottom_area;
+  sum.carved_top_area += s.carved_top_area;
+  sum.filled_tets += s.filled_tets;
+  sum.rejected_carve += s.rejected_carve;
+  sum.retries += s.retries;
   sum.seconds += s.seconds;
 }
 
@@ -447,6 +456,11 @@ StatusOr<LayeredLevel> simplifyLayered(const TetMesh& input, const LayeredSimpli
            report.slab_splits);
   fallback("lobe end dropped: a slab part touching one kept plane only", report.surface.dropped_parts);
   fallback("contour vertex kept: its collapse was refused", report.surface.contour_kept);
+  fallback("stuck intermediate vertex: its star carved (" +
+               fmt("%.4g", report.surface.carved_bottom_area + report.surface.carved_top_area) +
+               " mm^2 of kept-plane region lost)",
+           report.surface.carved_stars);
+  fallback("stuck intermediate vertex: a concavity filled with a tet", report.surface.filled_tets);
   fallback("budget search attempt failed and was retried at another scale (first: " +
                first_failure + ")",
            report.failed_attempts);
