@@ -1,0 +1,160 @@
+// Tests of the layered simplifier's driver: every level of real and random inputs at the five
+// rates of the paper's Table 1 is valid, on budget and layered on a subset of the input planes.
+// Hidden ([.]) until the pipeline reaches every rate (issue 3, lod/LAYERED_SIMPLIFIER_PLAN.md):
+// run them with `tetlod_lod_tests "[issue3]"`.
+#include "tetlod/lod/simplify_layered.h"
+
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <set>
+
+#include "atlas_fixture.h"
+#include "liver_fixture.h"
+#include "mesh_asserts.h"
+#include "random_volumes.h"
+#include "tetlod/lod/mesh_check.h"
+#include "tetlod/lod/voxel_mesher.h"
+
+using namespace tetlod;
+
+namespace {
+
+const double kRates[] = {0.5, 0.75, 0.9, 0.95, 0.99};
+
+// Every property issue 3 asks of a level.
+void requireGoodLevel(const lod::TetMesh& input, const lod::LayeredLevel& level, double rate,
+                      double budget = 0.05) {
+  INFO("rate " << rate << ": " << lod::formatLevelReport(level.report));
+  test::requireValidTetMesh(level.mesh);
+  const lod::MeshReport in = lod::checkTetMesh(input);
+  const lod::MeshReport out = lod::checkTetMesh(level.mesh);
+  const double target = (1.0 - rate) * double(input.tetCount());
+  CHECK(std::abs(double(level.mesh.tetCount()) - target) <= budget * target);
+  CHECK(level.report.tets == level.mesh.tetCount());
+  CHECK(level.report.vertices == level.mesh.vertexCount());
+  CHECK(out.components == in.components);
+  CHECK(out.boundary_components == in.boundary_components);
+  REQUIRE(out.layers.layered);
+  // The level's planes are input planes: the kept ones.
+  REQUIRE(out.layers.planes.size() == level.report.kept_planes.size());
+  for (size_t i = 0; i < out.layers.planes.size(); ++i)
+    CHECK(out.layers.planes[i] == Approx(in.layers.planes[level.report.kept_planes[i]]).margin(1e-6));
+  CHECK(level.report.layers + 1 == level.report.kept_planes.size());
+  CHECK(level.report.valid);
+  CHECK(level.report.hausdorff_mm > 0);
+  CHECK(level.report.dihedral_min > 0);
+  for (int32_t label : level.mesh.tet_labels) CHECK(label == input.tet_labels.front());
+}
+
+}  // namespace
+
+TEST_CASE("simplify_layered: the liver at every rate of Table 1", "[.][issue3]") {
+  const lod::VoxelMeshResult* liver = test::liverVoxelMesh({12, 12, 5});
+  if (!liver) return;
+  for (double rate : kRates) {
+    auto level = lod::simplifyLayered(liver->mesh, lod::LayeredSimplifyOptions{rate});
+    INFO("rate " << rate);
+    REQUIRE(level.isOk());
+    requireGoodLevel(liver->mesh, *level, rate);
+  }
+}
+
+TEST_CASE("simplify_layered: AAL Thalamus_R and JHU labels at every rate", "[.][issue3]") {
+  struct Case { const char* file; int label; std::array<int, 3> downsample; };
+  const Case cases[] = {
+      {"aal.nii.gz", 78, {2, 2, 1}},                    // Thalamus_R: 23 layers
+      {"aal.nii.gz", 42, {1, 1, 1}},                    // Amygdala_R
+      {"JHU-WhiteMatter-labels-1mm.nii.gz", 4, {2, 2, 2}},  // body of the corpus callosum
+  };
+  for (const Case& c : cases) {
+    const lod::VoxelMeshResult* atlas = test::atlasVoxelMesh(c.file, c.label, c.downsample);
+    if (!atlas) return;
+    for (double rate : kRates) {
+      INFO(c.file << " label " << c.label << " rate " << rate);
+      auto level = lod::simplifyLayered(atlas->mesh, lod::LayeredSimplifyOptions{rate});
+      if (!level.isOk()) {
+        // Only an honest "cannot reach" for tiny inputs at the highest rates is acceptable.
+        INFO(level.status().message());
+        CHECK(level.status().code() == StatusCode::kUnreachable);
+        CHECK(rate >= 0.95);
+        continue;
+      }
+      requireGoodLevel(atlas->mesh, *level, rate);
+    }
+  }
+}
+
+TEST_CASE("simplify_layered: seeded random volumes at every rate", "[.][issue3]") {
+  size_t levels = 0, unreachable = 0;
+  for (uint64_t seed = 1; seed <= 10; ++seed) {
+    std::string kind;
+    lod::VoxelMask mask = test::randomVolume(seed, {18, 16, 14}, &kind);
+    lod::VoxelMesherOptions options;
+    auto voxels = lod::meshVoxels(mask, options);
+    REQUIRE(voxels.isOk());
+    if (voxels->mesh.tetCount() < 600) continue;
+    for (double rate : kRates) {
+      INFO("seed " << seed << " (" << kind << "), rate " << rate << ", "
+                   << voxels->mesh.tetCount() << " input tets");
+      auto level = lod::simplifyLayered(voxels->mesh, lod::LayeredSimplifyOptions{rate});
+      if (!level.isOk()) {
+        INFO(level.status().message());
+        REQUIRE(level.status().code() == StatusCode::kUnreachable);
+        CHECK(level.status().message().find("needs") != std::string::npos);
+        ++unreachable;
+        continue;
+      }
+      requireGoodLevel(voxels->mesh, *level, rate);
+      ++levels;
+    }
+  }
+  WARN(levels << " random levels valid and on budget, " << unreachable << " unreachable");
+  CHECK(levels > 0);
+}
+
+TEST_CASE("simplify_layered: the same input gives the same level", "[.][issue3]") {
+  const lod::VoxelMeshResult* liver = test::liverVoxelMesh({12, 12, 5});
+  if (!liver) return;
+  auto a = lod::simplifyLayered(liver->mesh, lod::LayeredSimplifyOptions{0.9});
+  auto b = lod::simplifyLayered(liver->mesh, lod::LayeredSimplifyOptions{0.9});
+  REQUIRE(a.isOk());
+  REQUIRE(b.isOk());
+  CHECK(a->mesh.positions == b->mesh.positions);
+  CHECK(a->mesh.tets == b->mesh.tets);
+}
+
+TEST_CASE("simplify_layered: bad input gets one clear error") {
+  // Not layered: a single tet spanning three planes.
+  lod::TetMesh skew;
+  skew.positions = {0, 0, 0, 1, 0, 0, 0, 1, 1, 0, 0, 2};
+  skew.tets = {0, 1, 2, 3};
+  auto r = lod::simplifyLayered(skew, lod::LayeredSimplifyOptions{0.5});
+  REQUIRE_FALSE(r.isOk());
+  CHECK(r.status().code() == StatusCode::kNotLayered);
+  CHECK(r.status().message().find("tet 0") != std::string::npos);
+
+  lod::TetMesh cube = test::unitCubeMesh(3);
+  auto bad_rate = lod::simplifyLayered(cube, lod::LayeredSimplifyOptions{1.0});
+  CHECK(bad_rate.status().code() == StatusCode::kInvalidArgument);
+  auto nan_rate = lod::simplifyLayered(cube, lod::LayeredSimplifyOptions{std::nan("")});
+  CHECK(nan_rate.status().code() == StatusCode::kInvalidArgument);
+
+  lod::TetMesh two_labels = cube;
+  two_labels.tet_labels.assign(cube.tetCount(), 1);
+  two_labels.tet_labels.back() = 2;
+  auto labels = lod::simplifyLayered(two_labels, lod::LayeredSimplifyOptions{0.5});
+  CHECK(labels.status().code() == StatusCode::kInvalidArgument);
+  CHECK(labels.status().message().find("label") != std::string::npos);
+
+  lod::TetMesh nan_mesh = cube;
+  nan_mesh.positions[4] = std::nanf("");
+  auto nan_pos = lod::simplifyLayered(nan_mesh, lod::LayeredSimplifyOptions{0.5});
+  CHECK(nan_pos.status().code() == StatusCode::kInvalidMesh);
+
+  // A tiny input cannot lose 99 % of its tets and stay a closed solid.
+  lod::TetMesh voxel = test::unitCubeMesh(1);
+  auto tiny = lod::simplifyLayered(voxel, lod::LayeredSimplifyOptions{0.99});
+  REQUIRE_FALSE(tiny.isOk());
+  CHECK(tiny.status().code() == StatusCode::kUnreachable);
+  CHECK(tiny.status().message().find("needs") != std::string::npos);
+}
