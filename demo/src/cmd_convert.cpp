@@ -31,20 +31,14 @@ int runConvert(const ConvertArgs& args) {
                 (long long)volume->dims[2], lod::voxelTypeName(volume->type));
     return kExitOk;
   }
-  std::optional<io::TetMeshFormat> format;
-  if (!args.format.empty()) {
-    format = io::tetMeshFormatFromName(args.format);
-    if (!format) return reportError(cmd, "unknown --format '" + args.format + "'");
-  } else if (!io::tetMeshFormatForPath(args.output)) {
-    return reportError(cmd, args.output +
-                                ": unknown mesh extension (use .msh, .vtk, .vtu, .mesh or .node)");
-  }
+  auto format = outputFormat(args.format, args.output);
+  if (!format) return reportError(cmd, format.status());
   auto mesh = io::readTetMesh(args.input);
   if (!mesh) return reportError(cmd, mesh.status());
-  Status s = io::writeTetMesh(args.output, *mesh, format);
+  Status s = io::writeTetMesh(args.output, *mesh, *format);
   if (!s.isOk()) return reportError(cmd, s);
   std::printf("wrote %s (%s: %s vertices, %s tets)\n", args.output.c_str(),
-              io::tetMeshFormatName(format ? *format : *io::tetMeshFormatForPath(args.output)),
+              io::tetMeshFormatName(*format),
               groupDigits(mesh->vertexCount()).c_str(), groupDigits(mesh->tetCount()).c_str());
   return kExitOk;
 }

@@ -22,14 +22,8 @@ struct MeshArgs {
 
 int runMesh(const MeshArgs& args) {
   const std::string cmd = "mesh";
-  std::optional<io::TetMeshFormat> format;
-  if (!args.format.empty()) {
-    format = io::tetMeshFormatFromName(args.format);
-    if (!format) return reportError(cmd, "unknown --format '" + args.format + "'");
-  } else if (!io::tetMeshFormatForPath(args.output)) {
-    return reportError(cmd, args.output +
-                                ": unknown mesh extension (use .msh, .vtk, .vtu, .mesh or .node)");
-  }
+  auto format = outputFormat(args.format, args.output);
+  if (!format) return reportError(cmd, format.status());
   double t_read = 0;  // seconds spent reading (and voxelizing) the input
   auto result = meshInput(args.input, args.mesh, /*verbose=*/true, &t_read);
   if (!result) return reportError(cmd, result.status());
@@ -52,10 +46,10 @@ int runMesh(const MeshArgs& args) {
     }
   }
 
-  Status written = io::writeTetMesh(args.output, mesh, format);
+  Status written = io::writeTetMesh(args.output, mesh, *format);
   if (!written.isOk()) return reportError(cmd, written);
   std::printf("wrote      %s (%s, %s bytes)\n", args.output.c_str(),
-              io::tetMeshFormatName(format ? *format : *io::tetMeshFormatForPath(args.output)),
+              io::tetMeshFormatName(*format),
               groupDigits(fileSize(args.output)).c_str());
   return status;
 }

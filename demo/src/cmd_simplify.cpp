@@ -55,14 +55,8 @@ int runSimplify(const SimplifyArgs& args) {
     return reportError(cmd, "unknown --method '" + args.method + "' (available: layered)");
   if (!(args.rate >= 0 && args.rate < 1))
     return reportError(cmd, "--rate must be in [0, 1), got " + std::to_string(args.rate));
-  std::optional<io::TetMeshFormat> format;
-  if (!args.format.empty()) {
-    format = io::tetMeshFormatFromName(args.format);
-    if (!format) return reportError(cmd, "unknown --format '" + args.format + "'");
-  } else if (!io::tetMeshFormatForPath(args.output)) {
-    return reportError(cmd, args.output +
-                                ": unknown mesh extension (use .msh, .vtk, .vtu, .mesh or .node)");
-  }
+  auto format = outputFormat(args.format, args.output);
+  if (!format) return reportError(cmd, format.status());
   auto input = loadLayeredInput(args.input, args.mesh, /*verbose=*/true);
   if (!input) return reportError(cmd, input.status());
   lod::LayeredSimplifyOptions options;
@@ -72,10 +66,10 @@ int runSimplify(const SimplifyArgs& args) {
   auto level = lod::simplifyLayered(*input, options);
   if (!level) return reportError(cmd, level.status().withContext(args.input));
   std::printf("\n%s\n", lod::formatLevelReport(level->report).c_str());
-  Status written = io::writeTetMesh(args.output, level->mesh, format);
+  Status written = io::writeTetMesh(args.output, level->mesh, *format);
   if (!written.isOk()) return reportError(cmd, written);
   std::printf("wrote      %s (%s, %s bytes)\n", args.output.c_str(),
-              io::tetMeshFormatName(format ? *format : *io::tetMeshFormatForPath(args.output)),
+              io::tetMeshFormatName(*format),
               groupDigits(fileSize(args.output)).c_str());
   if (!args.report.empty()) {
     Status r = writeText(args.report, io::levelReportToJson(level->report) + "\n");

@@ -8,6 +8,7 @@
 #include <functional>
 #include <string>
 
+#include "tetlod/io/tet_mesh_io.h"
 #include "tetlod/lod/status.h"
 
 namespace tetlod::cli {
@@ -30,6 +31,10 @@ Command addTableCommand(CLI::App& parent);
 /// Prints "tetlod <command>: <message>" on stderr and returns kExitError.
 int reportError(const std::string& command, const Status& status);
 int reportError(const std::string& command, const std::string& message);
+
+/// The tet mesh format to write `path` in: `--format NAME` when `name` is not empty, else the
+/// one of the path's extension. kInvalidArgument naming the name or the path otherwise.
+StatusOr<io::TetMeshFormat> outputFormat(const std::string& name, const std::string& path);
 
 /// True when the path names a surface format (.obj .stl .off .ply).
 bool isSurfacePath(const std::string& path);

@@ -30,6 +30,19 @@ bool endsWithAny(const std::string& path, std::initializer_list<const char*> ext
 }
 }  // namespace
 
+StatusOr<io::TetMeshFormat> outputFormat(const std::string& name, const std::string& path) {
+  if (!name.empty()) {
+    auto format = io::tetMeshFormatFromName(name);
+    if (!format) return Status(StatusCode::kInvalidArgument, "unknown --format '" + name + "'");
+    return *format;
+  }
+  auto format = io::tetMeshFormatForPath(path);
+  if (!format)
+    return Status(StatusCode::kInvalidArgument,
+                  path + ": unknown mesh extension (use .msh, .vtk, .vtu, .mesh or .node)");
+  return *format;
+}
+
 bool isSurfacePath(const std::string& path) {
   return endsWithAny(path, {".obj", ".stl", ".off", ".ply"});
 }
