@@ -26,6 +26,7 @@ struct SimplifyArgs {
   MeshInputArgs mesh;
   std::optional<double> scale;
   std::optional<double> tolerance_ratio;
+  bool verbose = false;
 };
 
 struct TableArgs {
@@ -63,6 +64,8 @@ int runSimplify(const SimplifyArgs& args) {
   options.rate = args.rate;
   if (args.scale) options.fixed_scale = *args.scale;
   if (args.tolerance_ratio) options.tolerance_ratio = *args.tolerance_ratio;
+  if (args.verbose)
+    options.trace = [](const std::string& line) { std::fprintf(stderr, "  %s\n", line.c_str()); };
   auto level = lod::simplifyLayered(*input, options);
   if (!level) return reportError(cmd, level.status().withContext(args.input));
   std::printf("\n%s\n", lod::formatLevelReport(level->report).c_str());
@@ -165,6 +168,7 @@ Command addSimplifyCommand(CLI::App& parent) {
                   "fixed core grid spacing in mm instead of the budget search");
   app->add_option("--tolerance-ratio", args->tolerance_ratio,
                   "contour thinning tolerance as a fraction of the core spacing (default 0.5)");
+  app->add_flag("-v,--verbose", args->verbose, "print every budget-search attempt on stderr");
   addMeshInputOptions(app, &args->mesh);
   return {app, [args] { return runSimplify(*args); }};
 }

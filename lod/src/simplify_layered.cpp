@@ -388,6 +388,13 @@ StatusOr<LayeredLevel> simplifyLayered(const TetMesh& input, const LayeredSimpli
           s_hi = scale;
       }
     }
+    if (options.trace) {
+      options.trace("try " + std::to_string(steps) + ": core spacing " + fmt("%.6g", scale) +
+                    " mm: " +
+                    (!failure.empty() ? "failed: " + failure
+                                      : std::to_string(attempt->mesh.tetCount()) + " tets (target " +
+                                            fmt("%.0f", target) + ")"));
+    }
     double next;
     if (!failure.empty()) {
       ++failures;

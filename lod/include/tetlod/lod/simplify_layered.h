@@ -20,6 +20,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -62,6 +63,8 @@ struct LayeredSimplifyOptions {
   /// Check every slab after every step (checkTetMesh) and fail with kInternal naming the step
   /// and slab at the first invalid one. Slow; for tests and debugging.
   bool check_steps = false;
+  /// Called with one line per budget-search attempt (scale, outcome); empty: silent.
+  std::function<void(const std::string&)> trace;
 };
 
 /// How often a local step fell back, and why.
