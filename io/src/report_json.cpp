@@ -188,6 +188,11 @@ std::string levelReportToJson(const lod::LevelReport& r, int indent) {
                          {"pocket_tets", r.fill.pocket_tets},
                          {"fallbacks", fill_fallbacks}};
   doc["conformity"] = {{"planes", r.conformity.planes},
+                       {"inserted_vertices", r.conformity.inserted_vertices},
+                       {"flips", r.conformity.flips},
+                       {"flips_refused", r.conformity.flips_refused},
+                       {"constraints_recovered", r.conformity.constraints_recovered},
+                       {"constraints_left", r.conformity.constraints_left},
                        {"planes_changed", r.conformity.planes_changed},
                        {"crossings", r.conformity.crossings},
                        {"points_on_edges", r.conformity.points_on_edges},

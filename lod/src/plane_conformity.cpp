@@ -25,6 +25,7 @@
 #include <string>
 #include <unordered_map>
 
+#include "plane_flips.h"
 #include "plane_overlay.h"
 #include "tetlod/lod/predicates.h"
 
@@ -295,7 +296,7 @@ int orientTet(const SlabMesh& slab, const uint32_t v[4]) {
 
 /// Replaces the tets of `slab` touching its refined planes by their pieces.
 Status refineSlab(SlabMesh& slab, size_t index, const SharedPlane* below,
-                  const SharedPlane* above) {
+                  const SharedPlane* above, size_t* failed_plane) {
   if (below == nullptr && above == nullptr) return Status::ok();
   if (below != nullptr && !below->overlay.changed) below = nullptr;
   if (above != nullptr && !above->overlay.changed) above = nullptr;
@@ -309,6 +310,7 @@ Status refineSlab(SlabMesh& slab, size_t index, const SharedPlane* below,
   out.reserve(slab.tets.size());
   auto emit = [&](const uint32_t v[4], size_t t, size_t plane) -> Status {
     if (orientTet(slab, v) <= 0) {
+      *failed_plane = plane;
       std::array<float, 3> c{0, 0, 0};
       for (int k = 0; k < 4; ++k)
         for (int i = 0; i < 3; ++i) c[size_t(i)] += 0.25f * slab.positions[3 * size_t(v[k]) + size_t(i)];
@@ -382,19 +384,20 @@ Status refineSlab(SlabMesh& slab, size_t index, const SharedPlane* below,
 
 }  // namespace
 
-Status conformSlabs(std::vector<SlabMesh>& slabs, PlaneConformityStats* stats) {
-  const auto start = std::chrono::steady_clock::now();
-  PlaneConformityStats local;
-  for (size_t i = 0; i < slabs.size(); ++i) {
-    TETLOD_RETURN_IF_ERROR(checkSlab(slabs[i], i));
-    local.tets_before += slabs[i].tetCount();
-  }
+// The exact overlay and refinement of every shared plane (see the file comment), on `slabs`.
+// On error `*failed` is the plane.
+Status overlayAndRefine(std::vector<SlabMesh>& slabs, PlaneConformityStats& local,
+                        size_t* failed) {
   std::vector<SharedPlane> shared;
   for (size_t i = 0; i + 1 < slabs.size(); ++i) {
     if (slabs[i].top_plane != slabs[i + 1].bottom_plane) continue;
     SharedPlane plane;
     plane.lower = i;
-    TETLOD_RETURN_IF_ERROR(overlayShared(slabs, plane));
+    Status overlaid = overlayShared(slabs, plane);
+    if (!overlaid.isOk()) {
+      *failed = slabs[i].top_plane;
+      return overlaid;
+    }
     ++local.planes;
     if (plane.overlay.changed) ++local.planes_changed;
     local.crossings += plane.overlay.crossings;
@@ -430,11 +433,63 @@ Status conformSlabs(std::vector<SlabMesh>& slabs, PlaneConformityStats* stats) {
     if (!changes) continue;
     refined[i] = slabs[i];
     touched[i] = 1;
-    TETLOD_RETURN_IF_ERROR(refineSlab(refined[i], i, below[i], above[i]));
+    size_t failed_plane = SIZE_MAX;
+    Status done = refineSlab(refined[i], i, below[i], above[i], &failed_plane);
+    if (!done.isOk()) {
+      *failed = failed_plane;
+      return done;
+    }
   }
   for (size_t i = 0; i < slabs.size(); ++i)
     if (touched[i]) slabs[i] = std::move(refined[i]);
   for (const SlabMesh& slab : slabs) local.tets_after += slab.tetCount();
+  return Status::ok();
+}
+
+Status conformSlabs(std::vector<SlabMesh>& input_slabs, PlaneConformityStats* stats) {
+  const auto start = std::chrono::steady_clock::now();
+  PlaneConformityStats local;
+  if (stats != nullptr) stats->failed_plane = SIZE_MAX;
+  for (size_t i = 0; i < input_slabs.size(); ++i) {
+    TETLOD_RETURN_IF_ERROR(checkSlab(input_slabs[i], i));
+    local.tets_before += input_slabs[i].tetCount();
+  }
+  // First the flips (no new coordinates), on copies so that an error leaves the slabs as they
+  // were; the overlay then resolves what they could not. If that fails, the overlay alone is
+  // tried on the slabs as given (the flips' inserted vertices can leave thin faces that the
+  // overlay's rounding cannot split).
+  std::vector<SlabMesh> slabs = input_slabs;
+  PlaneConformityStats flipped_stats = local;
+  Status status;
+  size_t failed = SIZE_MAX;
+  for (size_t i = 0; i + 1 < slabs.size() && status.isOk(); ++i) {
+    if (slabs[i].top_plane != slabs[i + 1].bottom_plane) continue;
+    detail::PlaneFlipStats flips;
+    status = detail::flipSharedPlane(slabs[i], slabs[i + 1], &flips);
+    if (!status.isOk()) {
+      status = status.withContext(planeName(slabs[i].top_plane, slabs[i].z_top));
+      failed = slabs[i].top_plane;
+    }
+    flipped_stats.inserted_vertices += flips.inserted_in_faces + flips.inserted_on_edges;
+    flipped_stats.flips += flips.flips;
+    flipped_stats.flips_refused += flips.flips_refused;
+    flipped_stats.constraints_recovered += flips.constraints_recovered;
+    flipped_stats.constraints_left += flips.constraints_left;
+  }
+  if (status.isOk()) {
+    status = overlayAndRefine(slabs, flipped_stats, &failed);
+    if (status.isOk()) local = flipped_stats;
+  }
+  if (!status.isOk()) {
+    std::vector<SlabMesh> plain = input_slabs;
+    size_t plain_failed = SIZE_MAX;
+    if (!overlayAndRefine(plain, local, &plain_failed).isOk()) {
+      if (stats != nullptr) stats->failed_plane = failed;
+      return status;
+    }
+    slabs = std::move(plain);
+  }
+  input_slabs = std::move(slabs);
   local.seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (stats != nullptr) *stats = local;

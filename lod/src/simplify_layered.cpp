@@ -6,9 +6,11 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <map>
 #include <optional>
 #include <string>
+#include <unordered_map>
 #include <utility>
 
 #include "tetlod/lod/hex_core.h"
@@ -181,6 +183,40 @@ StatusOr<LayeredSlabs> layerSlabs(const TetMesh& input, const LayeredModel& mode
   return out;
 }
 
+// The fallback for a kept plane where two slabs could not be made to conform: the two slabs
+// are rebuilt as one (extracted again and layered between the outer planes), so the plane is no
+// longer kept. kNotFound when the plane is not between two slabs; the layering's status when the
+// merged slab cannot be layered.
+Status dropKeptPlane(const TetMesh& input, const LayeredModel& model, size_t plane,
+                     const LayeredSimplifyOptions& options, LayeredSlabs& layered) {
+  size_t i = 0;
+  while (i + 1 < layered.slabs.size() &&
+         !(layered.slabs[i].top_plane == plane && layered.slabs[i + 1].bottom_plane == plane))
+    ++i;
+  if (i + 1 >= layered.slabs.size())
+    return Status(StatusCode::kInvalidArgument,
+                  "plane " + std::to_string(plane) + " is not shared by two slabs");
+  LayerSlab merged;
+  merged.first_layer = layered.slabs[i].bottom_plane;
+  merged.layer_count = layered.slabs[i + 1].top_plane - layered.slabs[i].bottom_plane;
+  merged.input_tets = layered.slab_tets[i] + layered.slab_tets[i + 1];
+  auto extracted = extractSlab(input, model, merged, i);
+  if (!extracted) return extracted.status();
+  SurfaceSimplificationStats stats;
+  TETLOD_RETURN_IF_ERROR(removeIntermediateVertices(*extracted, options.surface, &stats));
+  TETLOD_RETURN_IF_ERROR(checkSlab(*extracted, options, "removeIntermediateVertices"));
+  addStats(layered.stats, stats);
+  layered.slabs[i] = std::move(*extracted);
+  layered.slabs.erase(layered.slabs.begin() + std::ptrdiff_t(i) + 1);
+  layered.slab_tets[i] = merged.input_tets;
+  layered.slab_tets.erase(layered.slab_tets.begin() + std::ptrdiff_t(i) + 1);
+  for (size_t k = 0; k < layered.slabs.size(); ++k) layered.slabs[k].slab_index = k;
+  layered.kept_planes.erase(
+      std::remove(layered.kept_planes.begin(), layered.kept_planes.end(), plane),
+      layered.kept_planes.end());
+  return Status::ok();
+}
+
 /// One evaluation of the pipeline at a length scale.
 struct Attempt {
   double scale = 0;
@@ -196,8 +232,9 @@ struct Attempt {
 StatusOr<Attempt> buildLevel(const TetMesh& input, const LayeredSlabs& layered,
                              const std::vector<PlaneSection>& sections, double scale,
                              const LayeredSimplifyOptions& options, double target_tets,
-                             size_t input_tets, int32_t label) {
+                             size_t input_tets, int32_t label, size_t* failed_plane) {
   const double t0 = nowSeconds();
+  *failed_plane = SIZE_MAX;
   Attempt attempt;
   attempt.scale = scale;
   attempt.tolerance = options.tolerance_ratio * scale;
@@ -245,7 +282,11 @@ StatusOr<Attempt> buildLevel(const TetMesh& input, const LayeredSlabs& layered,
     }
     slabs.push_back(std::move(*filled));
   }
-  TETLOD_RETURN_IF_ERROR(conformSlabs(slabs, &attempt.conformity));
+  Status conformed = conformSlabs(slabs, &attempt.conformity);
+  if (!conformed.isOk()) {
+    *failed_plane = attempt.conformity.failed_plane;
+    return conformed;
+  }
   attempt.mesh = assembleLevel(slabs, label);
   attempt.seconds = nowSeconds() - t0;
   return attempt;
@@ -262,9 +303,66 @@ double meanSectionArea(const std::vector<PlaneSection>& sections) {
   return n ? sum / double(n) : 0.0;
 }
 
+// Exact lattice coordinates. A voxel mesh's coordinates along an axis are origin + k * spacing,
+// each rounded to float on its own, so three points of one lattice line are almost never exactly
+// collinear in float and every later exact predicate sees a sliver one float step thick where
+// the lattice has a straight line. When an axis's distinct coordinates are such a progression
+// (within 1e-3 of the spacing), they are replaced by v0' + k * g', with v0' and g' rounded to a
+// power-of-two unit small enough that every value is an exact float; collinear lattice points
+// are then exactly collinear. Moves are below ~1e-5 of the bounding box. `unit` is the coarser
+// unit of the x and y axes snapped (0 when neither was).
+TetMesh snapToLattice(const TetMesh& mesh, double* unit) {
+  TetMesh out = mesh;
+  *unit = 0;
+  const size_t n = mesh.vertexCount();
+  for (int axis = 0; axis < 3; ++axis) {
+    std::vector<float> values(n);
+    for (size_t v = 0; v < n; ++v) values[v] = mesh.positions[3 * v + size_t(axis)];
+    std::sort(values.begin(), values.end());
+    values.erase(std::unique(values.begin(), values.end()), values.end());
+    if (values.size() < 3) continue;
+    double gap = INFINITY, largest = 0;
+    for (size_t i = 0; i + 1 < values.size(); ++i)
+      gap = std::min(gap, double(values[i + 1]) - double(values[i]));
+    for (float v : values) largest = std::max(largest, std::abs(double(v)));
+    if (!(gap > 0) || !std::isfinite(largest)) continue;
+    const double v0 = values.front();
+    bool progression = true;
+    for (float v : values) {
+      const double k = std::round((double(v) - v0) / gap);
+      if (std::abs(double(v) - (v0 + k * gap)) > 1e-3 * gap) progression = false;
+    }
+    if (!progression) continue;
+    // Every value a multiple of 2^-e below 2^22 units: exact in float with room to spare.
+    const int e = int(std::floor(std::log2(std::ldexp(1.0, 22) / (largest + 2 * gap))));
+    const double step = std::ldexp(1.0, -e);
+    const double g = std::round(gap / step) * step, o = std::round(v0 / step) * step;
+    if (!(g > 0)) continue;
+    std::unordered_map<uint32_t, float> to;
+    bool small_moves = true;
+    for (float v : values) {
+      const double k = std::round((double(v) - v0) / gap);
+      const double snapped = o + k * g;
+      if (std::abs(snapped - double(v)) > 1e-3 * gap) small_moves = false;
+      uint32_t bits;
+      std::memcpy(&bits, &v, sizeof bits);
+      to[bits] = float(snapped);
+    }
+    if (!small_moves) continue;
+    for (size_t v = 0; v < n; ++v) {
+      float& c = out.positions[3 * v + size_t(axis)];
+      uint32_t bits;
+      std::memcpy(&bits, &c, sizeof bits);
+      c = to[bits];
+    }
+    if (axis < 2) *unit = std::max(*unit, step);
+  }
+  return out;
+}
+
 }  // namespace
 
-StatusOr<LayeredLevel> simplifyLayered(const TetMesh& input, const LayeredSimplifyOptions& options) {
+StatusOr<LayeredLevel> simplifyLayered(const TetMesh& original, const LayeredSimplifyOptions& options) {
   const double t_start = nowSeconds();
   if (!(options.rate >= 0.0 && options.rate < 1.0))
     return Status(StatusCode::kInvalidArgument,
@@ -282,13 +380,22 @@ StatusOr<LayeredLevel> simplifyLayered(const TetMesh& input, const LayeredSimpli
 
   CheckOptions quick;
   quick.quality = false;
-  const MeshReport input_report = checkTetMesh(input, quick);
+  const MeshReport input_report = checkTetMesh(original, quick);
   if (!input_report.valid()) {
     const auto problems = input_report.problems();
     return Status(StatusCode::kInvalidMesh,
                   "the input mesh is not valid: " + (problems.empty() ? std::string("?")
                                                                       : problems.front()));
   }
+  // The pipeline works on exact lattice coordinates when the input has them (voxel meshes);
+  // the level is compared with the original.
+  double lattice_unit = 0;
+  TetMesh snapped = snapToLattice(original, &lattice_unit);
+  if (lattice_unit > 0 && !checkTetMesh(snapped, quick).valid()) {
+    snapped = original;
+    lattice_unit = 0;
+  }
+  const TetMesh& input = snapped;
   int32_t label = 0;
   if (!input.tet_labels.empty()) {
     label = input.tet_labels.front();
@@ -316,8 +423,9 @@ StatusOr<LayeredLevel> simplifyLayered(const TetMesh& input, const LayeredSimpli
   report.target_tets = grouping->target_tets;
   report.input_volume = input_report.tet_volume;
 
-  auto layered = layerSlabs(input, *model, *grouping, options);
-  if (!layered) return layered.status();
+  auto layered_or = layerSlabs(input, *model, *grouping, options);
+  if (!layered_or) return layered_or.status();
+  LayeredSlabs* layered = &*layered_or;
   report.slab_splits = layered->splits;
   report.kept_planes = layered->kept_planes;
   report.layers = layered->slabs.size();
@@ -352,12 +460,36 @@ StatusOr<LayeredLevel> simplifyLayered(const TetMesh& input, const LayeredSimpli
   std::string first_failure;
   const int max_steps = options.fixed_scale > 0 ? 4 : std::max(1, options.max_search_steps);
   bool accepted = false;
+  size_t planes_dropped = 0;
   while (steps < max_steps) {
     ++steps;
+    size_t failed_plane = SIZE_MAX;
+    // On the lattice, the core grid is too: its spacing a multiple of the lattice unit.
+    if (lattice_unit > 0) scale = std::max(lattice_unit, std::round(scale / lattice_unit) * lattice_unit);
     auto attempt = buildLevel(input, *layered, *sections, scale, options, target,
-                              input.tetCount(), label);
+                              input.tetCount(), label, &failed_plane);
+    if (!attempt && failed_plane != SIZE_MAX &&
+        int(planes_dropped) < options.max_plane_drops) {
+      // The fallback: drop that kept plane (rebuild its two slabs as one) and try again at
+      // the same scale. A dropped plane stays dropped for the rest of the search.
+      LayeredSlabs merged = *layered;
+      Status dropped = dropKeptPlane(input, *model, failed_plane, options, merged);
+      if (options.trace)
+        options.trace("try " + std::to_string(steps) + ": core spacing " + fmt("%.6g", scale) +
+                      " mm: " + attempt.status().message() +
+                      (dropped.isOk() ? "; plane " + std::to_string(failed_plane) + " dropped"
+                                      : "; the plane cannot be dropped: " + dropped.message()));
+      if (dropped.isOk()) {
+        *layered = std::move(merged);
+        ++planes_dropped;
+        --steps;
+        // The best level so far was built on other slabs; keep it (it is valid).
+        continue;
+      }
+    }
     std::string failure;
     std::optional<MeshReport> checked;
+    const size_t attempt_tets = attempt ? attempt->mesh.tetCount() : 0;
     if (!attempt) {
       failure = attempt.status().message();
     } else {
@@ -370,6 +502,17 @@ StatusOr<LayeredLevel> simplifyLayered(const TetMesh& input, const LayeredSimpli
           const auto problems = checked->problems();
           failure = "the level is not valid: " +
                     (problems.empty() ? std::string("?") : problems.front());
+          // Where: the first vertex named, so that a report can be followed to the spot.
+          uint64_t where = UINT64_MAX;
+          if (!checked->non_manifold_edges.first.empty())
+            where = checked->non_manifold_edges.first.front() >> 32;
+          else if (!checked->non_manifold_vertices.first.empty())
+            where = checked->non_manifold_vertices.first.front();
+          if (where < attempt->mesh.vertexCount()) {
+            const auto p = attempt->mesh.position(size_t(where));
+            failure += " at (" + fmt("%.6g", p[0]) + ", " + fmt("%.6g", p[1]) + ", " +
+                       fmt("%.6g", p[2]) + ")";
+          }
         }
       }
       if (failure.empty()) {
@@ -392,7 +535,7 @@ StatusOr<LayeredLevel> simplifyLayered(const TetMesh& input, const LayeredSimpli
       options.trace("try " + std::to_string(steps) + ": core spacing " + fmt("%.6g", scale) +
                     " mm: " +
                     (!failure.empty() ? "failed: " + failure
-                                      : std::to_string(attempt->mesh.tetCount()) + " tets (target " +
+                                      : std::to_string(attempt_tets) + " tets (target " +
                                             fmt("%.0f", target) + ")"));
     }
     double next;
@@ -443,7 +586,7 @@ StatusOr<LayeredLevel> simplifyLayered(const TetMesh& input, const LayeredSimpli
       report.input_volume > 0 ? (report.volume - report.input_volume) / report.input_volume : 0;
   SurfaceDistanceOptions distance;
   distance.sample_spacing = options.distance_spacing;
-  report.distance = boundaryDistance(input, chosen.mesh, distance);
+  report.distance = boundaryDistance(original, chosen.mesh, distance);
   report.hausdorff_mm = report.distance.hausdorff;
   report.hausdorff_percent = diag > 0 ? 100.0 * report.hausdorff_mm / diag : 0;
   report.dihedral_min = level_report.dihedral_min;
@@ -452,6 +595,9 @@ StatusOr<LayeredLevel> simplifyLayered(const TetMesh& input, const LayeredSimpli
   report.tolerance = chosen.tolerance;
   report.build_seconds = chosen.seconds;
   report.surface = layered->stats;
+  report.planes_dropped = planes_dropped;
+  report.kept_planes = layered->kept_planes;
+  report.layers = layered->slabs.size();
   addStats(report.surface, chosen.surface);
   report.thinning = chosen.thinning;
   report.fill = chosen.fill;
@@ -461,6 +607,8 @@ StatusOr<LayeredLevel> simplifyLayered(const TetMesh& input, const LayeredSimpli
   };
   fallback("slab split: a part of the model starts and ends between its kept planes",
            report.slab_splits);
+  fallback("kept plane dropped: its two slabs could not be made to conform there (rebuilt as one)",
+           report.planes_dropped);
   fallback("lobe end dropped: a slab part touching one kept plane only", report.surface.dropped_parts);
   fallback("contour vertex kept: its collapse was refused", report.surface.contour_kept);
   fallback("stuck intermediate vertex: its star carved (" +
@@ -505,9 +653,12 @@ std::string formatLevelReport(const LevelReport& r) {
                 r.fill.exception_t0);
   out += buf;
   std::snprintf(buf, sizeof buf,
-                "Conformity  %zu planes (%zu changed), %zu crossings, %zu Steiner vertices, tets "
+                "Conformity  %zu planes: %zu vertices shared, %zu flips (%zu refused, %zu contour "
+                "edges left); overlay on %zu planes: %zu crossings, %zu Steiner vertices; tets "
                 "%zu -> %zu\n",
-                r.conformity.planes, r.conformity.planes_changed, r.conformity.crossings,
+                r.conformity.planes, r.conformity.inserted_vertices, r.conformity.flips,
+                r.conformity.flips_refused, r.conformity.constraints_left,
+                r.conformity.planes_changed, r.conformity.crossings,
                 r.conformity.steiner_vertices, r.conformity.tets_before, r.conformity.tets_after);
   out += buf;
   std::snprintf(buf, sizeof buf, "Time        %.3f s (final build %.3f s)\n", r.seconds,

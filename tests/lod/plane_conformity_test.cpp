@@ -369,13 +369,14 @@ TEST_CASE("plane conformity: mirrored Kuhn split on the same footprint, every ce
   const PlaneConformityStats stats = requireConformed(slabs, expect);
   printStats("mirrored diagonals", stats);
   CHECK(stats.planes == 1);
-  CHECK(stats.planes_changed == 1);
-  // The diagonals cross at the cell centres, which are floats: one crossing per cell, no more.
-  CHECK(stats.crossings == cells);
-  CHECK(stats.steiner_vertices == cells);
-  CHECK(stats.points_on_edges == 0);
-  CHECK(stats.rounding_repairs == 0);
-  CHECK(stats.tets_after > stats.tets_before);
+  // The two sides agree after one 2-2 flip per cell (the mirrored side takes the Kuhn diagonal,
+  // which the symbolic perturbation prefers on a cocircular square): no overlay, no new vertex.
+  CHECK(stats.flips == cells);
+  CHECK(stats.inserted_vertices == 0);
+  CHECK(stats.planes_changed == 0);
+  CHECK(stats.crossings == 0);
+  CHECK(stats.steiner_vertices == 0);
+  CHECK(stats.tets_after == stats.tets_before);
 }
 
 TEST_CASE("plane conformity: nested grids (spacing 1 and 0.5) give points on edges and collinear "
@@ -390,10 +391,12 @@ TEST_CASE("plane conformity: nested grids (spacing 1 and 0.5) give points on edg
   expect.same_regions = true;
   const PlaneConformityStats stats = requireConformed(slabs, expect);
   printStats("nested grids", stats);
-  CHECK(stats.planes_changed == 1);
+  // The flips insert the fine vertices into the coarse side and flip it to the fine side's
+  // triangles; the overlay has nothing left to do.
+  CHECK(stats.inserted_vertices > 0);
+  CHECK(stats.planes_changed == 0);
   CHECK(stats.crossings == 0);
   CHECK(stats.steiner_vertices == 0);
-  CHECK(stats.points_on_edges > 0);
   // The coarse side gets every fine vertex; the fine side's triangles are already the overlay.
   std::vector<SlabMesh> out = slabs;
   REQUIRE(conformSlabs(out).isOk());
@@ -412,9 +415,11 @@ TEST_CASE("plane conformity: different grids (spacing 1 and 0.7, offset) cross e
   expect.planes = std::vector<double>{0.0, 1.0, double(1.7f)};
   const PlaneConformityStats stats = requireConformed(slabs, expect);
   printStats("grids 1 / 0.7 offset", stats);
-  CHECK(stats.planes_changed == 1);
-  CHECK(stats.crossings > 100);
-  CHECK(stats.steiner_vertices > 100);
+  // Each side takes the other's vertices and flips towards the common constrained Delaunay
+  // triangulation; the overlay then splits what no flip could reach.
+  CHECK(stats.inserted_vertices > 100);
+  CHECK(stats.flips > 100);
+  CHECK(stats.planes_changed <= 1);
   CHECK(stats.tets_after > stats.tets_before);
 }
 

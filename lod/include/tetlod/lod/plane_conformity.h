@@ -13,6 +13,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <vector>
 
 #include "tetlod/lod/slab_mesh.h"
@@ -33,6 +34,15 @@ struct PlaneConformityStats {
   /// plus points on edges and crossings found in a later detection round because a rounded
   /// point lies off its two edges (each is split again there).
   size_t rounding_repairs = 0;
+  /// Agreement by flips before the overlay (plane_flips.h): vertices of one side inserted into
+  /// the other, plane edge flips done and refused, contour edges recovered and left.
+  size_t inserted_vertices = 0;
+  size_t flips = 0;
+  size_t flips_refused = 0;
+  size_t constraints_recovered = 0;
+  size_t constraints_left = 0;
+  /// After an error: the input plane where the overlay or a refinement failed, else SIZE_MAX.
+  size_t failed_plane = SIZE_MAX;
   size_t tets_before = 0;
   size_t tets_after = 0;
   double seconds = 0;

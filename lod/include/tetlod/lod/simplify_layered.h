@@ -60,6 +60,9 @@ struct LayeredSimplifyOptions {
   double distance_spacing = -1.0;
   /// Most times a slab is split when it cannot be layered, over the whole level.
   int max_slab_splits = 64;
+  /// Most kept planes dropped (their two slabs merged) where the slabs could not be made to
+  /// conform, over the whole search.
+  int max_plane_drops = 64;
   /// Check every slab after every step (checkTetMesh) and fail with kInternal naming the step
   /// and slab at the first invalid one. Slow; for tests and debugging.
   bool check_steps = false;
@@ -106,6 +109,9 @@ struct LevelReport {
   HoleFillingStats fill;
   PlaneConformityStats conformity;
   size_t slab_splits = 0;
+  /// Kept planes dropped because the two slabs on them could not be made to conform there
+  /// (the two slabs were rebuilt as one).
+  size_t planes_dropped = 0;
   std::vector<FallbackCount> fallbacks;
   bool valid = false;          ///< checkTetMesh verdict (always true for a returned level)
 };
