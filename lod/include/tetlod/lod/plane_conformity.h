@@ -1,7 +1,10 @@
 // Conformity of slabs on their shared kept planes, and assembly of a level.
 //
 // The paper builds every slab alone, so the triangles that two slabs put on their common plane
-// do not match (design/PAPER_NOTES.md). Here each shared plane is made conforming afterwards: the
+// do not match (design/PAPER_NOTES.md). First the two sides are made to agree by flips where they
+// can (each takes the other's plane vertices and is flipped to one perturbed constrained Delaunay
+// triangulation; no new coordinates, lod/src/plane_flips.h). Then each shared plane is made
+// conforming where they still differ: the
 // two triangulations on it (the top faces of the slab below, the bottom faces of the slab above)
 // are overlaid (all edge crossings and vertices of either side lying on the other side's edges
 // become vertices of both), the overlay is triangulated once (constrained Delaunay,
