@@ -27,6 +27,7 @@ struct SimplifyArgs {
   std::optional<double> scale;
   std::optional<double> tolerance_ratio;
   bool verbose = false;
+  std::string dump_invalid;
 };
 
 struct TableArgs {
@@ -66,6 +67,15 @@ int runSimplify(const SimplifyArgs& args) {
   if (args.tolerance_ratio) options.tolerance_ratio = *args.tolerance_ratio;
   if (args.verbose)
     options.trace = [](const std::string& line) { std::fprintf(stderr, "  %s\n", line.c_str()); };
+  bool dumped = false;
+  if (!args.dump_invalid.empty()) {
+    options.on_invalid_level = [&](const lod::TetMesh& mesh, const lod::MeshReport&) {
+      if (dumped) return;
+      dumped = io::writeTetMesh(args.dump_invalid, mesh, io::TetMeshFormat::kVtuAppendedZlib).isOk();
+      if (dumped) std::fprintf(stderr, "  the first invalid attempt was written to %s\n",
+                               args.dump_invalid.c_str());
+    };
+  }
   auto level = lod::simplifyLayered(*input, options);
   if (!level) return reportError(cmd, level.status().withContext(args.input));
   std::printf("\n%s\n", lod::formatLevelReport(level->report).c_str());
@@ -169,6 +179,8 @@ Command addSimplifyCommand(CLI::App& parent) {
   app->add_option("--tolerance-ratio", args->tolerance_ratio,
                   "contour thinning tolerance as a fraction of the core spacing (default 0.5)");
   app->add_flag("-v,--verbose", args->verbose, "print every budget-search attempt on stderr");
+  app->add_option("--dump-invalid", args->dump_invalid,
+                  "write the first attempt that failed the checker to this .vtu (debugging)");
   addMeshInputOptions(app, &args->mesh);
   return {app, [args] { return runSimplify(*args); }};
 }

@@ -430,6 +430,12 @@ StatusOr<LayeredLevel> simplifyLayered(const TetMesh& original, const LayeredSim
   report.kept_planes = layered->kept_planes;
   report.layers = layered->slabs.size();
 
+  if (options.trace)
+    options.trace("layering: " + std::to_string(layered->slabs.size()) + " slabs (" +
+                  std::to_string(layered->splits) + " splits); intermediate vertices: " +
+                  std::to_string(layered->stats.dropped_parts) + " lobe ends dropped, " +
+                  std::to_string(layered->stats.carved_stars) + " stars carved, " +
+                  std::to_string(layered->stats.filled_tets) + " concavities filled");
   auto sections = planeSections(input, *model, layered->kept_planes);
   if (!sections) return sections.status();
 
@@ -502,6 +508,7 @@ StatusOr<LayeredLevel> simplifyLayered(const TetMesh& original, const LayeredSim
           const auto problems = checked->problems();
           failure = "the level is not valid: " +
                     (problems.empty() ? std::string("?") : problems.front());
+          if (options.on_invalid_level) options.on_invalid_level(attempt->mesh, *checked);
           // Where: the first vertex named, so that a report can be followed to the spot.
           uint64_t where = UINT64_MAX;
           if (!checked->non_manifold_edges.first.empty())

@@ -1023,6 +1023,27 @@ bool isOneDisk(const std::vector<Tri>& faces) {
 
 }  // namespace
 
+namespace {
+/// Fans of triangles around w: the triangles (all containing w) grouped by shared edges at w.
+size_t fansAround(uint32_t w, const std::vector<std::array<uint32_t, 3>>& faces) {
+  const size_t n = faces.size();
+  std::vector<size_t> parent(n);
+  for (size_t i = 0; i < n; ++i) parent[i] = i;
+  auto find = [&](size_t i) {
+    while (parent[i] != i) i = parent[i] = parent[parent[i]];
+    return i;
+  };
+  for (size_t i = 0; i < n; ++i)
+    for (size_t j = i + 1; j < n; ++j)
+      for (uint32_t a : faces[i])
+        if (a != w && (faces[j][0] == a || faces[j][1] == a || faces[j][2] == a))
+          parent[find(i)] = find(j);
+  size_t fans = 0;
+  for (size_t i = 0; i < n; ++i) fans += find(i) == i ? 1 : 0;
+  return fans;
+}
+}  // namespace
+
 CarveRefusal TetCollapser::carveTets(const std::vector<uint32_t>& tets, bool allow_plane_faces,
                                      CarveResult* result, bool commit) {
   if (tets.empty()) return CarveRefusal::kDisconnects;
@@ -1110,6 +1131,22 @@ CarveRefusal TetCollapser::carveTets(const std::vector<uint32_t>& tets, bool all
     for (const Tri& f : carve_new_)
       if (triHas(f, w)) vertex_faces_.push_back(f);
     if (!boundaryIsOneDisk(w, vertex_faces_)) return CarveRefusal::kManifold;
+    // The slab's region on a kept plane must not become pinched at w (its faces around w
+    // falling into more fans than before): alone the slab stays manifold, but the slab on the
+    // other side of the plane would then meet this one in a pinched boundary.
+    if (boundary_[w] && (plane_[w] == bottom_plane_ || plane_[w] == top_plane_)) {
+      std::vector<Tri> before, after;
+      for (const Tri& f : faces_u_) {
+        if (!onKept(f) || plane_[f[0]] != plane_[w]) continue;
+        before.push_back(f);
+        const Tri key = sortedTri(f);
+        bool gone = false;
+        for (const Tri& r : carve_removed_) gone = gone || sortedTri(r) == key;
+        if (!gone) after.push_back(f);
+      }
+      if (after.size() < before.size() && fansAround(w, after) > fansAround(w, before))
+        return CarveRefusal::kManifold;
+    }
   }
   // No new face may meet another boundary face outside their shared vertices and edges.
   for (const Tri& f : carve_new_)

@@ -68,6 +68,9 @@ struct LayeredSimplifyOptions {
   bool check_steps = false;
   /// Called with one line per budget-search attempt (scale, outcome); empty: silent.
   std::function<void(const std::string&)> trace;
+  /// Called with every attempt's level that failed checkTetMesh (for debugging: it can be
+  /// written out and looked at); empty: not called.
+  std::function<void(const TetMesh&, const MeshReport&)> on_invalid_level;
 };
 
 /// How often a local step fell back, and why.
