@@ -199,6 +199,11 @@ std::string levelReportToJson(const lod::LevelReport& r, int indent) {
                        {"steiner_vertices", r.conformity.steiner_vertices},
                        {"tets_before", r.conformity.tets_before},
                        {"tets_after", r.conformity.tets_after}};
+  doc["coarsening"] = {{"removed_shared", r.coarsening.removed_shared},
+                       {"removed_single", r.coarsening.removed_single},
+                       {"refused", r.coarsening.refused},
+                       {"tets_before", r.coarsening.tets_before},
+                       {"tets_after", r.coarsening.tets_after}};
   doc["time"] = {{"seconds", number(r.seconds)}, {"build_seconds", number(r.build_seconds)}};
   doc["fallbacks"] = fallbacks;
   return doc.dump(indent < 0 ? -1 : indent, ' ', false, json::error_handler_t::replace);

@@ -226,6 +226,7 @@ struct Attempt {
   SurfaceSimplificationStats surface;  // thinning and fallback coarsening
   HoleFillingStats fill;
   PlaneConformityStats conformity;
+  PlaneCoarseningStats coarsening;
   double seconds = 0;
 };
 
@@ -287,6 +288,10 @@ StatusOr<Attempt> buildLevel(const TetMesh& input, const LayeredSlabs& layered,
     *failed_plane = attempt.conformity.failed_plane;
     return conformed;
   }
+  // The budget's last step: in-plane collapses inside the kept planes' regions (no boundary
+  // geometry changes), both sides of a shared plane at once.
+  TETLOD_RETURN_IF_ERROR(coarsenLevelPlanes(
+      slabs, static_cast<size_t>(std::max(1.0, std::floor(target_tets))), &attempt.coarsening));
   attempt.mesh = assembleLevel(slabs, label);
   attempt.seconds = nowSeconds() - t0;
   return attempt;
@@ -609,6 +614,7 @@ StatusOr<LayeredLevel> simplifyLayered(const TetMesh& original, const LayeredSim
   report.thinning = chosen.thinning;
   report.fill = chosen.fill;
   report.conformity = chosen.conformity;
+  report.coarsening = chosen.coarsening;
   auto fallback = [&](const std::string& what, size_t n) {
     if (n) report.fallbacks.push_back({what, n});
   };
@@ -667,6 +673,12 @@ std::string formatLevelReport(const LevelReport& r) {
                 r.conformity.flips_refused, r.conformity.constraints_left,
                 r.conformity.planes_changed, r.conformity.crossings,
                 r.conformity.steiner_vertices, r.conformity.tets_before, r.conformity.tets_after);
+  out += buf;
+  std::snprintf(buf, sizeof buf,
+                "Coarsening  %zu shared-plane and %zu one-side vertices collapsed in their "
+                "plane (%zu refused); tets %zu -> %zu\n",
+                r.coarsening.removed_shared, r.coarsening.removed_single, r.coarsening.refused,
+                r.coarsening.tets_before, r.coarsening.tets_after);
   out += buf;
   std::snprintf(buf, sizeof buf, "Time        %.3f s (final build %.3f s)\n", r.seconds,
                 r.build_seconds);

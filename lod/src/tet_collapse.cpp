@@ -653,6 +653,22 @@ CollapseRefusal TetCollapser::collapse(uint32_t v, uint32_t u, PlaneFaceRule rul
   return collapseOnce(v, u, rule, 0);
 }
 
+CollapseRefusal TetCollapser::tryCollapse(uint32_t v, uint32_t u, PlaneFaceRule rule) {
+  allow_flips_ = false;
+  dry_run_ = true;
+  const CollapseRefusal r = collapseOnce(v, u, rule, 0);
+  allow_flips_ = true;
+  dry_run_ = false;
+  return r;
+}
+
+CollapseRefusal TetCollapser::collapseWithoutFlips(uint32_t v, uint32_t u, PlaneFaceRule rule) {
+  allow_flips_ = false;
+  const CollapseRefusal r = collapseOnce(v, u, rule, 0);
+  allow_flips_ = true;
+  return r;
+}
+
 CollapseRefusal TetCollapser::collapseOnce(uint32_t v, uint32_t u, PlaneFaceRule rule,
                                            int depth) {
   if (u == v) return CollapseRefusal::kNotEdge;
@@ -681,7 +697,7 @@ CollapseRefusal TetCollapser::collapseOnce(uint32_t v, uint32_t u, PlaneFaceRule
     // Flat renamed tets whose link face is coplanar with u (a fan on a kept plane, or a planar
     // quad of grid-parallel faces): geometry-free flips make u a vertex of their faces. Flips
     // reach one ring further per round, so a face k edges from u needs k rounds.
-    if (depth >= kMaxFlipRounds || zero_tets_.size() > kMaxFlatTets)
+    if (!allow_flips_ || depth >= kMaxFlipRounds || zero_tets_.size() > kMaxFlatTets)
       return CollapseRefusal::kOrientation;
     const std::vector<uint32_t> zero = zero_tets_;
     bool flipped = false;
@@ -872,6 +888,7 @@ CollapseRefusal TetCollapser::collapseOnce(uint32_t v, uint32_t u, PlaneFaceRule
     }
   }
 
+  if (dry_run_) return CollapseRefusal::kNone;
   // Commit.
   for (uint32_t t : s_uv_) {
     tet_alive_[t] = 0;

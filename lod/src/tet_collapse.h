@@ -125,6 +125,13 @@ class TetCollapser {
   /// re-triangulated by a 2-2 (boundary) or 4-4 (interior) flip, which changes no geometry; the
   /// flips stay done even when the collapse is then refused.
   CollapseRefusal collapse(uint32_t v, uint32_t u, PlaneFaceRule rule);
+  /// The verdict of collapse(v, u, rule) without changing anything: no flips are tried (a
+  /// collapse that needs them is refused with kOrientation) and nothing is committed. For
+  /// collapses that must be taken on two slabs at once (a vertex of a shared plane).
+  CollapseRefusal tryCollapse(uint32_t v, uint32_t u, PlaneFaceRule rule);
+  /// collapse() without the geometry-free flips (which would change a kept plane's
+  /// triangulation on this slab only).
+  CollapseRefusal collapseWithoutFlips(uint32_t v, uint32_t u, PlaneFaceRule rule);
 
   /// Carving, the fallback for a boundary vertex no collapse can remove: deletes the tets of
   /// star(v) when the rest stays valid. The new boundary faces are the faces of the star
@@ -158,6 +165,8 @@ class TetCollapser {
 
  private:
   CollapseRefusal collapseOnce(uint32_t v, uint32_t u, PlaneFaceRule rule, int depth);
+  bool allow_flips_ = true;  ///< collapseOnce may flip flat quads
+  bool dry_run_ = false;     ///< collapseOnce stops before the commit
   bool flipQuad(uint32_t v, uint32_t u, uint32_t t1);
   bool boundaryIsOneDisk(uint32_t w, const std::vector<Tri>& faces);
   bool keepsPlaneFace(const std::vector<uint32_t>& from, uint32_t plane,

@@ -28,6 +28,7 @@
 #include "tetlod/lod/contour_thinning.h"
 #include "tetlod/lod/hole_filling.h"
 #include "tetlod/lod/mesh_check.h"
+#include "tetlod/lod/plane_coarsening.h"
 #include "tetlod/lod/plane_conformity.h"
 #include "tetlod/lod/status.h"
 #include "tetlod/lod/surface_distance.h"
@@ -111,6 +112,7 @@ struct LevelReport {
   ContourThinningStats thinning;  ///< summed over the kept planes
   HoleFillingStats fill;
   PlaneConformityStats conformity;
+  PlaneCoarseningStats coarsening;
   size_t slab_splits = 0;
   /// Kept planes dropped because the two slabs on them could not be made to conform there
   /// (the two slabs were rebuilt as one).
