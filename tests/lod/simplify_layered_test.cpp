@@ -1,7 +1,7 @@
 // Tests of the layered simplifier's driver: every level of real and random inputs at the five
 // rates of the paper's Table 1 is valid, on budget and layered on a subset of the input planes.
 // Hidden ([.]) until the pipeline reaches every rate (issue 3, lod/LAYERED_SIMPLIFIER_PLAN.md):
-// run them with `tetlod_lod_tests "[issue3]"`.
+// run them with `tetlod_lod_tests "[issue3]"`; the liver at 90 % runs by default.
 #include "tetlod/lod/simplify_layered.h"
 
 #include <catch2/catch.hpp>
@@ -39,11 +39,14 @@ void requireGoodLevel(const lod::TetMesh& input, const lod::LayeredLevel& level,
   REQUIRE(out.layers.planes.size() == level.report.kept_planes.size());
   for (size_t i = 0; i < out.layers.planes.size(); ++i)
     CHECK(out.layers.planes[i] == Approx(in.layers.planes[level.report.kept_planes[i]]).margin(1e-6));
-  CHECK(level.report.layers + 1 == level.report.kept_planes.size());
+  // One more plane than slabs, unless the input has empty layers between its parts (a plane on
+  // each side of the gap).
+  CHECK(level.report.layers + 1 <= level.report.kept_planes.size());
   CHECK(level.report.valid);
   CHECK(level.report.hausdorff_mm > 0);
   CHECK(level.report.dihedral_min > 0);
-  for (int32_t label : level.mesh.tet_labels) CHECK(label == input.tet_labels.front());
+  const int32_t label = input.tet_labels.empty() ? 0 : input.tet_labels.front();
+  for (int32_t l : level.mesh.tet_labels) CHECK(l == label);
 }
 
 }  // namespace
@@ -118,6 +121,21 @@ TEST_CASE("simplify_layered: the same input gives the same level", "[.][issue3]"
   auto a = lod::simplifyLayered(liver->mesh, lod::LayeredSimplifyOptions{0.9});
   auto b = lod::simplifyLayered(liver->mesh, lod::LayeredSimplifyOptions{0.9});
   REQUIRE(a.isOk());
+  REQUIRE(b.isOk());
+  CHECK(a->mesh.positions == b->mesh.positions);
+  CHECK(a->mesh.tets == b->mesh.tets);
+}
+
+TEST_CASE("simplify_layered: the liver at 90 % is valid, on budget, layered on input planes, "
+          "and the same twice") {
+  // The one rate of the issue-3 acceptance tests run by default (the others are [issue3]).
+  const lod::VoxelMeshResult* liver = test::liverVoxelMesh({12, 12, 5});
+  if (!liver) return;
+  auto a = lod::simplifyLayered(liver->mesh, lod::LayeredSimplifyOptions{0.9});
+  INFO(a.status().toString());
+  REQUIRE(a.isOk());
+  requireGoodLevel(liver->mesh, *a, 0.9);
+  auto b = lod::simplifyLayered(liver->mesh, lod::LayeredSimplifyOptions{0.9});
   REQUIRE(b.isOk());
   CHECK(a->mesh.positions == b->mesh.positions);
   CHECK(a->mesh.tets == b->mesh.tets);
