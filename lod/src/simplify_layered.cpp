@@ -270,6 +270,10 @@ StatusOr<Attempt> buildLevel(const TetMesh& input, const LayeredSlabs& layered,
     TETLOD_RETURN_IF_ERROR(thinSlabContours(slab, keep_above[slab.bottom_plane],
                                             keep_below[slab.top_plane], &attempt.surface));
     TETLOD_RETURN_IF_ERROR(checkSlab(slab, options, "thinSlabContours"));
+    if (slab.tetCount() == 0) {  // every part of it was a lobe end (dropped, counted)
+      slabs.push_back(std::move(slab));
+      continue;
+    }
     HoleFillingStats fill_stats;
     auto filled = fillSlab(slab, *grid, options.fill, &fill_stats);
     if (!filled) return filled.status();
@@ -509,7 +513,14 @@ StatusOr<LayeredLevel> simplifyLayered(const TetMesh& original, const LayeredSim
       const bool in_budget = count >= lo_ok && count <= hi_ok;
       if (in_budget || miss < best_miss || options.fixed_scale > 0) {
         checked = checkTetMesh(attempt->mesh);
-        if (!checked->valid()) {
+        if (checked->valid() && (checked->components != input_report.components ||
+                                 checked->boundary_components != input_report.boundary_components)) {
+          // Valid, but not the input's parts (one vanished or split): not a level of it.
+          failure = "the level has " + std::to_string(checked->components) + " parts and " +
+                    std::to_string(checked->boundary_components) + " boundary shells, the input " +
+                    std::to_string(input_report.components) + " and " +
+                    std::to_string(input_report.boundary_components);
+        } else if (!checked->valid()) {
           const auto problems = checked->problems();
           failure = "the level is not valid: " +
                     (problems.empty() ? std::string("?") : problems.front());
