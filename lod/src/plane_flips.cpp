@@ -161,6 +161,7 @@ class Side {
   }
   bool changed() const { return alive_.size() != original_tets_; }
 
+
   /// Every plane edge (a < b by xy order), sorted by their xy keys.
   std::vector<std::pair<uint32_t, uint32_t>> planeEdges() const {
     std::vector<std::pair<uint32_t, uint32_t>> edges;
@@ -658,6 +659,21 @@ Status flipSharedPlane(SlabMesh& below, SlabMesh& above, PlaneFlipStats* stats) 
                       SideWork(sides[1], grids[1], constraints, local)};
   for (int s = 0; s < 2; ++s)
     for (const Point& p : points[1 - s]) TETLOD_RETURN_IF_ERROR(work[s].insert(p.x, p.y));
+  // Where the two sides already share an edge, it stays: the flips below only change what
+  // differs (each flip adds tets), and both sides see the same set of shared edges, so they
+  // still head for the same constrained triangulation where they differ.
+  {
+    std::set<Segment> edges[2];
+    for (int s = 0; s < 2; ++s)
+      for (uint32_t t : sides[s].faceTets()) {
+        std::array<uint32_t, 3> f;
+        if (!sides[s].planeFace(t, &f)) continue;
+        for (int k = 0; k < 3; ++k)
+          edges[s].insert(segment(sides[s].keyOf(f[size_t(k)]), sides[s].keyOf(f[size_t((k + 1) % 3)])));
+      }
+    for (const Segment& e : edges[0])
+      if (edges[1].count(e)) constraints.insert(e);
+  }
   for (int s = 0; s < 2; ++s) {
     for (const Segment& seg : contour) {
       const auto r = work[s].recover(seg.first, seg.second, /*constrain=*/true);
