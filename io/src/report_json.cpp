@@ -134,6 +134,12 @@ std::string levelReportToJson(const lod::LevelReport& r, int indent) {
                      {"level_to_input_mm", number(r.distance.b_to_a)},
                      {"mean_input_to_level_mm", number(r.distance.mean_a_to_b)},
                      {"mean_level_to_input_mm", number(r.distance.mean_b_to_a)},
+                     {"input_farthest_at", {number(r.distance.a_to_b_at[0]),
+                                            number(r.distance.a_to_b_at[1]),
+                                            number(r.distance.a_to_b_at[2])}},
+                     {"level_farthest_at", {number(r.distance.b_to_a_at[0]),
+                                            number(r.distance.b_to_a_at[1]),
+                                            number(r.distance.b_to_a_at[2])}},
                      {"sample_spacing_mm", number(r.distance.spacing)}};
   doc["quality"] = {{"dihedral_min_deg", number(r.dihedral_min)},
                     {"dihedral_median_deg", number(r.dihedral_median)}};

@@ -665,6 +665,13 @@ std::string formatLevelReport(const LevelReport& r) {
                 r.volume, 100.0 * r.volume_error, r.hausdorff_mm, r.hausdorff_percent,
                 r.distance.a_to_b, r.distance.b_to_a);
   out += buf;
+  {
+    const bool input_side = r.distance.a_to_b >= r.distance.b_to_a;
+    const auto& at = input_side ? r.distance.a_to_b_at : r.distance.b_to_a_at;
+    std::snprintf(buf, sizeof buf, "            farthest at (%.4g, %.4g, %.4g), on the %s\n", at[0],
+                  at[1], at[2], input_side ? "input" : "level");
+    out += buf;
+  }
   std::snprintf(buf, sizeof buf, "Quality     dihedral min %.2f, median %.2f deg; valid: %s\n",
                 r.dihedral_min, r.dihedral_median, r.valid ? "yes" : "no");
   out += buf;

@@ -22,6 +22,7 @@
 #include "tetlod/lod/surface_distance.h"
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <limits>
@@ -481,6 +482,7 @@ struct SideResult {
   double max = 0;
   double mean = 0;
   size_t samples = 0;
+  std::array<double, 3> at{0, 0, 0};  ///< the sample farthest from the other surface
 };
 
 SideResult measureSide(const Surface& from, const TriangleGrid& to, double spacing) {
@@ -488,6 +490,7 @@ SideResult measureSide(const Surface& from, const TriangleGrid& to, double spaci
   const size_t elements = nv + ne + nt;
   std::vector<double> sum(elements, 0.0), max(elements, 0.0);
   std::vector<size_t> count(elements, 0);
+  std::vector<std::array<double, 3>> max_at(elements, {0, 0, 0});
 
   const double total_samples = sampleCount(from, spacing);
   unsigned threads = 1;
@@ -504,15 +507,18 @@ SideResult measureSide(const Surface& from, const TriangleGrid& to, double spaci
       for (size_t i = begin; i < end; ++i) {
         double s = 0, m = 0;
         size_t n = 0;
+        std::array<double, 3> at{0, 0, 0};
         uint32_t hint = UINT32_MAX;  // per element, so that threads do not change the result
         forEachSample(from, spacing, i, [&](const double* p) {
           const double d = std::sqrt(to.query(p, scratch, nullptr, nullptr, hint, &hint));
           s += d;
+          if (d > m || n == 0) at = {p[0], p[1], p[2]};
           m = std::max(m, d);
           ++n;
         });
         sum[i] = s;
         max[i] = m;
+        max_at[i] = at;
         count[i] = n;
       }
     }
@@ -527,6 +533,7 @@ SideResult measureSide(const Surface& from, const TriangleGrid& to, double spaci
 
   SideResult r;
   for (size_t i = 0; i < elements; ++i) {
+    if (count[i] > 0 && (max[i] > r.max || r.samples == 0)) r.at = max_at[i];
     r.max = std::max(r.max, max[i]);
     r.samples += count[i];
   }
@@ -629,6 +636,8 @@ SurfaceDistance surfaceDistance(const TriangleMesh& a, const TriangleMesh& b,
   r.hausdorff = std::max(ab.max, ba.max);
   r.mean_a_to_b = ab.mean;
   r.mean_b_to_a = ba.mean;
+  r.a_to_b_at = ab.at;
+  r.b_to_a_at = ba.at;
   r.samples_a = ab.samples;
   r.samples_b = ba.samples;
   return r;

@@ -225,6 +225,8 @@ TEST_CASE("surface_distance: a cube with one corner pulled out") {
   const double exact = double(delta) * std::sqrt(3.0);
   CHECK(d.b_to_a == Approx(exact).epsilon(1e-12));
   CHECK(d.hausdorff == Approx(exact).epsilon(1e-12));
+  // ... and that is where the report says the farthest point of the pulled surface lies.
+  for (int k = 0; k < 3; ++k) CHECK(d.b_to_a_at[size_t(k)] == Approx(1 + delta).margin(1e-9));
   // The cube's own corner is closer to the bulge than the bulge's tip is to the cube.
   CHECK(d.a_to_b > 0.05);
   CHECK(d.a_to_b < d.b_to_a - 0.1);
@@ -238,6 +240,9 @@ TEST_CASE("surface_distance: a cube with one corner pulled out") {
     brute = std::max(brute, bruteDistance(&samples[i], sb));
   CHECK(d.a_to_b == Approx(brute).margin(1e-12));
   CHECK(d.samples_a == samples.size() / 3);
+  // The farthest sample of the cube is one of the samples and is at that distance.
+  const double at[3] = {d.a_to_b_at[0], d.a_to_b_at[1], d.a_to_b_at[2]};
+  CHECK(bruteDistance(at, sb) == Approx(d.a_to_b).margin(1e-12));
 }
 
 TEST_CASE("surface_distance: the liver against itself translated by 0.5 mm") {

@@ -9,6 +9,7 @@
 // diagonal of A.
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
@@ -34,6 +35,9 @@ struct SurfaceDistance {
   double hausdorff = 0;   ///< max(a_to_b, b_to_a)
   double mean_a_to_b = 0; ///< area-weighted mean over A's samples
   double mean_b_to_a = 0;
+  /// Where each one-sided maximum is reached: the sample of A farthest from B, of B from A.
+  std::array<double, 3> a_to_b_at{0, 0, 0};
+  std::array<double, 3> b_to_a_at{0, 0, 0};
   double diagonal = 0;    ///< bounding-box diagonal of A (mm), the reference for percentages
   size_t samples_a = 0;
   size_t samples_b = 0;
