@@ -15,7 +15,7 @@
 // with the same Hausdorff distance. Inputs above --peer-max-tets (default 300 000) are skipped
 // for VTK (it is much slower).
 //
-// Usage: bench_layered_simplifier [--liver PATH] [--peer-max-tets N] [--no-peer] [--cases A,B]
+// Usage: bench_layered_simplifier [--liver PATH] [--peer-max-tets N] [--no-peer] [--cases 12x12x5,4x4x5]
 #include <malloc.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -255,17 +255,37 @@ int main(int argc, char** argv) {
   std::string path = sourceDir() + "/data/liver.inr.gz";
   size_t peer_max = 300000;
   bool peer = true;
+  std::vector<std::array<int, 3>> cases = {{12, 12, 5}, {4, 4, 5}, {2, 2, 2}};
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--liver" && i + 1 < argc) path = argv[++i];
-    else if (a == "--peer-max-tets" && i + 1 < argc) peer_max = std::strtoull(argv[++i], nullptr, 10);
-    else if (a == "--no-peer") peer = false;
-    else {
-      std::fprintf(stderr, "usage: bench_layered_simplifier [--liver PATH] [--peer-max-tets N] [--no-peer]\n");
+    if (a == "--liver" && i + 1 < argc) {
+      path = argv[++i];
+    } else if (a == "--peer-max-tets" && i + 1 < argc) {
+      peer_max = std::strtoull(argv[++i], nullptr, 10);
+    } else if (a == "--no-peer") {
+      peer = false;
+    } else if (a == "--cases" && i + 1 < argc) {
+      // A comma-separated list of downsampling factors: 12x12x5,4x4x5
+      cases.clear();
+      std::string list = argv[++i];
+      size_t at = 0;
+      while (at <= list.size()) {
+        const size_t comma = std::min(list.find(',', at), list.size());
+        std::array<int, 3> f{0, 0, 0};
+        if (std::sscanf(list.substr(at, comma - at).c_str(), "%dx%dx%d", &f[0], &f[1], &f[2]) != 3 ||
+            f[0] < 1 || f[1] < 1 || f[2] < 1) {
+          std::fprintf(stderr, "--cases: '%s' is not a list like 12x12x5,4x4x5\n", list.c_str());
+          return 2;
+        }
+        cases.push_back(f);
+        at = comma + 1;
+      }
+    } else {
+      std::fprintf(stderr, "usage: bench_layered_simplifier [--liver PATH] [--peer-max-tets N] "
+                           "[--no-peer] [--cases 12x12x5,4x4x5]\n");
       return 2;
     }
   }
-  const std::array<int, 3> cases[] = {{12, 12, 5}, {4, 4, 5}, {2, 2, 2}};
   std::printf("layered simplifier on %s, label 255, largest component, 1 thread\n\n", path.c_str());
   std::printf("| input | N0 | layers | rate | target | tets | reached | layers out | valid | "
               "Hausdorff | volume | min dihedral | total (s) | build (s) | surface (s) | "
