@@ -21,13 +21,6 @@ using detail::PlaneFaceRule;
 using detail::TetCollapser;
 using detail::Tri;
 
-uint32_t floatBits(float f) {
-  if (f == 0.0f) f = 0.0f;
-  uint32_t bits = 0;
-  std::memcpy(&bits, &f, sizeof bits);
-  return bits;
-}
-
 /// (plane, x bits, y bits): the same vertex in both slabs of a shared plane.
 using PointKey = std::array<uint32_t, 3>;
 
@@ -38,8 +31,8 @@ struct SlabWork {
 };
 
 PointKey keyOf(const SlabMesh& slab, uint32_t v) {
-  return {slab.vertex_plane[v], floatBits(slab.positions[3 * size_t(v)]),
-          floatBits(slab.positions[3 * size_t(v) + 1])};
+  return {slab.vertex_plane[v], coordinateBits(slab.positions[3 * size_t(v)]),
+          coordinateBits(slab.positions[3 * size_t(v) + 1])};
 }
 
 }  // namespace

@@ -35,13 +35,6 @@ namespace {
 
 constexpr uint32_t kNoPoint = UINT32_MAX;
 
-uint32_t floatBits(float f) {
-  if (f == 0.0f) f = 0.0f;  // -0 and +0 are the same coordinate
-  uint32_t bits = 0;
-  std::memcpy(&bits, &f, sizeof bits);
-  return bits;
-}
-
 std::string planeName(size_t plane, float z) {
   char buffer[64];
   std::snprintf(buffer, sizeof buffer, "plane %zu (z = %.9g)", plane, double(z));
@@ -178,7 +171,7 @@ Status overlayShared(const std::vector<SlabMesh>& slabs, SharedPlane& shared) {
     for (size_t v = 0; v < slab.vertexCount(); ++v) {
       if (!used[v]) continue;
       const std::array<float, 2> p{slab.positions[3 * v], slab.positions[3 * v + 1]};
-      const uint64_t key = (uint64_t(floatBits(p[0])) << 32) | floatBits(p[1]);
+      const uint64_t key = (uint64_t(coordinateBits(p[0])) << 32) | coordinateBits(p[1]);
       auto [it, inserted] = point_of_key.emplace(key, static_cast<uint32_t>(input.points.size()));
       if (inserted) {
         input.points.push_back(p);
@@ -510,8 +503,8 @@ TetMesh assembleLevel(const std::vector<SlabMesh>& slabs, int32_t label) {
     std::vector<uint32_t> global(n, kNoPoint);
     for (size_t v = 0; v < n; ++v) {
       if (!used[v]) continue;
-      const std::array<uint32_t, 3> key{slab.vertex_plane[v], floatBits(slab.positions[3 * v]),
-                                        floatBits(slab.positions[3 * v + 1])};
+      const std::array<uint32_t, 3> key{slab.vertex_plane[v], coordinateBits(slab.positions[3 * v]),
+                                        coordinateBits(slab.positions[3 * v + 1])};
       auto [it, inserted] =
           vertex_of_key.emplace(key, static_cast<uint32_t>(mesh.vertexCount()));
       if (inserted)

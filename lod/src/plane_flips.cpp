@@ -23,14 +23,7 @@ namespace {
 using XYKey = uint64_t;
 using Segment = std::pair<XYKey, XYKey>;  // (smaller, larger) xy keys
 
-uint32_t floatBits(float f) {
-  if (f == 0.0f) f = 0.0f;  // -0 and +0 are the same coordinate
-  uint32_t bits = 0;
-  std::memcpy(&bits, &f, sizeof bits);
-  return bits;
-}
-
-XYKey xyKey(float x, float y) { return uint64_t(floatBits(x)) << 32 | floatBits(y); }
+XYKey xyKey(float x, float y) { return uint64_t(coordinateBits(x)) << 32 | coordinateBits(y); }
 
 Segment segment(XYKey a, XYKey b) { return a < b ? Segment{a, b} : Segment{b, a}; }
 

@@ -20,6 +20,7 @@
 #include <utility>
 
 #include "tetlod/lod/plane_triangulation.h"
+#include "tetlod/lod/slab_mesh.h"
 #include "tetlod/lod/predicates.h"
 
 namespace tetlod::lod::detail {
@@ -37,15 +38,8 @@ constexpr double kNearSteps = 4;
 constexpr int32_t kUnset = -2;
 constexpr int32_t kNoFace = -1;
 
-uint32_t floatBits(float f) {
-  if (f == 0.0f) f = 0.0f;  // -0 and +0 are the same point
-  uint32_t bits = 0;
-  std::memcpy(&bits, &f, sizeof bits);
-  return bits;
-}
-
 uint64_t pointKey(const std::array<float, 2>& p) {
-  return (static_cast<uint64_t>(floatBits(p[0])) << 32) | floatBits(p[1]);
+  return (static_cast<uint64_t>(coordinateBits(p[0])) << 32) | coordinateBits(p[1]);
 }
 
 uint64_t undirectedKey(uint32_t a, uint32_t b) {

@@ -6,7 +6,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 #include <map>
 #include <optional>
 #include <string>
@@ -353,16 +352,12 @@ TetMesh snapToLattice(const TetMesh& mesh, double* unit) {
       const double k = std::round((double(v) - v0) / gap);
       const double snapped = o + k * g;
       if (std::abs(snapped - double(v)) > 1e-3 * gap) small_moves = false;
-      uint32_t bits;
-      std::memcpy(&bits, &v, sizeof bits);
-      to[bits] = float(snapped);
+      to[coordinateBits(v)] = float(snapped);
     }
     if (!small_moves) continue;
     for (size_t v = 0; v < n; ++v) {
       float& c = out.positions[3 * v + size_t(axis)];
-      uint32_t bits;
-      std::memcpy(&bits, &c, sizeof bits);
-      c = to[bits];
+      c = to[coordinateBits(c)];
     }
     if (axis < 2) *unit = std::max(*unit, step);
   }

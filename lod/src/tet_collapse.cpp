@@ -817,23 +817,19 @@ CollapseRefusal TetCollapser::collapseOnce(uint32_t v, uint32_t u, PlaneFaceRule
   new_faces_.clear();
   vanish_ids_.clear();
   if (vb) {
-    auto onKept = [&](const Tri& f) {
-      const uint32_t p = plane_[f[0]];
-      return (p == bottom_plane_ || p == top_plane_) && plane_[f[1]] == p && plane_[f[2]] == p;
-    };
     const uint32_t pv = plane_[v];
     const int expected = pv == bottom_plane_ ? -1 : 1;
     for (const Tri& f : faces_v_) {
       if (triHas(f, u)) {
-        if (rule == PlaneFaceRule::kKeepKeptPlaneFaces && onKept(f)) return CollapseRefusal::kPlaneFace;
+        if (rule == PlaneFaceRule::kKeepKeptPlaneFaces && onKeptPlane(f)) return CollapseRefusal::kPlaneFace;
         continue;
       }
       Tri g = f;
       for (uint32_t& x : g)
         if (x == v) x = u;
       if (rule == PlaneFaceRule::kKeepKeptPlaneFaces) {
-        if (onKept(f) || onKept(g)) return CollapseRefusal::kPlaneFace;
-      } else if (onKept(g) || onKept(f)) {
+        if (onKeptPlane(f) || onKeptPlane(g)) return CollapseRefusal::kPlaneFace;
+      } else if (onKeptPlane(g) || onKeptPlane(f)) {
         if (!(plane_[g[0]] == pv && plane_[g[1]] == pv && plane_[g[2]] == pv) ||
             !(plane_[f[0]] == pv && plane_[f[1]] == pv && plane_[f[2]] == pv))
           return CollapseRefusal::kPlaneFace;
@@ -1070,10 +1066,6 @@ CarveRefusal TetCollapser::carveTets(const std::vector<uint32_t>& tets, bool all
   auto inSet = [&](uint32_t t) {
     return std::binary_search(carve_star_.begin(), carve_star_.end(), t);
   };
-  auto onKept = [&](const Tri& f) {
-    const uint32_t p = plane_[f[0]];
-    return (p == bottom_plane_ || p == top_plane_) && plane_[f[1]] == p && plane_[f[2]] == p;
-  };
   // Each face of the set: a boundary face (it vanishes), shared inside the set, or shared with
   // a tet outside (it becomes a boundary face, reversed).
   vanish_ids_.clear();
@@ -1090,7 +1082,7 @@ CarveRefusal TetCollapser::carveTets(const std::vector<uint32_t>& tets, bool all
       const Tri face{q[kFace[f][0]], q[kFace[f][1]], q[kFace[f][2]]};
       const uint32_t id = gridFind(face);
       if (id != UINT32_MAX) {
-        if (onKept(face)) {
+        if (onKeptPlane(face)) {
           if (!allow_plane_faces) return CarveRefusal::kPlaneFace;
           const double *a = pos(face[0]), *b = pos(face[1]), *c = pos(face[2]);
           const double area =
@@ -1125,6 +1117,12 @@ CarveRefusal TetCollapser::carveTets(const std::vector<uint32_t>& tets, bool all
   carve_verts_.erase(std::unique(carve_verts_.begin(), carve_verts_.end()), carve_verts_.end());
   // Every vertex of the set: left without tets, or with a boundary that is one disk.
   std::vector<uint32_t> vanished, kept;
+  auto removed = [&](const Tri& f) {  // a boundary face the carve takes away
+    const Tri key = sortedTri(f);
+    for (const Tri& r : carve_removed_)
+      if (sortedTri(r) == key) return true;
+    return false;
+  };
   for (uint32_t w : carve_verts_) {
     size_t remaining = 0;
     for (uint32_t t : star(w)) remaining += inSet(t) ? 0 : 1;
@@ -1138,12 +1136,8 @@ CarveRefusal TetCollapser::carveTets(const std::vector<uint32_t>& tets, bool all
     vertex_faces_.clear();
     if (boundary_[w]) {
       boundaryFaces(w, faces_u_);
-      for (const Tri& f : faces_u_) {
-        const Tri key = sortedTri(f);
-        bool gone = false;
-        for (const Tri& r : carve_removed_) gone = gone || sortedTri(r) == key;
-        if (!gone) vertex_faces_.push_back(f);
-      }
+      for (const Tri& f : faces_u_)
+        if (!removed(f)) vertex_faces_.push_back(f);
     }
     for (const Tri& f : carve_new_)
       if (triHas(f, w)) vertex_faces_.push_back(f);
@@ -1154,12 +1148,9 @@ CarveRefusal TetCollapser::carveTets(const std::vector<uint32_t>& tets, bool all
     if (boundary_[w] && (plane_[w] == bottom_plane_ || plane_[w] == top_plane_)) {
       std::vector<Tri> before, after;
       for (const Tri& f : faces_u_) {
-        if (!onKept(f) || plane_[f[0]] != plane_[w]) continue;
+        if (!onKeptPlane(f) || plane_[f[0]] != plane_[w]) continue;
         before.push_back(f);
-        const Tri key = sortedTri(f);
-        bool gone = false;
-        for (const Tri& r : carve_removed_) gone = gone || sortedTri(r) == key;
-        if (!gone) after.push_back(f);
+        if (!removed(f)) after.push_back(f);
       }
       if (after.size() < before.size() && fansAround(w, after) > fansAround(w, before))
         return CarveRefusal::kManifold;
@@ -1216,10 +1207,6 @@ uint32_t TetCollapser::tryFillTet(const Tri& face, uint32_t w) {
   if (orient3d(pos(q[0]), pos(q[1]), pos(q[2]), pos(q[3])) <= 0) return kNoTet;
   if (plane_[q[0]] == plane_[q[1]] && plane_[q[0]] == plane_[q[2]] && plane_[q[0]] == plane_[q[3]])
     return kNoTet;
-  auto onKept = [&](const Tri& f) {
-    const uint32_t p = plane_[f[0]];
-    return (p == bottom_plane_ || p == top_plane_) && plane_[f[1]] == p && plane_[f[2]] == p;
-  };
   vanish_ids_.clear();
   carve_removed_.clear();
   carve_new_.clear();
@@ -1229,7 +1216,7 @@ uint32_t TetCollapser::tryFillTet(const Tri& face, uint32_t w) {
   carve_removed_.push_back(face);
   for (int f = 0; f < 3; ++f) {  // the faces opposite f0, f1, f2 (outward from the new tet)
     const Tri g{q[kFace[f][0]], q[kFace[f][1]], q[kFace[f][2]]};
-    if (onKept(g)) return kNoTet;  // the region on a kept plane would change
+    if (onKeptPlane(g)) return kNoTet;  // the region on a kept plane would change
     const uint32_t id = gridFind(g);
     if (id != UINT32_MAX) {
       // Glued to a boundary face, which must face the new tet (opposite orientation).

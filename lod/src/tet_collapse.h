@@ -165,6 +165,11 @@ class TetCollapser {
 
  private:
   CollapseRefusal collapseOnce(uint32_t v, uint32_t u, PlaneFaceRule rule, int depth);
+  /// All three vertices of f on the same kept plane (the slab's bottom or top).
+  bool onKeptPlane(const Tri& f) const {
+    const uint32_t p = plane_[f[0]];
+    return (p == bottom_plane_ || p == top_plane_) && plane_[f[1]] == p && plane_[f[2]] == p;
+  }
   bool allow_flips_ = true;  ///< collapseOnce may flip flat quads
   bool dry_run_ = false;     ///< collapseOnce stops before the commit
   bool flipQuad(uint32_t v, uint32_t u, uint32_t t1);

@@ -10,6 +10,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <vector>
 
 #include "tetlod/lod/layer_grouping.h"
@@ -29,6 +30,16 @@ enum SlabVertexFlag : uint8_t {
   /// A vertex no later step may remove (for example a sharp corner kept by contour thinning).
   kSlabVertexLocked = 2,
 };
+
+/// The bits of a coordinate as a key, with -0 and +0 the same. Vertices of different slabs (and
+/// of an overlay) are the same point when their plane and the keys of their x and y are equal:
+/// exact float equality, never a tolerance.
+inline uint32_t coordinateBits(float f) {
+  if (f == 0.0f) f = 0.0f;
+  uint32_t bits = 0;
+  std::memcpy(&bits, &f, sizeof bits);
+  return bits;
+}
 
 /// The tets of one slab and their own vertices.
 ///
