@@ -207,6 +207,7 @@ std::string levelReportToJson(const lod::LevelReport& r, int indent) {
                        {"tets_after", r.conformity.tets_after}};
   doc["coarsening"] = {{"removed_shared", r.coarsening.removed_shared},
                        {"removed_single", r.coarsening.removed_single},
+                       {"removed_contour", r.coarsening.removed_contour},
                        {"refused", r.coarsening.refused},
                        {"tets_before", r.coarsening.tets_before},
                        {"tets_after", r.coarsening.tets_after}};

@@ -4,10 +4,13 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <limits>
 #include <map>
 #include <queue>
+#include <string>
 #include <tuple>
 
 #include "tet_collapse.h"
@@ -24,134 +27,291 @@ using detail::Tri;
 /// (plane, x bits, y bits): the same vertex in both slabs of a shared plane.
 using PointKey = std::array<uint32_t, 3>;
 
-struct SlabWork {
-  TetCollapser engine;
-  std::map<PointKey, uint32_t> vertex_of;  // plane vertices by key
-  std::vector<uint8_t> eligible;           // a plane vertex off the contours, unflagged
+constexpr double kNever = std::numeric_limits<double>::infinity();
+
+/// One slab's part of a collapse: v -> u in slab `slab`.
+struct Side {
+  size_t slab;
+  uint32_t v, u;
 };
 
-PointKey keyOf(const SlabMesh& slab, uint32_t v) {
-  return {slab.vertex_plane[v], coordinateBits(slab.positions[3 * size_t(v)]),
-          coordinateBits(slab.positions[3 * size_t(v) + 1])};
+/// (cost, slab, v, u); the smallest cost first, ties by index (deterministic).
+using Entry = std::tuple<double, size_t, uint32_t, uint32_t>;
+using MinHeap = std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>>;
+
+/// In-plane distance from p to the segment ab.
+double segmentDistance(const double* p, const double* a, const double* b) {
+  const double dx = b[0] - a[0], dy = b[1] - a[1];
+  const double len2 = dx * dx + dy * dy;
+  double t = len2 > 0 ? ((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / len2 : 0.0;
+  t = std::clamp(t, 0.0, 1.0);
+  return std::hypot(p[0] - (a[0] + t * dx), p[1] - (a[1] + t * dy));
 }
+
+class LevelCoarsener {
+ public:
+  LevelCoarsener(std::vector<SlabMesh>& slabs, const PlaneCoarseningOptions& options,
+                 PlaneCoarseningStats& stats)
+      : slabs_(slabs), options_(options), stats_(stats), engines_(slabs.size()),
+        vertex_of_(slabs.size()) {}
+
+  Status build() {
+    for (size_t i = 0; i < slabs_.size(); ++i) {
+      TetCollapser& e = engines_[i];
+      TETLOD_RETURN_IF_ERROR(e.build(slabs_[i]));
+      TETLOD_RETURN_IF_ERROR(e.prepare(0));
+      for (uint32_t v = 0; v < uint32_t(e.vertexCount()); ++v)
+        if (e.used(v)) vertex_of_[i].emplace(keyOf(i, v), v);
+      stats_.tets_before += e.tetCount();
+    }
+    tets_ = stats_.tets_before;
+    return Status::ok();
+  }
+
+  Status run() {
+    bool progress = true;
+    while (tets_ > options_.target_tets && progress) {
+      auto inside = interiorPass();
+      if (!inside) return inside.status();
+      progress = *inside;
+      if (tets_ > options_.target_tets && options_.contour_tolerance_mm > 0) {
+        auto contour = contourPass();
+        if (!contour) return contour.status();
+        progress = *contour || progress;
+      }
+    }
+    for (size_t i = 0; i < slabs_.size(); ++i) engines_[i].writeBack(slabs_[i]);
+    stats_.tets_after = tets_;
+    return Status::ok();
+  }
+
+ private:
+  PointKey keyOf(size_t i, uint32_t v) const {
+    const SlabMesh& slab = slabs_[i];
+    return {slab.vertex_plane[v], coordinateBits(slab.positions[3 * size_t(v)]),
+            coordinateBits(slab.positions[3 * size_t(v) + 1])};
+  }
+
+  /// The vertex of key `k` in slab j, or UINT32_MAX.
+  uint32_t find(size_t j, const PointKey& k) {
+    auto it = vertex_of_[j].find(k);
+    return it == vertex_of_[j].end() || !engines_[j].used(it->second) ? UINT32_MAX : it->second;
+  }
+
+  /// The slab on the other side of v's plane that holds v too, if any.
+  bool partner(size_t i, uint32_t v, size_t* j, uint32_t* pv) {
+    const uint32_t plane = engines_[i].plane(v);
+    const bool top = plane == slabs_[i].top_plane;
+    if ((top && i + 1 >= slabs_.size()) || (!top && i == 0)) return false;
+    const size_t other = top ? i + 1 : i - 1;
+    if (top ? slabs_[other].bottom_plane != plane : slabs_[other].top_plane != plane) return false;
+    const uint32_t x = find(other, keyOf(i, v));
+    if (x == UINT32_MAX) return false;
+    *j = other;
+    *pv = x;
+    return true;
+  }
+
+  /// The collapse v -> u of slab i on every slab holding v; false when u is missing on one.
+  bool sidesOf(size_t i, uint32_t v, uint32_t u, std::vector<Side>& sides) {
+    sides.assign(1, Side{i, v, u});
+    size_t j;
+    uint32_t pv;
+    if (!partner(i, v, &j, &pv)) return true;
+    const uint32_t pu = find(j, keyOf(i, u));
+    if (pu == UINT32_MAX) return false;
+    sides.push_back(Side{j, pv, pu});
+    return true;
+  }
+
+  /// Trial on every side, then the commit (the sides of a shared plane stay identical).
+  StatusOr<bool> commit(const std::vector<Side>& sides) {
+    for (const Side& s : sides) {
+      const CollapseRefusal r = engines_[s.slab].tryCollapse(s.v, s.u, PlaneFaceRule::kInPlane);
+      if (r == CollapseRefusal::kNotEdge) return false;
+      if (r != CollapseRefusal::kNone) {
+        ++stats_.refused;
+        return false;
+      }
+    }
+    size_t before = 0, after = 0;
+    for (const Side& s : sides) {
+      TetCollapser& e = engines_[s.slab];
+      before += e.tetCount();
+      if (e.collapseWithoutFlips(s.v, s.u, PlaneFaceRule::kInPlane) != CollapseRefusal::kNone)
+        return Status(StatusCode::kInternal,
+                      "coarsenLevelPlanes: a collapse accepted on trial was refused");
+      after += e.tetCount();
+    }
+    tets_ -= before - after;
+    ++(sides.size() > 1 ? stats_.removed_shared : stats_.removed_single);
+    return true;
+  }
+
+  bool movable(const Side& s) const { return slabs_[s.slab].vertex_flags[s.v] == 0; }
+
+  double length2(size_t i, uint32_t a, uint32_t b) const {
+    const double *p = engines_[i].pos(a), *q = engines_[i].pos(b);
+    return (p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]);
+  }
+
+  /// Vertices inside the plane regions (every side), shortest in-plane edge first.
+  StatusOr<bool> interiorPass() {
+    bool any = false, changed = true;
+    while (tets_ > options_.target_tets && changed) {
+      changed = false;
+      MinHeap heap;
+      for (size_t i = 0; i < slabs_.size(); ++i) {
+        TetCollapser& e = engines_[i];
+        for (uint32_t v = 0; v < uint32_t(e.vertexCount()); ++v) {
+          if (!e.used(v) || slabs_[i].vertex_flags[v] != 0 || !e.insidePlaneRegion(v)) continue;
+          size_t j;
+          uint32_t pv;
+          if (partner(i, v, &j, &pv) && j < i) continue;  // queued from the lower slab
+          pushPlaneEdges(heap, i, v, false);
+        }
+      }
+      while (!heap.empty() && tets_ > options_.target_tets) {
+        const auto [len, i, v, u] = heap.top();
+        heap.pop();
+        (void)len;
+        TetCollapser& e = engines_[i];
+        if (!e.used(v) || !e.used(u) || !sidesOf(i, v, u, sides_)) continue;
+        bool ok = true;
+        for (const Side& s : sides_)
+          ok = ok && movable(s) && engines_[s.slab].insidePlaneRegion(s.v);
+        if (!ok) continue;
+        auto done = commit(sides_);
+        if (!done) return done.status();
+        if (!*done) continue;
+        changed = any = true;
+        pushPlaneEdges(heap, i, u, true);
+      }
+    }
+    return any;
+  }
+
+  /// Queues v's in-plane edges; `around`: also the edges into v from its plane neighbours.
+  void pushPlaneEdges(MinHeap& heap, size_t i, uint32_t v, bool around) {
+    TetCollapser& e = engines_[i];
+    e.neighbours(v, nb_);
+    for (uint32_t w : nb_) {
+      if (e.plane(w) != e.plane(v)) continue;
+      heap.push({length2(i, v, w), i, v, w});
+      if (around) heap.push({length2(i, w, v), i, w, v});
+    }
+  }
+
+  /// The contour error of collapsing v -> u of slab i (kNever when it is not a contour move
+  /// allowed on every side): on each side where v is a contour vertex, u must be one of its two
+  /// contour neighbours and the error is v's distance to the segment from u to the other one;
+  /// plus the error the vertex already carries. `others` gets those other neighbours' keys.
+  double contourCost(size_t i, uint32_t v, uint32_t u, std::vector<PointKey>* others) {
+    if (!sidesOf(i, v, u, sides_)) return kNever;
+    if (others) others->clear();
+    double cost = -1;
+    for (const Side& s : sides_) {
+      if (!movable(s)) return kNever;
+      TetCollapser& e = engines_[s.slab];
+      e.contourNeighbours(s.v, nb_);
+      if (nb_.size() == 2 && (nb_[0] == s.u || nb_[1] == s.u)) {
+        const uint32_t w = nb_[0] == s.u ? nb_[1] : nb_[0];
+        cost = std::max(cost, segmentDistance(e.pos(s.v), e.pos(s.u), e.pos(w)));
+        if (others) others->push_back(keyOf(s.slab, w));
+      } else if (!nb_.empty() || !e.insidePlaneRegion(s.v)) {
+        return kNever;  // a pinch, a meeting of contours, or u off v's contour
+      }
+    }
+    if (cost < 0) return kNever;  // inside every region: the interior pass's move
+    auto it = carried_.find(keyOf(i, v));
+    if (it != carried_.end()) cost += it->second;
+    return cost <= options_.contour_tolerance_mm ? cost : kNever;
+  }
+
+  void pushContourMoves(MinHeap& heap, size_t i, uint32_t x) {
+    TetCollapser& e = engines_[i];
+    e.contourNeighbours(x, around_);
+    const std::vector<uint32_t> nb = around_;
+    for (uint32_t y : nb) {
+      for (auto [v, u] : {std::pair{x, y}, std::pair{y, x}}) {
+        const double c = contourCost(i, v, u, nullptr);
+        if (c != kNever) heap.push({c, i, v, u});
+      }
+    }
+  }
+
+  /// Contour vertices along their contours, smallest error first, within the tolerance.
+  StatusOr<bool> contourPass() {
+    bool any = false;
+    MinHeap heap;
+    for (size_t i = 0; i < slabs_.size(); ++i) {
+      TetCollapser& e = engines_[i];
+      for (uint32_t v = 0; v < uint32_t(e.vertexCount()); ++v) {
+        if (!e.used(v) || slabs_[i].vertex_flags[v] != 0) continue;
+        e.contourNeighbours(v, around_);
+        const std::vector<uint32_t> nb = around_;
+        for (uint32_t u : nb) {
+          const double c = contourCost(i, v, u, nullptr);
+          if (c != kNever) heap.push({c, i, v, u});
+        }
+      }
+    }
+    std::vector<PointKey> others;
+    while (!heap.empty() && tets_ > options_.target_tets) {
+      const auto [queued, i, v, u] = heap.top();
+      heap.pop();
+      TetCollapser& e = engines_[i];
+      if (!e.used(v) || !e.used(u)) continue;
+      const double c = contourCost(i, v, u, &others);
+      if (c == kNever) continue;
+      if (c > queued) {  // stale: a neighbour moved since
+        heap.push({c, i, v, u});
+        continue;
+      }
+      const PointKey ku = keyOf(i, u);
+      auto done = commit(sides_);
+      if (!done) return done.status();
+      if (!*done) continue;
+      any = true;
+      ++stats_.removed_contour;
+      others.push_back(ku);
+      for (const PointKey& k : others) {
+        double& carried = carried_[k];
+        carried = std::max(carried, c);
+      }
+      for (const PointKey& k : others)
+        for (size_t j = 0; j < slabs_.size(); ++j) {
+          const uint32_t x = find(j, k);
+          if (x != UINT32_MAX) pushContourMoves(heap, j, x);
+        }
+    }
+    return any;
+  }
+
+  std::vector<SlabMesh>& slabs_;
+  const PlaneCoarseningOptions& options_;
+  PlaneCoarseningStats& stats_;
+  std::vector<TetCollapser> engines_;
+  std::vector<std::map<PointKey, uint32_t>> vertex_of_;  // plane vertices by key, per slab
+  std::map<PointKey, double> carried_;  // contour error a vertex already stands for (mm)
+  size_t tets_ = 0;
+  std::vector<Side> sides_;
+  std::vector<uint32_t> nb_, around_;
+};
 
 }  // namespace
 
-Status coarsenLevelPlanes(std::vector<SlabMesh>& slabs, size_t target_tets,
+Status coarsenLevelPlanes(std::vector<SlabMesh>& slabs, const PlaneCoarseningOptions& options,
                           PlaneCoarseningStats* stats) {
+  if (!(options.contour_tolerance_mm >= 0) || !std::isfinite(options.contour_tolerance_mm))
+    return Status(StatusCode::kInvalidArgument,
+                  "coarsenLevelPlanes: the contour tolerance must be finite and >= 0, got " +
+                      std::to_string(options.contour_tolerance_mm));
   const auto start = std::chrono::steady_clock::now();
   PlaneCoarseningStats local;
-  std::vector<SlabWork> work(slabs.size());
-  std::vector<Tri> faces;
-  for (size_t i = 0; i < slabs.size(); ++i) {
-    SlabWork& w = work[i];
-    TETLOD_RETURN_IF_ERROR(w.engine.build(slabs[i]));
-    TETLOD_RETURN_IF_ERROR(w.engine.prepare(0));
-    const uint32_t n = uint32_t(w.engine.vertexCount());
-    w.eligible.assign(n, 0);
-    for (uint32_t v = 0; v < n; ++v) {
-      if (!w.engine.used(v)) continue;
-      w.vertex_of.emplace(keyOf(slabs[i], v), v);
-      if (slabs[i].vertex_flags[v] != 0) continue;
-      w.engine.boundaryFaces(v, faces);
-      if (faces.empty()) continue;
-      bool in_plane = true;
-      for (const Tri& f : faces)
-        for (uint32_t x : f) in_plane = in_plane && w.engine.plane(x) == w.engine.plane(v);
-      w.eligible[v] = in_plane ? 1 : 0;
-    }
-    local.tets_before += w.engine.tetCount();
-  }
-  size_t tets = local.tets_before;
-  // The slab on the other side of v's plane, if any, and v's vertex there.
-  auto partner = [&](size_t i, uint32_t v, size_t* j, uint32_t* pv) {
-    const uint32_t plane = work[i].engine.plane(v);
-    const size_t other = plane == slabs[i].top_plane ? i + 1 : (i == 0 ? SIZE_MAX : i - 1);
-    if (other == SIZE_MAX || other >= slabs.size()) return false;
-    if (plane == slabs[i].top_plane && slabs[other].bottom_plane != plane) return false;
-    if (plane == slabs[i].bottom_plane && slabs[other].top_plane != plane) return false;
-    auto it = work[other].vertex_of.find(keyOf(slabs[i], v));
-    if (it == work[other].vertex_of.end() || !work[other].engine.used(it->second)) return false;
-    *j = other;
-    *pv = it->second;
-    return true;
-  };
-  auto length2 = [&](size_t i, uint32_t a, uint32_t b) {
-    const double *p = work[i].engine.pos(a), *q = work[i].engine.pos(b);
-    return (p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]);
-  };
-  using Entry = std::tuple<double, size_t, uint32_t, uint32_t>;  // length^2, slab, v -> u
-  std::vector<uint32_t> nb;
-  bool changed = true;
-  while (tets > target_tets && changed) {
-    changed = false;
-    std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> heap;
-    for (size_t i = 0; i < slabs.size(); ++i)
-      for (uint32_t v = 0; v < work[i].eligible.size(); ++v) {
-        if (!work[i].eligible[v] || !work[i].engine.used(v)) continue;
-        // A shared vertex is queued once, from the lower slab.
-        size_t j;
-        uint32_t pv;
-        const bool shared = partner(i, v, &j, &pv);
-        if (shared && j < i) continue;
-        work[i].engine.neighbours(v, nb);
-        for (uint32_t u : nb)
-          if (work[i].engine.plane(u) == work[i].engine.plane(v))
-            heap.push({length2(i, v, u), i, v, u});
-      }
-    while (!heap.empty() && tets > target_tets) {
-      const auto [len, i, v, u] = heap.top();
-      heap.pop();
-      (void)len;
-      TetCollapser& a = work[i].engine;
-      if (!a.used(v) || !a.used(u)) continue;
-      size_t j;
-      uint32_t pv;
-      if (partner(i, v, &j, &pv)) {
-        if (!work[j].eligible[pv]) continue;  // on a contour of the other slab
-        auto it = work[j].vertex_of.find(keyOf(slabs[i], u));
-        if (it == work[j].vertex_of.end()) continue;
-        const uint32_t pu = it->second;
-        TetCollapser& b = work[j].engine;
-        if (!b.used(pu)) continue;
-        const CollapseRefusal ra = a.tryCollapse(v, u, PlaneFaceRule::kInPlane);
-        if (ra == CollapseRefusal::kNotEdge) continue;
-        const CollapseRefusal rb =
-            ra == CollapseRefusal::kNone ? b.tryCollapse(pv, pu, PlaneFaceRule::kInPlane) : ra;
-        if (ra != CollapseRefusal::kNone || rb != CollapseRefusal::kNone) {
-          ++local.refused;
-          continue;
-        }
-        const size_t before = a.tetCount() + b.tetCount();
-        if (a.collapseWithoutFlips(v, u, PlaneFaceRule::kInPlane) != CollapseRefusal::kNone ||
-            b.collapseWithoutFlips(pv, pu, PlaneFaceRule::kInPlane) != CollapseRefusal::kNone)
-          return Status(StatusCode::kInternal,
-                        "coarsenLevelPlanes: a collapse accepted on trial was refused");
-        tets -= before - (a.tetCount() + b.tetCount());
-        ++local.removed_shared;
-      } else {
-        const size_t before = a.tetCount();
-        const CollapseRefusal r = a.collapseWithoutFlips(v, u, PlaneFaceRule::kInPlane);
-        if (r == CollapseRefusal::kNotEdge) continue;
-        if (r != CollapseRefusal::kNone) {
-          ++local.refused;
-          continue;
-        }
-        tets -= before - a.tetCount();
-        ++local.removed_single;
-      }
-      changed = true;
-      // The neighbours of u on its plane are new candidates.
-      a.neighbours(u, nb);
-      for (uint32_t w : nb) {
-        if (a.plane(w) != a.plane(u)) continue;
-        if (work[i].eligible[u]) heap.push({length2(i, u, w), i, u, w});
-        if (work[i].eligible[w]) heap.push({length2(i, w, u), i, w, u});
-      }
-    }
-  }
-  for (size_t i = 0; i < slabs.size(); ++i) work[i].engine.writeBack(slabs[i]);
-  local.tets_after = tets;
+  LevelCoarsener coarsener(slabs, options, local);
+  TETLOD_RETURN_IF_ERROR(coarsener.build());
+  TETLOD_RETURN_IF_ERROR(coarsener.run());
   local.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (stats) *stats = local;
   return Status::ok();

@@ -12,6 +12,7 @@
 #include <unordered_map>
 #include <utility>
 
+#include "slab_quality.h"
 #include "tetlod/lod/hex_core.h"
 #include "tetlod/lod/layer_grouping.h"
 #include "tetlod/lod/layered_model.h"
@@ -149,8 +150,16 @@ StatusOr<LayeredSlabs> layerSlabs(const TetMesh& input, const LayeredModel& mode
                       "more than " + std::to_string(options.max_slab_splits) +
                           " slabs had to be split to be layered; last: " + status.message());
       ++out.splits;
+      if (options.trace)
+        options.trace("split layers " + std::to_string(slab.first_layer) + " .. " +
+                      std::to_string(slab.first_layer + slab.layer_count) + ": " +
+                      status.message());
+      // At the plane of the vertices left, which become kept-plane vertices; else halved.
       LayerSlab lower = slab, upper = slab;
       lower.layer_count = slab.layer_count / 2;
+      if (stats.stuck_plane > slab.first_layer &&
+          stats.stuck_plane < slab.first_layer + slab.layer_count)
+        lower.layer_count = stats.stuck_plane - slab.first_layer;
       upper.first_layer = slab.first_layer + lower.layer_count;
       upper.layer_count = slab.layer_count - lower.layer_count;
       lower.input_tets = upper.input_tets = 0;
@@ -226,18 +235,20 @@ struct Attempt {
   HoleFillingStats fill;
   PlaneConformityStats conformity;
   PlaneCoarseningStats coarsening;
+  detail::SlabQualityStats quality;
   double seconds = 0;
 };
 
 StatusOr<Attempt> buildLevel(const TetMesh& input, const LayeredSlabs& layered,
                              const std::vector<PlaneSection>& sections, double scale,
                              const LayeredSimplifyOptions& options, double target_tets,
-                             size_t input_tets, int32_t label, size_t* failed_plane) {
+                             size_t input_tets, int32_t label, double tolerance_ratio,
+                             size_t* failed_plane) {
   const double t0 = nowSeconds();
   *failed_plane = SIZE_MAX;
   Attempt attempt;
   attempt.scale = scale;
-  attempt.tolerance = options.tolerance_ratio * scale;
+  attempt.tolerance = tolerance_ratio * scale;
 
   // Contour thinning on every kept plane, both regions together.
   ContourThinningOptions thin;
@@ -292,9 +303,20 @@ StatusOr<Attempt> buildLevel(const TetMesh& input, const LayeredSlabs& layered,
     return conformed;
   }
   // The budget's last step: in-plane collapses inside the kept planes' regions (no boundary
-  // geometry changes), both sides of a shared plane at once.
-  TETLOD_RETURN_IF_ERROR(coarsenLevelPlanes(
-      slabs, static_cast<size_t>(std::max(1.0, std::floor(target_tets))), &attempt.coarsening));
+  // geometry changes), then along the contours within the thinning tolerance, both sides of a
+  // shared plane at once.
+  PlaneCoarseningOptions coarsen;
+  coarsen.target_tets = static_cast<size_t>(std::max(1.0, std::floor(target_tets)));
+  coarsen.contour_tolerance_mm = options.contour_coarsening_ratio * attempt.tolerance;
+  TETLOD_RETURN_IF_ERROR(coarsenLevelPlanes(slabs, coarsen, &attempt.coarsening));
+  // Then the quality pass: flips inside each slab (no plane or boundary triangle changes).
+  if (options.quality_target_deg > 0)
+    for (SlabMesh& slab : slabs) {
+      if (slab.tetCount() == 0) continue;
+      TETLOD_RETURN_IF_ERROR(
+          detail::improveSlabQuality(slab, options.quality_target_deg, 8, &attempt.quality));
+      TETLOD_RETURN_IF_ERROR(checkSlab(slab, options, "improveSlabQuality"));
+    }
   attempt.mesh = assembleLevel(slabs, label);
   attempt.seconds = nowSeconds() - t0;
   return attempt;
@@ -377,6 +399,11 @@ StatusOr<LayeredLevel> simplifyLayered(const TetMesh& original, const LayeredSim
                       " is outside (0, 1)");
   if (!(options.tolerance_ratio > 0.0 && std::isfinite(options.tolerance_ratio)))
     return Status(StatusCode::kInvalidArgument, "tolerance ratio must be positive");
+  if (!(options.contour_coarsening_ratio >= 0.0 && std::isfinite(options.contour_coarsening_ratio)))
+    return Status(StatusCode::kInvalidArgument, "contour coarsening ratio must be >= 0");
+  if (options.tolerance_refinements < 0 || options.refinement_steps < 1)
+    return Status(StatusCode::kInvalidArgument,
+                  "tolerance refinements must be >= 0 and refinement steps >= 1");
   if (!(options.feature_scale_ratio > 0.0 && std::isfinite(options.feature_scale_ratio)))
     return Status(StatusCode::kInvalidArgument, "feature scale ratio must be positive");
   if (!std::isfinite(options.fixed_scale))
@@ -459,121 +486,160 @@ StatusOr<LayeredLevel> simplifyLayered(const TetMesh& original, const LayeredSim
     scale = std::sqrt(std::max(area, 1e-12) / std::max(1.0, 0.1 * per_slab));
     scale = std::clamp(scale, diag * 1e-4, diag);
   }
-  // A valid level within the budget ends the search. An attempt that fails (a local step
-  // reports an internal inconsistency, or the level is not valid) is retried at a slightly
-  // different scale; the final level is always one that passed checkTetMesh.
-  std::optional<Attempt> best;  // closest count among valid levels
-  std::optional<MeshReport> best_report;
-  double best_miss = INFINITY;
-  double s_lo = 0, s_hi = 0;  // s_lo: too many tets; s_hi: too few
-  int steps = 0, failures = 0;
-  std::string first_failure;
-  const int max_steps = options.fixed_scale > 0 ? 4 : std::max(1, options.max_search_steps);
-  bool accepted = false;
+  // One budget search on the scale at a fixed tolerance ratio. A valid level within the budget
+  // ends it. An attempt that fails (a local step reports an internal inconsistency, or the
+  // level is not valid) is retried at a slightly different scale; the level kept is always one
+  // that passed checkTetMesh.
   size_t planes_dropped = 0;
-  while (steps < max_steps) {
-    ++steps;
-    size_t failed_plane = SIZE_MAX;
-    // On the lattice, the core grid is too: its spacing a multiple of the lattice unit.
-    if (lattice_unit > 0) scale = std::max(lattice_unit, std::round(scale / lattice_unit) * lattice_unit);
-    auto attempt = buildLevel(input, *layered, *sections, scale, options, target,
-                              input.tetCount(), label, &failed_plane);
-    if (!attempt && failed_plane != SIZE_MAX &&
-        int(planes_dropped) < options.max_plane_drops) {
-      // The fallback: drop that kept plane (rebuild its two slabs as one) and try again at
-      // the same scale. A dropped plane stays dropped for the rest of the search.
-      LayeredSlabs merged = *layered;
-      Status dropped = dropKeptPlane(input, *model, failed_plane, options, merged);
-      if (options.trace)
-        options.trace("try " + std::to_string(steps) + ": core spacing " + fmt("%.6g", scale) +
-                      " mm: " + attempt.status().message() +
-                      (dropped.isOk() ? "; plane " + std::to_string(failed_plane) + " dropped"
-                                      : "; the plane cannot be dropped: " + dropped.message()));
-      if (dropped.isOk()) {
-        *layered = std::move(merged);
-        ++planes_dropped;
-        --steps;
-        // The best level so far was built on other slabs; keep it (it is valid).
-        continue;
+  struct Search {
+    std::optional<Attempt> best;  // closest count among valid levels
+    std::optional<MeshReport> best_report;
+    bool accepted = false;
+    int steps = 0, failures = 0;
+    std::string first_failure;
+    size_t planes_dropped = 0;
+  };
+  auto search = [&](double ratio, double scale, int max_steps, LayeredSlabs& slabs) {
+    Search out;
+    double best_miss = INFINITY;
+    double s_lo = 0, s_hi = 0;  // s_lo: too many tets; s_hi: too few
+    int& steps = out.steps;
+    int& failures = out.failures;
+    while (steps < max_steps) {
+      ++steps;
+      size_t failed_plane = SIZE_MAX;
+      // On the lattice, the core grid is too: its spacing a multiple of the lattice unit.
+      if (lattice_unit > 0)
+        scale = std::max(lattice_unit, std::round(scale / lattice_unit) * lattice_unit);
+      auto attempt = buildLevel(input, slabs, *sections, scale, options, target,
+                                input.tetCount(), label, ratio, &failed_plane);
+      if (!attempt && failed_plane != SIZE_MAX &&
+          int(planes_dropped + out.planes_dropped) < options.max_plane_drops) {
+        // The fallback: drop that kept plane (rebuild its two slabs as one) and try again at
+        // the same scale. A dropped plane stays dropped for the rest of the search.
+        LayeredSlabs merged = slabs;
+        Status dropped = dropKeptPlane(input, *model, failed_plane, options, merged);
+        if (options.trace)
+          options.trace("try " + std::to_string(steps) + ": core spacing " +
+                        fmt("%.6g", scale) + " mm: " + attempt.status().message() +
+                        (dropped.isOk() ? "; plane " + std::to_string(failed_plane) + " dropped"
+                                        : "; the plane cannot be dropped: " + dropped.message()));
+        if (dropped.isOk()) {
+          slabs = std::move(merged);
+          ++out.planes_dropped;
+          --steps;
+          // The best level so far was built on other slabs; keep it (it is valid).
+          continue;
+        }
       }
-    }
-    std::string failure;
-    std::optional<MeshReport> checked;
-    const size_t attempt_tets = attempt ? attempt->mesh.tetCount() : 0;
-    if (!attempt) {
-      failure = attempt.status().message();
-    } else {
-      const double count = double(attempt->mesh.tetCount());
-      const double miss = std::abs(count - target) / target;
-      const bool in_budget = count >= lo_ok && count <= hi_ok;
-      if (in_budget || miss < best_miss || options.fixed_scale > 0) {
-        checked = checkTetMesh(attempt->mesh);
-        if (checked->valid() && (checked->components != input_report.components ||
-                                 checked->boundary_components != input_report.boundary_components)) {
-          // Valid, but not the input's parts (one vanished or split): not a level of it.
-          failure = "the level has " + std::to_string(checked->components) + " parts and " +
-                    std::to_string(checked->boundary_components) + " boundary shells, the input " +
-                    std::to_string(input_report.components) + " and " +
-                    std::to_string(input_report.boundary_components);
-        } else if (!checked->valid()) {
-          const auto problems = checked->problems();
-          failure = "the level is not valid: " +
-                    (problems.empty() ? std::string("?") : problems.front());
-          if (options.on_invalid_level) options.on_invalid_level(attempt->mesh, *checked);
-          // Where: the first vertex named, so that a report can be followed to the spot.
-          uint64_t where = UINT64_MAX;
-          if (!checked->non_manifold_edges.first.empty())
-            where = checked->non_manifold_edges.first.front() >> 32;
-          else if (!checked->non_manifold_vertices.first.empty())
-            where = checked->non_manifold_vertices.first.front();
-          if (where < attempt->mesh.vertexCount()) {
-            const auto p = attempt->mesh.position(size_t(where));
-            failure += " at (" + fmt("%.6g", p[0]) + ", " + fmt("%.6g", p[1]) + ", " +
-                       fmt("%.6g", p[2]) + ")";
+      std::string failure;
+      std::optional<MeshReport> checked;
+      const size_t attempt_tets = attempt ? attempt->mesh.tetCount() : 0;
+      if (!attempt) {
+        failure = attempt.status().message();
+      } else {
+        const double count = double(attempt->mesh.tetCount());
+        const double miss = std::abs(count - target) / target;
+        const bool in_budget = count >= lo_ok && count <= hi_ok;
+        if (in_budget || miss < best_miss || options.fixed_scale > 0) {
+          checked = checkTetMesh(attempt->mesh);
+          if (checked->valid() && (checked->components != input_report.components ||
+                                   checked->boundary_components != input_report.boundary_components)) {
+            // Valid, but not the input's parts (one vanished or split): not a level of it.
+            failure = "the level has " + std::to_string(checked->components) + " parts and " +
+                      std::to_string(checked->boundary_components) + " boundary shells, the input " +
+                      std::to_string(input_report.components) + " and " +
+                      std::to_string(input_report.boundary_components);
+          } else if (!checked->valid()) {
+            const auto problems = checked->problems();
+            failure = "the level is not valid: " +
+                      (problems.empty() ? std::string("?") : problems.front());
+            if (options.on_invalid_level) options.on_invalid_level(attempt->mesh, *checked);
+            // Where: the first vertex named, so that a report can be followed to the spot.
+            uint64_t where = UINT64_MAX;
+            if (!checked->non_manifold_edges.first.empty())
+              where = checked->non_manifold_edges.first.front() >> 32;
+            else if (!checked->non_manifold_vertices.first.empty())
+              where = checked->non_manifold_vertices.first.front();
+            if (where < attempt->mesh.vertexCount()) {
+              const auto p = attempt->mesh.position(size_t(where));
+              failure += " at (" + fmt("%.6g", p[0]) + ", " + fmt("%.6g", p[1]) + ", " +
+                         fmt("%.6g", p[2]) + ")";
+            }
           }
         }
-      }
-      if (failure.empty()) {
-        if (checked && miss < best_miss) {
-          best_miss = miss;
-          best = std::move(*attempt);
-          best_report = std::move(checked);
+        if (failure.empty()) {
+          if (checked && miss < best_miss) {
+            best_miss = miss;
+            out.best = std::move(*attempt);
+            out.best_report = std::move(checked);
+          }
+          if (in_budget || options.fixed_scale > 0) {
+            out.accepted = true;
+            break;
+          }
+          if (count > hi_ok)
+            s_lo = scale;
+          else
+            s_hi = scale;
         }
-        if (in_budget || options.fixed_scale > 0) {
-          accepted = true;
-          break;
-        }
-        if (count > hi_ok)
-          s_lo = scale;
-        else
-          s_hi = scale;
       }
+      if (options.trace) {
+        options.trace("try " + std::to_string(steps) + ": core spacing " + fmt("%.6g", scale) +
+                      " mm: " +
+                      (!failure.empty() ? "failed: " + failure
+                                        : std::to_string(attempt_tets) + " tets (target " +
+                                              fmt("%.0f", target) + ")"));
+      }
+      double next;
+      if (!failure.empty()) {
+        ++failures;
+        if (out.first_failure.empty())
+          out.first_failure = "core spacing " + fmt("%.6g", scale) + " mm: " + failure;
+        // Step aside a little, alternating up and down.
+        next = scale * (failures % 2 ? 1.0 + 0.013 * failures : 1.0 / (1.0 + 0.013 * failures));
+      } else if (s_lo > 0 && s_hi > 0) {
+        next = std::sqrt(s_lo * s_hi);
+      } else if (s_lo > 0) {
+        next = scale * 1.6;
+      } else {
+        next = scale / 1.6;
+      }
+      if (next > 4 * diag || next < diag * 1e-5) break;
+      if (failure.empty() && s_lo > 0 && s_hi > 0 && s_hi / s_lo < 1.0 + 1e-4) break;
+      scale = next;
     }
-    if (options.trace) {
-      options.trace("try " + std::to_string(steps) + ": core spacing " + fmt("%.6g", scale) +
-                    " mm: " +
-                    (!failure.empty() ? "failed: " + failure
-                                      : std::to_string(attempt_tets) + " tets (target " +
-                                            fmt("%.0f", target) + ")"));
-    }
-    double next;
-    if (!failure.empty()) {
-      ++failures;
-      if (first_failure.empty())
-        first_failure = "core spacing " + fmt("%.6g", scale) + " mm: " + failure;
-      // Step aside a little, alternating up and down.
-      next = scale * (failures % 2 ? 1.0 + 0.013 * failures : 1.0 / (1.0 + 0.013 * failures));
-    } else if (s_lo > 0 && s_hi > 0) {
-      next = std::sqrt(s_lo * s_hi);
-    } else if (s_lo > 0) {
-      next = scale * 1.6;
-    } else {
-      next = scale / 1.6;
-    }
-    if (next > 4 * diag || next < diag * 1e-5) break;
-    if (failure.empty() && s_lo > 0 && s_hi > 0 && s_hi / s_lo < 1.0 + 1e-4) break;
-    scale = next;
+    return out;
+  };
+  const int max_steps = options.fixed_scale > 0 ? 4 : std::max(1, options.max_search_steps);
+  Search found = search(options.tolerance_ratio, scale, max_steps, *layered);
+  planes_dropped += found.planes_dropped;
+  int steps = found.steps, failures = found.failures;
+  // Then a finer contour tolerance with a coarser core, while the budget is still met: the
+  // core's resolution does not change the boundary, the tolerance does.
+  double ratio = options.tolerance_ratio;
+  for (int k = 0; k < options.tolerance_refinements && found.accepted && options.fixed_scale <= 0;
+       ++k) {
+    ratio *= 0.5;
+    LayeredSlabs slabs = *layered;
+    Search finer = search(ratio, found.best->scale * 1.6, options.refinement_steps, slabs);
+    steps += finer.steps;
+    failures += finer.failures;
+    if (!finer.accepted) break;
+    if (finer.best->tolerance >= found.best->tolerance) continue;
+    if (options.trace)
+      options.trace("tolerance ratio " + fmt("%g", ratio) + ": contour tolerance " +
+                    fmt("%.4g", finer.best->tolerance) + " mm (was " +
+                    fmt("%.4g", found.best->tolerance) + ")");
+    found.best = std::move(finer.best);
+    found.best_report = std::move(finer.best_report);
+    planes_dropped += finer.planes_dropped;
+    *layered = std::move(slabs);
   }
+  std::optional<Attempt>& best = found.best;
+  std::optional<MeshReport>& best_report = found.best_report;
+  const bool accepted = found.accepted;
+  const std::string& first_failure = found.first_failure;
   report.search_steps = steps;
   if (!best) {
     return Status(failures ? StatusCode::kInternal : StatusCode::kUnreachable,
@@ -621,6 +687,9 @@ StatusOr<LayeredLevel> simplifyLayered(const TetMesh& original, const LayeredSim
   report.fill = chosen.fill;
   report.conformity = chosen.conformity;
   report.coarsening = chosen.coarsening;
+  report.quality_flips23 = chosen.quality.flips23;
+  report.quality_flips32 = chosen.quality.flips32;
+  report.quality_min_before = chosen.quality.min_dihedral_before;
   auto fallback = [&](const std::string& what, size_t n) {
     if (n) report.fallbacks.push_back({what, n});
   };
@@ -689,9 +758,15 @@ std::string formatLevelReport(const LevelReport& r) {
   out += buf;
   std::snprintf(buf, sizeof buf,
                 "Coarsening  %zu shared-plane and %zu one-side vertices collapsed in their "
-                "plane (%zu refused); tets %zu -> %zu\n",
-                r.coarsening.removed_shared, r.coarsening.removed_single, r.coarsening.refused,
+                "plane (%zu along a contour; %zu refused); tets %zu -> %zu\n",
+                r.coarsening.removed_shared, r.coarsening.removed_single,
+                r.coarsening.removed_contour, r.coarsening.refused,
                 r.coarsening.tets_before, r.coarsening.tets_after);
+  out += buf;
+  std::snprintf(buf, sizeof buf,
+                "Quality pass %zu 2-3 and %zu 3-2 flips inside the slabs; min dihedral %.2f -> "
+                "%.2f deg\n",
+                r.quality_flips23, r.quality_flips32, r.quality_min_before, r.dihedral_min);
   out += buf;
   std::snprintf(buf, sizeof buf, "Time        %.3f s (final build %.3f s)\n", r.seconds,
                 r.build_seconds);

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <map>
 #include <numeric>
 #include <queue>
 #include <sstream>
@@ -119,6 +120,7 @@ void addStats(SurfaceSimplificationStats* out, const SurfaceSimplificationStats&
   out->intermediate_removed += s.intermediate_removed;
   out->sharp_edges += s.sharp_edges;
   out->dropped_parts += s.dropped_parts;
+  if (s.stuck_plane != 0) out->stuck_plane = s.stuck_plane;
   out->dropped_tets += s.dropped_tets;
   out->contour_removed += s.contour_removed;
   out->contour_kept += s.contour_kept;
@@ -438,6 +440,17 @@ class IntermediateRemover {
     }
     const size_t left = pending.size();
     if (pending.empty()) return Status::ok();
+    std::map<uint32_t, size_t> stuck;  // plane -> vertices left on it
+    for (uint32_t v : pending) ++stuck[engine_.plane(v)];
+    const double middle = 0.5 * double(slab_.bottom_plane + slab_.top_plane);
+    size_t best = 0, best_n = 0;
+    for (const auto& [plane, n] : stuck)
+      if (n > best_n ||
+          (n == best_n && std::abs(double(plane) - middle) < std::abs(double(best) - middle))) {
+        best = plane;
+        best_n = n;
+      }
+    stats_.stuck_plane = best;
     // Nothing works: report the first vertex left and why its collapses are refused.
     const uint32_t v = pending.front();
     Reasons reasons;
@@ -643,29 +656,6 @@ Status requireTwoPlanes(const SlabMesh& slab, const char* what) {
   return Status::ok();
 }
 
-/// The contour neighbours of a kept-plane vertex v: the x with one boundary face v-x on v's
-/// plane and one off it.
-void contourNeighbours(TetCollapser& engine, uint32_t v, std::vector<Tri>& faces,
-                       std::vector<std::pair<uint32_t, int>>& scratch, std::vector<uint32_t>& out) {
-  out.clear();
-  engine.boundaryFaces(v, faces);
-  scratch.clear();
-  const uint32_t p = engine.plane(v);
-  for (const Tri& f : faces) {
-    const bool on = engine.plane(f[0]) == p && engine.plane(f[1]) == p && engine.plane(f[2]) == p;
-    for (uint32_t x : f)
-      if (x != v) scratch.push_back({x, on ? 1 : 2});
-  }
-  std::sort(scratch.begin(), scratch.end());
-  for (size_t i = 0; i < scratch.size();) {
-    size_t j = i;
-    int mask = 0;
-    while (j < scratch.size() && scratch[j].first == scratch[i].first) mask |= scratch[j++].second;
-    if (mask == 3) out.push_back(scratch[i].first);
-    i = j;
-  }
-}
-
 }  // namespace
 
 Status removeIntermediateVertices(SlabMesh& slab, const SurfaceSimplificationOptions& options,
@@ -730,8 +720,6 @@ Status thinSlabContours(SlabMesh& slab, const std::vector<uint32_t>& keep_bottom
   std::vector<uint32_t> kb = keep_bottom, kt = keep_top;
   std::sort(kb.begin(), kb.end());
   std::sort(kt.begin(), kt.end());
-  std::vector<Tri> faces;
-  std::vector<std::pair<uint32_t, int>> scratch;
   std::vector<uint32_t> nb;
   // Candidates: contour vertices not kept by the thinning and not locked, by their in-plane
   // distance to the segment joining their contour neighbours (smallest first).
@@ -741,7 +729,7 @@ Status thinSlabContours(SlabMesh& slab, const std::vector<uint32_t>& keep_bottom
     const std::vector<uint32_t>& keep = engine.plane(v) == slab.bottom_plane ? kb : kt;
     const uint32_t input = slab.input_vertex[v];
     if (input != kNoInputVertex && std::binary_search(keep.begin(), keep.end(), input)) continue;
-    contourNeighbours(engine, v, faces, scratch, nb);
+    engine.contourNeighbours(v, nb);
     if (nb.empty()) continue;
     if ((slab.vertex_flags[v] & (kSlabVertexLocked | kSlabVertexCore)) || nb.size() != 2) {
       ++local.contour_kept;  // locked, a pinch or a meeting of contours: never removed
@@ -763,7 +751,7 @@ Status thinSlabContours(SlabMesh& slab, const std::vector<uint32_t>& keep_bottom
     progress = false;
     next.clear();
     for (uint32_t v : pending) {
-      contourNeighbours(engine, v, faces, scratch, nb);
+      engine.contourNeighbours(v, nb);
       bool done = false;
       if (nb.size() == 2) {
         const double e0 = engine.quadricError(v, nb[0]), e1 = engine.quadricError(v, nb[1]);
@@ -805,11 +793,10 @@ Status coarsenSlabInterior(SlabMesh& slab, size_t target_tets, SurfaceSimplifica
   // plane). That stays true while only such vertices are collapsed in the plane.
   std::vector<uint8_t> eligible(n, 0);
   std::vector<Tri> faces;
-  std::vector<std::pair<uint32_t, int>> scratch;
   std::vector<uint32_t> nb;
   for (uint32_t v = 0; v < n; ++v) {
     if (!engine.used(v) || slab.vertex_flags[v] != 0) continue;
-    contourNeighbours(engine, v, faces, scratch, nb);
+    engine.contourNeighbours(v, nb);
     if (!nb.empty()) continue;
     engine.boundaryFaces(v, faces);
     if (!faces.empty()) eligible[v] = 1;

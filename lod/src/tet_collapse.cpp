@@ -429,6 +429,36 @@ void TetCollapser::neighbours(uint32_t v, std::vector<uint32_t>& out) {
   out.erase(std::unique(out.begin(), out.end()), out.end());
 }
 
+void TetCollapser::contourNeighbours(uint32_t v, std::vector<uint32_t>& out) {
+  out.clear();
+  boundaryFaces(v, contour_faces_);
+  contour_scratch_.clear();
+  const uint32_t p = plane_[v];
+  for (const Tri& f : contour_faces_) {
+    const bool on = plane_[f[0]] == p && plane_[f[1]] == p && plane_[f[2]] == p;
+    for (uint32_t x : f)
+      if (x != v) contour_scratch_.push_back({x, on ? 1 : 2});
+  }
+  std::sort(contour_scratch_.begin(), contour_scratch_.end());
+  for (size_t i = 0; i < contour_scratch_.size();) {
+    size_t j = i;
+    int mask = 0;
+    while (j < contour_scratch_.size() && contour_scratch_[j].first == contour_scratch_[i].first)
+      mask |= contour_scratch_[j++].second;
+    if (mask == 3) out.push_back(contour_scratch_[i].first);
+    i = j;
+  }
+}
+
+bool TetCollapser::insidePlaneRegion(uint32_t v) {
+  boundaryFaces(v, contour_faces_);
+  if (contour_faces_.empty()) return false;
+  const uint32_t p = plane_[v];
+  for (const Tri& f : contour_faces_)
+    if (plane_[f[0]] != p || plane_[f[1]] != p || plane_[f[2]] != p) return false;
+  return true;
+}
+
 void TetCollapser::boundaryFaces(uint32_t v, std::vector<Tri>& out) {
   out.clear();
   if (!boundary_[v]) return;

@@ -114,6 +114,12 @@ class TetCollapser {
   void neighbours(uint32_t v, std::vector<uint32_t>& out);
   /// The outward boundary faces containing v (empty for an interior vertex).
   void boundaryFaces(uint32_t v, std::vector<Tri>& out);
+  /// The contour neighbours of a kept-plane vertex v, increasing: the x joined to v by a boundary
+  /// edge with one boundary face on v's plane and one off it (two for a plain contour vertex,
+  /// none off the contours).
+  void contourNeighbours(uint32_t v, std::vector<uint32_t>& out);
+  /// v has boundary faces and all of them lie on v's plane (a vertex inside a kept-plane region).
+  bool insidePlaneRegion(uint32_t v);
   /// The vertices joined to v by a sharp edge.
   const std::vector<uint32_t>& sharpNeighbours(uint32_t v) const { return sharp_[v]; }
   /// The accumulated boundary quadric of v evaluated at u's position.
@@ -220,6 +226,8 @@ class TetCollapser {
   std::vector<uint64_t> bedges_u_;
   std::vector<uint32_t> vanish_ids_;
   std::vector<std::pair<uint64_t, Tri>> face_scratch_;
+  std::vector<Tri> contour_faces_;
+  std::vector<std::pair<uint32_t, int>> contour_scratch_;
   std::vector<uint32_t> query_;
   std::vector<uint32_t> carve_star_, carve_verts_;
   std::vector<Tri> carve_new_, carve_removed_, vertex_faces_;

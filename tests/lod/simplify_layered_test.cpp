@@ -131,11 +131,17 @@ TEST_CASE("simplify_layered: the liver at 90 % is valid, on budget, layered on i
   // The one rate of the issue-3 acceptance tests run by default (the others are [issue3]).
   const lod::VoxelMeshResult* liver = test::liverVoxelMesh({12, 12, 5});
   if (!liver) return;
-  auto a = lod::simplifyLayered(liver->mesh, lod::LayeredSimplifyOptions{0.9});
+  // No refinement of the contour tolerance (the default makes two), to keep the test short.
+  lod::LayeredSimplifyOptions options{0.9};
+  options.tolerance_refinements = 0;
+  auto a = lod::simplifyLayered(liver->mesh, options);
   INFO(a.status().toString());
   REQUIRE(a.isOk());
   requireGoodLevel(liver->mesh, *a, 0.9);
-  auto b = lod::simplifyLayered(liver->mesh, lod::LayeredSimplifyOptions{0.9});
+  // The quality pass ran and did not lower the worst angle.
+  CHECK(a->report.quality_flips23 + a->report.quality_flips32 > 0);
+  CHECK(a->report.dihedral_min >= a->report.quality_min_before);
+  auto b = lod::simplifyLayered(liver->mesh, options);
   REQUIRE(b.isOk());
   CHECK(a->mesh.positions == b->mesh.positions);
   CHECK(a->mesh.tets == b->mesh.tets);

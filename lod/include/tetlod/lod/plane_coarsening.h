@@ -8,7 +8,9 @@
 // geometry does not change. A vertex of a plane shared by two slabs is collapsed on both slabs at
 // once, along the same edge, and only when both accept it (link condition, exact orientation,
 // in-plane face orientation: tet_collapse.h), so the two sides stay identical; a vertex of a part
-// of a plane only one slab covers is collapsed on that slab.
+// of a plane only one slab covers is collapsed on that slab. At high rates the overlay's Steiner
+// points and the remaining contour vertices are then thinned along the contours (an error bound
+// in the plane), which is the paper's contour thinning applied to the conforming level.
 #pragma once
 
 #include <cstddef>
@@ -19,21 +21,36 @@
 
 namespace tetlod::lod {
 
+struct PlaneCoarseningOptions {
+  /// Stop once the slabs hold at most this many tets together.
+  size_t target_tets = 0;
+  /// Contour vertices are collapsed along their contour too (the paper's contour thinning, here
+  /// on the conforming level) while the contour moves by at most this much in its plane (mm;
+  /// a bound accumulated over the collapses). 0: contours are never touched, and the boundary
+  /// geometry does not change.
+  double contour_tolerance_mm = 0;
+};
+
 struct PlaneCoarseningStats {
   size_t removed_shared = 0;  ///< vertices of shared planes collapsed on both slabs
   size_t removed_single = 0;  ///< vertices collapsed on the one slab covering them
+  size_t removed_contour = 0; ///< of these, contour vertices collapsed along their contour
   size_t refused = 0;         ///< candidate collapses some slab refused
   size_t tets_before = 0;
   size_t tets_after = 0;
   double seconds = 0;
 };
 
-/// Collapses plane vertices of `slabs` (sorted bottom-up, conforming: conformSlabs succeeded),
-/// shortest in-plane edge first, until the slabs hold at most `target_tets` tets together or no
-/// collapse is accepted. Vertices flagged in SlabMesh::vertex_flags and vertices on a slab's
-/// lateral boundary (contours) are never moved. Deterministic. Preconditions: as conformSlabs'
-/// postconditions; kInvalidArgument from the collapse engine for a malformed slab.
-Status coarsenLevelPlanes(std::vector<SlabMesh>& slabs, size_t target_tets,
+/// Collapses plane vertices of `slabs` (sorted bottom-up, conforming: conformSlabs succeeded)
+/// until the slabs hold at most `options.target_tets` tets together or no collapse is accepted:
+/// first the vertices inside the planes' regions, shortest in-plane edge first; when those are
+/// exhausted, contour vertices along their contour, smallest contour error first, within
+/// `options.contour_tolerance_mm`; then again, while either makes progress. A vertex of a shared
+/// plane is collapsed on both slabs along the same edge; where it is on a contour of a slab it
+/// must move along that contour. Vertices flagged in SlabMesh::vertex_flags never move.
+/// Deterministic. Preconditions: as conformSlabs' postconditions; kInvalidArgument from the
+/// collapse engine for a malformed slab, or for a negative or non-finite tolerance.
+Status coarsenLevelPlanes(std::vector<SlabMesh>& slabs, const PlaneCoarseningOptions& options,
                           PlaneCoarseningStats* stats = nullptr);
 
 }  // namespace tetlod::lod

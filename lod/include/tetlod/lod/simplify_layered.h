@@ -45,6 +45,19 @@ struct LayeredSimplifyOptions {
   double budget_tolerance = 0.05;
   /// Contour thinning tolerance as a fraction of the core grid spacing h.
   double tolerance_ratio = 0.5;
+  /// After a level within the budget is found, the tolerance ratio is halved this many times,
+  /// each with its own search on the scale (a coarser core), and the level with the smallest
+  /// contour tolerance within the budget is kept: the core's resolution does not change the
+  /// boundary, the contour tolerance does. 0: the first level found is kept.
+  int tolerance_refinements = 2;
+  /// Most search steps of each of those refinements.
+  int refinement_steps = 6;
+  /// The final in-plane coarsening may move the contours by this fraction of the contour
+  /// thinning tolerance (plane_coarsening.h); 0 keeps the contours as thinned.
+  double contour_coarsening_ratio = 0.5;
+  /// The quality pass flips inside each slab while a tet has a dihedral angle below this
+  /// (degrees) that a flip can raise; 0 turns it off.
+  double quality_target_deg = 20.0;
   /// Contour thinning: a contour corner turning by more than this (degrees) is kept.
   double sharp_corner_deg = 60.0;
   /// Contour thinning feature scale as a multiple of its tolerance.
@@ -113,6 +126,9 @@ struct LevelReport {
   HoleFillingStats fill;
   PlaneConformityStats conformity;
   PlaneCoarseningStats coarsening;
+  /// The quality pass (flips inside the slabs, which change no plane or boundary triangle).
+  size_t quality_flips23 = 0, quality_flips32 = 0;
+  double quality_min_before = 0;  ///< smallest dihedral angle before the pass (degrees)
   size_t slab_splits = 0;
   /// Kept planes dropped because the two slabs on them could not be made to conform there
   /// (the two slabs were rebuilt as one).

@@ -68,6 +68,10 @@ struct SurfaceSimplificationStats {
   size_t rejected_carve = 0;  ///< carves refused (the star's removal would not stay valid)
   /// Slabs started again from the input in the reverse visiting order (fallbacks stuck).
   size_t retries = 0;
+  /// When removeIntermediateVertices is stuck (kUnreachable): the intermediate plane holding the
+  /// most vertices left (ties: the one nearest the middle), where the caller should split the
+  /// slab, since that makes those vertices kept-plane vertices. 0 otherwise.
+  size_t stuck_plane = 0;
   double seconds = 0;              ///< wall time of the calls that filled these stats
 };
 

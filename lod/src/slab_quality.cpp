@@ -1,0 +1,266 @@
+// The quality pass of a simplified slab (slab_quality.h).
+#include "slab_quality.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <string>
+#include <unordered_map>
+#include <utility>
+#include <vector>
+
+#include "tetlod/lod/predicates.h"
+
+namespace tetlod::lod::detail {
+
+double minDihedralDeg(const double a[3], const double b[3], const double c[3], const double d[3]) {
+  const double* p[4] = {a, b, c, d};
+  double best = 180;
+  for (int i = 0; i < 4; ++i)
+    for (int j = i + 1; j < 4; ++j) {
+      int k = 0;
+      while (k == i || k == j) ++k;
+      int l = 6 - i - j - k;
+      // The angle at edge ij between the half-planes through k and l: the angle between the
+      // components of (pk - pi) and (pl - pi) orthogonal to the edge.
+      double e[3], u[3], w[3];
+      for (int x = 0; x < 3; ++x) {
+        e[x] = p[j][x] - p[i][x];
+        u[x] = p[k][x] - p[i][x];
+        w[x] = p[l][x] - p[i][x];
+      }
+      const double ee = e[0] * e[0] + e[1] * e[1] + e[2] * e[2];
+      if (!(ee > 0)) return 0;
+      const double ue = (u[0] * e[0] + u[1] * e[1] + u[2] * e[2]) / ee;
+      const double we = (w[0] * e[0] + w[1] * e[1] + w[2] * e[2]) / ee;
+      for (int x = 0; x < 3; ++x) {
+        u[x] -= ue * e[x];
+        w[x] -= we * e[x];
+      }
+      const double cr[3] = {u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2],
+                            u[0] * w[1] - u[1] * w[0]};
+      const double sin_part = std::sqrt(cr[0] * cr[0] + cr[1] * cr[1] + cr[2] * cr[2]);
+      const double cos_part = u[0] * w[0] + u[1] * w[1] + u[2] * w[2];
+      best = std::min(best, std::atan2(sin_part, cos_part) * 180.0 / M_PI);
+    }
+  return best;
+}
+
+namespace {
+
+using Tet = std::array<uint32_t, 4>;
+using FaceKey = std::array<uint32_t, 3>;
+constexpr uint32_t kNone = UINT32_MAX;
+// Face f of a tet: the three vertices other than local vertex f.
+constexpr int kFace[4][3] = {{1, 2, 3}, {0, 2, 3}, {0, 1, 3}, {0, 1, 2}};
+
+struct FaceHash {
+  size_t operator()(const FaceKey& k) const {
+    uint64_t h = k[0];
+    h = h * 0x9E3779B97F4A7C15ull ^ k[1];
+    h = h * 0x9E3779B97F4A7C15ull ^ k[2];
+    return size_t(h ^ (h >> 29));
+  }
+};
+
+FaceKey keyOf(uint32_t a, uint32_t b, uint32_t c) {
+  FaceKey k{a, b, c};
+  std::sort(k.begin(), k.end());
+  return k;
+}
+
+class SlabFlipper {
+ public:
+  explicit SlabFlipper(const SlabMesh& slab) {
+    const size_t n = slab.vertexCount();
+    pos_.resize(3 * n);
+    for (size_t i = 0; i < 3 * n; ++i) pos_[i] = slab.positions[i];
+    faces_.reserve(2 * slab.tetCount() + 16);
+  }
+
+  Status build(const SlabMesh& slab) {
+    for (size_t t = 0; t < slab.tetCount(); ++t) {
+      const Tet q{slab.tets[4 * t], slab.tets[4 * t + 1], slab.tets[4 * t + 2],
+                  slab.tets[4 * t + 3]};
+      if (orient(q) <= 0)
+        return Status(StatusCode::kInvalidArgument,
+                      "improveSlabQuality: tet " + std::to_string(t) + " is not positive");
+      if (add(q) == kNone)
+        return Status(StatusCode::kInvalidArgument,
+                      "improveSlabQuality: a face of tet " + std::to_string(t) +
+                          " is in more than two tets");
+    }
+    return Status::ok();
+  }
+
+  double quality(uint32_t t) const { return quality_[t]; }
+  size_t size() const { return tets_.size(); }
+  bool alive(uint32_t t) const { return alive_[t] != 0; }
+
+  double minQuality() const {
+    double m = 180;
+    for (uint32_t t = 0; t < tets_.size(); ++t)
+      if (alive_[t]) m = std::min(m, quality_[t]);
+    return m;
+  }
+
+  /// The best flip touching t that raises the smallest angle of the tets it replaces; done.
+  bool improve(uint32_t t, SlabQualityStats& stats) {
+    const Tet q = tets_[t];
+    double best_gain = 0;
+    std::vector<uint32_t> best_old;
+    std::vector<Tet> best_new;
+    std::vector<uint32_t> old;
+    std::vector<Tet> made;
+    auto consider = [&]() {
+      double before = 180, after = 180;
+      for (uint32_t o : old) before = std::min(before, quality_[o]);
+      for (const Tet& m : made) {
+        if (orient(m) <= 0) return;
+        after = std::min(after, qualityOf(m));
+      }
+      const double gain = after - before;
+      if (gain > best_gain + 1e-9) {
+        best_gain = gain;
+        best_old = old;
+        best_new = made;
+      }
+    };
+    // 2-3 across each interior face.
+    for (int f = 0; f < 4; ++f) {
+      const uint32_t n = across(t, f);
+      if (n == kNone) continue;
+      const uint32_t e = apexOf(n, q[kFace[f][0]], q[kFace[f][1]], q[kFace[f][2]]);
+      old = {t, n};
+      made.clear();
+      for (int k = 0; k < 4; ++k) {
+        if (k == f) continue;
+        Tet m = q;
+        m[k] = e;
+        made.push_back(m);
+      }
+      consider();
+    }
+    // 3-2 of each edge with three tets around it.
+    for (int i = 0; i < 4; ++i)
+      for (int j = i + 1; j < 4; ++j) {
+        int k = 0;
+        while (k == i || k == j) ++k;
+        const int l = 6 - i - j - k;
+        // The tets across the two faces of t containing edge ij.
+        const uint32_t n1 = across(t, l), n2 = across(t, k);
+        if (n1 == kNone || n2 == kNone) continue;
+        const uint32_t e1 = apexOf(n1, q[i], q[j], q[k]);
+        const uint32_t e2 = apexOf(n2, q[i], q[j], q[l]);
+        if (e1 != e2 || find(keyOf(q[i], q[j], e1), n1) != n2) continue;
+        old = {t, n1, n2};
+        Tet a = q, b = q;
+        a[j] = e1;  // q[i], q[k], q[l], e
+        b[i] = e1;  // q[j], q[k], q[l], e
+        made = {a, b};
+        consider();
+      }
+    if (best_new.empty()) return false;
+    for (uint32_t o : best_old) remove(o);
+    for (const Tet& m : best_new) add(m);  // cannot fail: the old tets' faces were freed
+    ++(best_old.size() == 2 ? stats.flips23 : stats.flips32);
+    return true;
+  }
+
+  void writeBack(SlabMesh& slab) const {
+    slab.tets.clear();
+    for (uint32_t t = 0; t < tets_.size(); ++t)
+      if (alive_[t]) slab.tets.insert(slab.tets.end(), tets_[t].begin(), tets_[t].end());
+  }
+
+ private:
+  const double* p(uint32_t v) const { return &pos_[3 * size_t(v)]; }
+  int orient(const Tet& q) const { return orient3d(p(q[0]), p(q[1]), p(q[2]), p(q[3])); }
+  double qualityOf(const Tet& q) const { return minDihedralDeg(p(q[0]), p(q[1]), p(q[2]), p(q[3])); }
+
+  /// Registers a tet; kNone (and nothing changed) when one of its faces is already in two.
+  uint32_t add(const Tet& q) {
+    const uint32_t t = uint32_t(tets_.size());
+    for (int f = 0; f < 4; ++f) {
+      auto it = faces_.find(keyOf(q[kFace[f][0]], q[kFace[f][1]], q[kFace[f][2]]));
+      if (it != faces_.end() && it->second[0] != kNone && it->second[1] != kNone) return kNone;
+    }
+    tets_.push_back(q);
+    alive_.push_back(1);
+    quality_.push_back(qualityOf(q));
+    for (int f = 0; f < 4; ++f) {
+      auto [it, inserted] =
+          faces_.try_emplace(keyOf(q[kFace[f][0]], q[kFace[f][1]], q[kFace[f][2]]),
+                             std::array<uint32_t, 2>{t, kNone});
+      if (!inserted) it->second[it->second[0] == kNone ? 0 : 1] = t;
+    }
+    return t;
+  }
+
+  void remove(uint32_t t) {
+    alive_[t] = 0;
+    const Tet& q = tets_[t];
+    for (int f = 0; f < 4; ++f) {
+      auto it = faces_.find(keyOf(q[kFace[f][0]], q[kFace[f][1]], q[kFace[f][2]]));
+      auto& pair = it->second;
+      if (pair[0] == t) pair[0] = kNone;
+      if (pair[1] == t) pair[1] = kNone;
+      if (pair[0] == kNone && pair[1] == kNone) faces_.erase(it);
+    }
+  }
+
+  /// The other tet on face `key` than t, or kNone.
+  uint32_t find(const FaceKey& key, uint32_t t) const {
+    auto it = faces_.find(key);
+    if (it == faces_.end()) return kNone;
+    const auto& pair = it->second;
+    return pair[0] == t ? pair[1] : (pair[1] == t ? pair[0] : kNone);
+  }
+  uint32_t across(uint32_t t, int f) const {
+    const Tet& q = tets_[t];
+    return find(keyOf(q[kFace[f][0]], q[kFace[f][1]], q[kFace[f][2]]), t);
+  }
+  uint32_t apexOf(uint32_t n, uint32_t a, uint32_t b, uint32_t c) const {
+    for (uint32_t x : tets_[n])
+      if (x != a && x != b && x != c) return x;
+    return kNone;
+  }
+
+  std::vector<double> pos_;
+  std::vector<Tet> tets_;
+  std::vector<uint8_t> alive_;
+  std::vector<double> quality_;
+  std::unordered_map<FaceKey, std::array<uint32_t, 2>, FaceHash> faces_;
+};
+
+}  // namespace
+
+Status improveSlabQuality(SlabMesh& slab, double target_deg, int max_passes,
+                          SlabQualityStats* stats) {
+  SlabQualityStats local;
+  SlabFlipper flipper(slab);
+  TETLOD_RETURN_IF_ERROR(flipper.build(slab));
+  local.min_dihedral_before = flipper.minQuality();
+  std::vector<std::pair<double, uint32_t>> bad;
+  for (int pass = 0; pass < max_passes; ++pass) {
+    bad.clear();
+    for (uint32_t t = 0; t < flipper.size(); ++t)
+      if (flipper.alive(t) && flipper.quality(t) < target_deg) bad.push_back({flipper.quality(t), t});
+    std::sort(bad.begin(), bad.end());
+    bool changed = false;
+    for (const auto& [q, t] : bad)
+      if (flipper.alive(t) && flipper.improve(t, local)) changed = true;
+    if (!changed) break;
+  }
+  local.min_dihedral_after = flipper.minQuality();
+  flipper.writeBack(slab);
+  if (stats) {
+    stats->flips23 += local.flips23;
+    stats->flips32 += local.flips32;
+    stats->min_dihedral_before = std::min(stats->min_dihedral_before, local.min_dihedral_before);
+    stats->min_dihedral_after = std::min(stats->min_dihedral_after, local.min_dihedral_after);
+  }
+  return Status::ok();
+}
+
+}  // namespace tetlod::lod::detail

@@ -1,0 +1,42 @@
+// Internal: the quality pass of a simplified slab (the layered simplifier's last step).
+//
+// The slab's tets span its two kept planes and the triangles on those planes are fixed (they are
+// shared with the neighbouring slab or are the level's boundary). Every face with three vertices
+// on one plane is therefore a boundary face of the slab, and every interior face and interior
+// edge joins the two planes: flipping them changes neither plane nor the lateral boundary. The
+// pass removes the worst tets by the two elementary flips (Klingner and Shewchuk's simplest
+// operations, here without vertex moves or insertions):
+//  - 2-3: an interior face xyz with apexes d and e becomes the three tets around the new edge de;
+//  - 3-2: an interior edge ab with exactly three tets around it (link cde) becomes the two tets
+//    acde and bcde.
+// A flip is taken only when every new tet is positively oriented (exact orient3d, the test that
+// the new edge crosses the old face, or the old edge the new face) and the smallest dihedral
+// angle of the new tets exceeds that of the old ones. Deterministic: the worst tet first, ties
+// by index.
+#pragma once
+
+#include <cstddef>
+
+#include "tetlod/lod/slab_mesh.h"
+#include "tetlod/lod/status.h"
+
+namespace tetlod::lod::detail {
+
+struct SlabQualityStats {
+  size_t flips23 = 0;
+  size_t flips32 = 0;
+  double min_dihedral_before = 180;  ///< degrees, over the slab's tets
+  double min_dihedral_after = 180;
+};
+
+/// Flips interior faces and edges of `slab` while a tet with a dihedral angle below
+/// `target_deg` can be improved (at most `max_passes` sweeps over the bad tets). The slab keeps
+/// its vertices, its boundary triangles and the SlabMesh invariants. kInvalidArgument for a slab
+/// whose tets do not form a conforming mesh (a face in more than two tets) or a non-positive tet.
+Status improveSlabQuality(SlabMesh& slab, double target_deg, int max_passes,
+                          SlabQualityStats* stats);
+
+/// The smallest dihedral angle of the tet abcd in degrees (0 for a flat one).
+double minDihedralDeg(const double a[3], const double b[3], const double c[3], const double d[3]);
+
+}  // namespace tetlod::lod::detail

@@ -1,0 +1,158 @@
+// Tests of the slab quality pass (lod/src/slab_quality.cpp): 2-3 and 3-2 flips inside a slab
+// raise its worst dihedral angles and change nothing else (vertices, boundary triangles, volume,
+// validity), deterministically; and the dihedral angle function against known tets.
+#include "../../lod/src/slab_quality.h"
+
+#include <algorithm>
+#include <array>
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <set>
+
+#include "liver_fixture.h"
+#include "mesh_asserts.h"
+#include "tetlod/lod/hex_core.h"
+#include "tetlod/lod/hole_filling.h"
+#include "tetlod/lod/layered_model.h"
+#include "tetlod/lod/mesh_check.h"
+#include "tetlod/lod/slab_mesh.h"
+#include "tetlod/lod/surface_simplification.h"
+
+using namespace tetlod;
+using namespace tetlod::lod;
+
+namespace {
+
+size_t tetsBelow(const SlabMesh& slab, double deg);
+
+// Three layers of the liver at 12 x 12 x 5 as one slab, its intermediate vertices removed by
+// collapses and its interior rebuilt by the core and the ring fill (core spacing 30 mm): of
+// the slabs removeIntermediateVertices layers, the one with the most tets below 10 degrees
+// (the first on ties).
+SlabMesh collapsedSlab() {
+  const VoxelMeshResult* liver = test::liverVoxelMesh({12, 12, 5});
+  if (!liver) return {};
+  auto model = analyzeLayeredModel(liver->mesh);
+  REQUIRE(model.isOk());
+  auto grid = makeCoreGrid(liver->mesh, 30.0);
+  REQUIRE(grid.isOk());
+  SlabMesh worst;
+  size_t worst_bad = 0;
+  for (size_t first = 0; first + 3 <= model->tets_per_layer.size(); ++first) {
+    LayerSlab slab;
+    slab.first_layer = first;
+    slab.layer_count = 3;
+    for (size_t l = first; l < first + 3; ++l) slab.input_tets += model->tets_per_layer[l];
+    if (slab.input_tets == 0) continue;
+    auto extracted = extractSlab(liver->mesh, *model, slab, 0);
+    REQUIRE(extracted.isOk());
+    if (!removeIntermediateVertices(*extracted, {}, nullptr).isOk()) continue;
+    auto filled = fillSlab(*extracted, *grid);
+    if (!filled) continue;
+    const size_t bad = tetsBelow(*filled, 10);
+    if (bad > worst_bad) {
+      worst_bad = bad;
+      worst = std::move(*filled);
+    }
+  }
+  REQUIRE(worst_bad > 0);
+  return worst;
+}
+
+std::set<std::array<uint32_t, 3>> boundaryTriangles(const TetMesh& mesh) {
+  std::set<std::array<uint32_t, 3>> out;
+  for (const BoundaryFace& f : extractBoundary(mesh)) {
+    // Rotated so the smallest index comes first (orientation kept).
+    std::array<uint32_t, 3> v = f.v;
+    std::rotate(v.begin(), std::min_element(v.begin(), v.end()), v.end());
+    out.insert(v);
+  }
+  return out;
+}
+
+/// The smallest dihedral angle of every tet, increasing.
+std::vector<double> sortedQualities(const SlabMesh& slab) {
+  std::vector<double> q;
+  for (size_t t = 0; t < slab.tetCount(); ++t) {
+    double p[4][3];
+    for (int k = 0; k < 4; ++k)
+      for (int j = 0; j < 3; ++j) p[k][j] = slab.positions[3 * size_t(slab.tets[4 * t + k]) + j];
+    q.push_back(detail::minDihedralDeg(p[0], p[1], p[2], p[3]));
+  }
+  std::sort(q.begin(), q.end());
+  return q;
+}
+
+size_t tetsBelow(const SlabMesh& slab, double deg) {
+  const std::vector<double> q = sortedQualities(slab);
+  return size_t(std::lower_bound(q.begin(), q.end(), deg) - q.begin());
+}
+
+}  // namespace
+
+TEST_CASE("slab_quality: dihedral angles of known tets") {
+  const double o[3] = {0, 0, 0}, x[3] = {1, 0, 0}, y[3] = {0, 1, 0}, z[3] = {0, 0, 1};
+  // The corner tet: three right angles at the axes, arccos(1/sqrt(3)) = 54.74 at the far edges.
+  CHECK(detail::minDihedralDeg(o, x, y, z) == Approx(54.7356).margin(1e-3));
+  // The regular tet: arccos(1/3) = 70.53 everywhere.
+  const double a[3] = {1, 1, 1}, b[3] = {1, -1, -1}, c[3] = {-1, 1, -1}, d[3] = {-1, -1, 1};
+  CHECK(detail::minDihedralDeg(a, b, c, d) == Approx(70.5288).margin(1e-3));
+  // A flat one.
+  const double e[3] = {0.5, 0.5, 0};
+  CHECK(detail::minDihedralDeg(o, x, y, e) == Approx(0).margin(1e-9));
+}
+
+TEST_CASE("slab_quality: flips raise the worst angles and keep the boundary, volume and "
+          "validity") {
+  SlabMesh slab = collapsedSlab();
+  if (slab.tetCount() == 0) return;
+  const TetMesh before = toTetMesh(slab);
+  test::requireValidTetMesh(before);
+  const size_t bad_before = tetsBelow(slab, 10);
+  REQUIRE(bad_before > 0);
+  const std::vector<double> quality_before = sortedQualities(slab);
+  detail::SlabQualityStats stats;
+  REQUIRE(detail::improveSlabQuality(slab, 20, 8, &stats).isOk());
+  const TetMesh after = toTetMesh(slab);
+  test::requireValidTetMesh(after);
+  CHECK(stats.flips23 + stats.flips32 > 0);
+  // A 2-3 flip adds a tet, a 3-2 flip removes one.
+  CHECK(after.tetCount() + stats.flips32 == before.tetCount() + stats.flips23);
+  CHECK(after.positions == before.positions);
+  CHECK(boundaryTriangles(after) == boundaryTriangles(before));
+  const MeshReport a = checkTetMesh(before), b = checkTetMesh(after);
+  CHECK(b.tet_volume == Approx(a.tet_volume).epsilon(1e-9));
+  CHECK(b.layers.planes == a.layers.planes);
+  CHECK(stats.min_dihedral_after >= stats.min_dihedral_before);
+  CHECK(b.dihedral_min == Approx(stats.min_dihedral_after).margin(1e-6));
+  // Each flip replaces tets by ones whose smallest angle beats the old smallest, so the sorted
+  // list of per-tet smallest angles grows lexicographically.
+  const std::vector<double> quality_after = sortedQualities(slab);
+  CHECK(std::lexicographical_compare(quality_before.begin(), quality_before.end(),
+                                     quality_after.begin(), quality_after.end()));
+  const size_t bad_after = tetsBelow(slab, 10);
+  CHECK(bad_after <= bad_before);
+  std::printf("slab quality liver, 3 layers, planes %zu-%zu: %zu -> %zu tets below 10 deg, min %.3f -> %.3f, "
+              "%zu 2-3 and %zu 3-2 flips\n",
+              slab.bottom_plane, slab.top_plane, bad_before, bad_after, stats.min_dihedral_before, stats.min_dihedral_after,
+              stats.flips23, stats.flips32);
+  // Deterministic.
+  SlabMesh again = collapsedSlab();
+  REQUIRE(detail::improveSlabQuality(again, 20, 8, nullptr).isOk());
+  CHECK(again.tets == slab.tets);
+}
+
+TEST_CASE("slab_quality: a malformed slab is refused") {
+  SlabMesh slab;
+  slab.bottom_plane = 0;
+  slab.top_plane = 1;
+  slab.z_top = 1;
+  slab.addVertex({0, 0, 0}, 0);
+  slab.addVertex({1, 0, 0}, 0);
+  slab.addVertex({0, 1, 0}, 0);
+  slab.addVertex({0, 0, 1}, 1);
+  slab.tets = {0, 2, 1, 3};  // inverted
+  const auto st = detail::improveSlabQuality(slab, 20, 8, nullptr);
+  CHECK(st.code() == StatusCode::kInvalidArgument);
+  CHECK(st.message().find("tet 0") != std::string::npos);
+}
