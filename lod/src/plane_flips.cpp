@@ -8,12 +8,14 @@
 #include <cstring>
 #include <deque>
 #include <map>
+#include <memory>
 #include <set>
 #include <string>
 #include <unordered_map>
 #include <utility>
 #include <vector>
 
+#include "slab_quality.h"
 #include "tetlod/lod/predicates.h"
 
 namespace tetlod::lod::detail {
@@ -129,6 +131,8 @@ class Side {
   const std::vector<uint32_t>& faceTets() const { return face_tets_; }
 
   void kill(uint32_t t) { alive_[t] = 0; }
+  bool alive(uint32_t t) const { return alive_[t] != 0; }
+  size_t tetSlots() const { return alive_.size(); }
   uint32_t add(const std::array<uint32_t, 4>& t) {
     const auto id = static_cast<uint32_t>(slab_.tetCount());
     slab_.tets.insert(slab_.tets.end(), t.begin(), t.end());
@@ -348,6 +352,17 @@ class SideWork {
     return side_.star(u, v).empty() ? Recovery::kLeft : Recovery::kRecovered;
   }
 
+  /// Plane edge (a, c) lies between two plane faces whose quad is strictly convex; their third
+  /// vertices in *b, *e.
+  bool flippable(uint32_t a, uint32_t c, uint32_t* b, uint32_t* e) {
+    std::vector<uint32_t> tets, thirds;
+    side_.planeFaces(a, c, &tets, &thirds);
+    if (tets.size() != 2) return false;
+    *b = thirds[0];
+    *e = thirds[1];
+    return convex(a, c, *b, *e);
+  }
+
   /// Lawson flips to the constrained Delaunay triangulation (perturbed, see plane_flips.h).
   void delaunay() {
     std::vector<std::pair<uint32_t, uint32_t>> stack;
@@ -480,11 +495,29 @@ class SideWork {
   /// The first candidate (in j_a, j_c order) whose tets are all positive and whose boundary off
   /// the plane is the star's is taken: that makes it a tiling of the star.
   bool flip(uint32_t a, uint32_t c) {
+    std::vector<uint32_t> star;
+    std::vector<std::array<uint32_t, 4>> first;
+    if (!tilings(a, c, &star, [&](const std::vector<std::array<uint32_t, 4>>& made) {
+          first = made;
+          return true;
+        }))
+      return false;
+    apply(star, first);
+    return true;
+  }
+
+ public:
+  /// The positive tilings of the star of plane edge (a, c) that flip it (see flip()), each
+  /// passed to `visit` in (j_a, j_c) order until it returns true; false when there is none or
+  /// the star is not a flippable one. `star` receives the star's tets.
+  template <typename Visit>
+  bool tilings(uint32_t a, uint32_t c, std::vector<uint32_t>* star_out, Visit&& visit) {
     std::vector<uint32_t> tets, thirds;
     side_.planeFaces(a, c, &tets, &thirds);
     if (tets.size() != 2) return false;
     const uint32_t b = thirds[0], e = thirds[1];
     const auto star = side_.star(a, c);
+    *star_out = star;
     // The link path from b to e.
     std::map<uint32_t, std::vector<uint32_t>> link;
     Oriented old_faces;
@@ -524,6 +557,7 @@ class SideWork {
       return out;
     };
     std::vector<std::array<uint32_t, 4>> made;
+    bool any = false;
     for (size_t ja = 1; ja <= m; ++ja) {
       for (size_t jc = 1; jc <= m; ++jc) {
         made.clear();
@@ -544,15 +578,21 @@ class SideWork {
           addFaces(q, new_faces);
         }
         if (!ok || boundaryOffPlane(new_faces) != old_boundary) continue;
-        for (uint32_t t : star) side_.kill(t);
-        for (const auto& q : made) side_.add(q);
-        ++stats_.flips;
-        return true;
+        any = true;
+        if (visit(made)) return true;
       }
     }
-    return false;
+    return any;
   }
 
+  /// Replaces the star's tets by `made` (a tiling from tilings()).
+  void apply(const std::vector<uint32_t>& star, const std::vector<std::array<uint32_t, 4>>& made) {
+    for (uint32_t t : star) side_.kill(t);
+    for (const auto& q : made) side_.add(q);
+    ++stats_.flips;
+  }
+
+ private:
   Side& side_;
   FaceGrid& grid_;
   std::set<Segment>& constraints_;
@@ -691,6 +731,116 @@ Status flipSharedPlane(SlabMesh& below, SlabMesh& above, PlaneFlipStats* stats) 
   for (Side& side : sides)
     if (side.changed()) side.finish();
   if (stats) *stats = local;
+  return Status::ok();
+}
+
+Status improvePlaneQuality(SlabMesh* below, SlabMesh* above, double target_deg,
+                           PlaneQualityStats* stats) {
+  if (!below && !above) return Status::ok();
+  std::vector<std::unique_ptr<Side>> sides;
+  if (below) sides.push_back(std::make_unique<Side>(*below, /*top=*/true));
+  if (above) sides.push_back(std::make_unique<Side>(*above, /*top=*/false));
+  PlaneFlipStats flip_stats;
+  std::set<Segment> no_constraints;
+  std::vector<std::unique_ptr<FaceGrid>> grids;
+  std::vector<std::unique_ptr<SideWork>> work;
+  auto quality = [](const Side& side, const std::array<uint32_t, 4>& q) {
+    const auto a = side.xyz(q[0]), b = side.xyz(q[1]), c = side.xyz(q[2]), d = side.xyz(q[3]);
+    return minDihedralDeg(a.data(), b.data(), c.data(), d.data());
+  };
+  // Candidates: the plane edges of the tets below the target, worst tet first.
+  std::map<Segment, double> worst;
+  for (auto& side : sides) {
+    double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
+    size_t faces = 0;
+    for (uint32_t t = 0; t < side->tetSlots(); ++t) {
+      if (!side->alive(t)) continue;
+      const auto q = side->tet(t);
+      uint32_t on[4], n = 0;
+      for (uint32_t v : q)
+        if (side->onPlane(v)) {
+          on[n++] = v;
+          const auto p = side->xy(v);
+          for (int k = 0; k < 2; ++k) lo[k] = std::min(lo[k], p[size_t(k)]), hi[k] = std::max(hi[k], p[size_t(k)]);
+        }
+      if (n == 3) ++faces;
+      if (n < 2) continue;
+      const double qt = quality(*side, q);
+      if (!(qt < target_deg)) continue;
+      for (uint32_t i = 0; i < n; ++i)
+        for (uint32_t j = i + 1; j < n; ++j) {
+          const Segment seg = segment(side->keyOf(on[i]), side->keyOf(on[j]));
+          auto [it, inserted] = worst.emplace(seg, qt);
+          if (!inserted) it->second = std::min(it->second, qt);
+        }
+    }
+    if (!(lo[0] <= hi[0])) lo[0] = lo[1] = hi[0] = hi[1] = 0;
+    grids.push_back(std::make_unique<FaceGrid>(*side, lo[0], lo[1], hi[0], hi[1], faces));
+    work.push_back(std::make_unique<SideWork>(*side, *grids.back(), no_constraints, flip_stats));
+  }
+  std::vector<std::pair<double, Segment>> order;
+  for (const auto& [seg, q] : worst) order.push_back({q, seg});
+  std::sort(order.begin(), order.end());
+  PlaneQualityStats local;
+  struct Plan {
+    size_t side;
+    std::vector<uint32_t> star;
+    std::vector<std::array<uint32_t, 4>> made;
+  };
+  std::vector<Plan> plans;
+  for (const auto& [q0, seg] : order) {
+    (void)q0;
+    ++local.candidates;
+    plans.clear();
+    bool ok = true, any = false;
+    XYKey diagonal[2] = {0, 0};
+    double before = 180, after = 180;
+    for (size_t s = 0; s < sides.size() && ok; ++s) {
+      Side& side = *sides[s];
+      const uint32_t a = side.vertexAt(seg.first), c = side.vertexAt(seg.second);
+      if (a == UINT32_MAX || c == UINT32_MAX || side.star(a, c).empty()) continue;
+      uint32_t b, e;
+      if (!work[s]->flippable(a, c, &b, &e)) {
+        ok = false;  // a contour edge, or a reflex quad, on this side
+        break;
+      }
+      const Segment diag = segment(side.keyOf(b), side.keyOf(e));
+      if (any && (diag.first != diagonal[0] || diag.second != diagonal[1])) {
+        ok = false;  // the two sides differ here (cannot happen on a conforming plane)
+        break;
+      }
+      diagonal[0] = diag.first;
+      diagonal[1] = diag.second;
+      any = true;
+      Plan plan{s, {}, {}};
+      double best = -1;
+      const bool found = work[s]->tilings(a, c, &plan.star, [&](const auto& made) {
+        double m = 180;
+        for (const auto& q : made) m = std::min(m, quality(side, q));
+        if (m > best) {
+          best = m;
+          plan.made = made;
+        }
+        return false;
+      });
+      if (!found) {
+        ok = false;
+        break;
+      }
+      for (uint32_t t : plan.star) before = std::min(before, quality(side, side.tet(t)));
+      after = std::min(after, best);
+      plans.push_back(std::move(plan));
+    }
+    if (!ok || !any || !(after > before + 1e-6)) continue;
+    for (const Plan& plan : plans) work[plan.side]->apply(plan.star, plan.made);
+    ++local.flips;
+  }
+  for (auto& side : sides)
+    if (side->changed()) side->finish();
+  if (stats) {
+    stats->flips += local.flips;
+    stats->candidates += local.candidates;
+  }
   return Status::ok();
 }
 

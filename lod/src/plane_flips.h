@@ -46,4 +46,21 @@ struct PlaneFlipStats {
 /// happen with exact predicates: a bug). Deterministic.
 Status flipSharedPlane(SlabMesh& below, SlabMesh& above, PlaneFlipStats* stats);
 
+struct PlaneQualityStats {
+  size_t candidates = 0;  ///< plane edges of tets below the target that were looked at
+  size_t flips = 0;       ///< plane edges flipped (on every slab holding them)
+};
+
+/// The quality flips of one kept plane: `below` is the slab whose top plane it is, `above` the
+/// one whose bottom plane it is; either may be null (the plane bounds one slab only), and where
+/// both are given they must conform there (conformSlabs' postcondition). Each plane edge of a
+/// tet with a dihedral angle below `target_deg` (worst first) is flipped, on every side that
+/// has it, when it lies between two plane faces forming a strictly convex quad on each, each
+/// side has a positive tiling of the edge's star with the other diagonal (the best by smallest
+/// angle is taken), and the smallest angle of the new tets beats that of the stars they
+/// replace. Contour edges never flip, so the boundary's geometry is unchanged, and both sides
+/// make the same flip, so they still conform. Deterministic.
+Status improvePlaneQuality(SlabMesh* below, SlabMesh* above, double target_deg,
+                           PlaneQualityStats* stats);
+
 }  // namespace tetlod::lod::detail

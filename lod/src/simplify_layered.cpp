@@ -12,6 +12,7 @@
 #include <unordered_map>
 #include <utility>
 
+#include "plane_flips.h"
 #include "slab_quality.h"
 #include "tetlod/lod/hex_core.h"
 #include "tetlod/lod/layer_grouping.h"
@@ -236,6 +237,7 @@ struct Attempt {
   PlaneConformityStats conformity;
   PlaneCoarseningStats coarsening;
   detail::SlabQualityStats quality;
+  detail::PlaneQualityStats plane_quality;
   double seconds = 0;
 };
 
@@ -309,14 +311,32 @@ StatusOr<Attempt> buildLevel(const TetMesh& input, const LayeredSlabs& layered,
   coarsen.target_tets = static_cast<size_t>(std::max(1.0, std::floor(target_tets)));
   coarsen.contour_tolerance_mm = options.contour_coarsening_ratio * attempt.tolerance;
   TETLOD_RETURN_IF_ERROR(coarsenLevelPlanes(slabs, coarsen, &attempt.coarsening));
-  // Then the quality pass: flips inside each slab (no plane or boundary triangle changes).
-  if (options.quality_target_deg > 0)
+  // Then the quality pass: flips of plane edges off the contours (on both slabs of a shared
+  // plane), then flips inside each slab; neither changes the boundary's geometry.
+  if (options.quality_target_deg > 0) {
+    for (size_t i = 0; i < slabs.size(); ++i) {
+      if (slabs[i].tetCount() == 0) continue;
+      SlabMesh* below = i > 0 && slabs[i - 1].tetCount() > 0 &&
+                                slabs[i - 1].top_plane == slabs[i].bottom_plane
+                            ? &slabs[i - 1]
+                            : nullptr;
+      TETLOD_RETURN_IF_ERROR(detail::improvePlaneQuality(below, &slabs[i],
+                                                         options.quality_target_deg,
+                                                         &attempt.plane_quality));
+      const bool shared_top = i + 1 < slabs.size() && slabs[i + 1].tetCount() > 0 &&
+                              slabs[i + 1].bottom_plane == slabs[i].top_plane;
+      if (!shared_top)
+        TETLOD_RETURN_IF_ERROR(detail::improvePlaneQuality(
+            &slabs[i], nullptr, options.quality_target_deg, &attempt.plane_quality));
+    }
     for (SlabMesh& slab : slabs) {
       if (slab.tetCount() == 0) continue;
+      TETLOD_RETURN_IF_ERROR(checkSlab(slab, options, "improvePlaneQuality"));
       TETLOD_RETURN_IF_ERROR(
           detail::improveSlabQuality(slab, options.quality_target_deg, 8, &attempt.quality));
       TETLOD_RETURN_IF_ERROR(checkSlab(slab, options, "improveSlabQuality"));
     }
+  }
   attempt.mesh = assembleLevel(slabs, label);
   attempt.seconds = nowSeconds() - t0;
   return attempt;
@@ -689,6 +709,7 @@ StatusOr<LayeredLevel> simplifyLayered(const TetMesh& original, const LayeredSim
   report.coarsening = chosen.coarsening;
   report.quality_flips23 = chosen.quality.flips23;
   report.quality_flips32 = chosen.quality.flips32;
+  report.quality_plane_flips = chosen.plane_quality.flips;
   report.quality_min_before = chosen.quality.min_dihedral_before;
   auto fallback = [&](const std::string& what, size_t n) {
     if (n) report.fallbacks.push_back({what, n});
@@ -764,9 +785,10 @@ std::string formatLevelReport(const LevelReport& r) {
                 r.coarsening.tets_before, r.coarsening.tets_after);
   out += buf;
   std::snprintf(buf, sizeof buf,
-                "Quality pass %zu 2-3 and %zu 3-2 flips inside the slabs; min dihedral %.2f -> "
-                "%.2f deg\n",
-                r.quality_flips23, r.quality_flips32, r.quality_min_before, r.dihedral_min);
+                "Quality pass %zu plane edge flips, %zu 2-3 and %zu 3-2 flips inside the slabs; "
+                "min dihedral %.2f -> %.2f deg\n",
+                r.quality_plane_flips, r.quality_flips23, r.quality_flips32,
+                r.quality_min_before, r.dihedral_min);
   out += buf;
   std::snprintf(buf, sizeof buf, "Time        %.3f s (final build %.3f s)\n", r.seconds,
                 r.build_seconds);

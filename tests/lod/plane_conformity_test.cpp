@@ -10,6 +10,7 @@
 #include <set>
 #include <vector>
 
+#include "../../lod/src/plane_flips.h"
 #include "../../lod/src/plane_overlay.h"
 #include "liver_fixture.h"
 #include "mesh_asserts.h"
@@ -831,4 +832,46 @@ TEST_CASE("plane conformity: liver layers, every other one rotated, conform into
   printStats("liver, odd layers rotated", stats);
   CHECK(stats.planes == 3);
   CHECK(stats.planes_changed == stats.planes);
+}
+
+TEST_CASE("plane quality flips: both sides flip alike, the level stays valid, the worst angle "
+          "rises") {
+  LayerPlacement offset;
+  offset.spacing = 0.7;
+  offset.corner = {0.31, 0.17};
+  std::vector<SlabMesh> slabs = {layerSlab(footprint(kShapeA), LayerPlacement{}, 0, 0.0f, 1.0f),
+                                 layerSlab(footprint(kShapeB), offset, 1, 1.0f, 1.7f)};
+  REQUIRE(conformSlabs(slabs).isOk());
+  const TetMesh before = assembleLevel(slabs, 1);
+  test::requireValidTetMesh(before);
+  const MeshReport a = checkTetMesh(before);
+  detail::PlaneQualityStats stats;
+  const double target = 30;
+  REQUIRE(detail::improvePlaneQuality(nullptr, &slabs[0], target, &stats).isOk());
+  REQUIRE(detail::improvePlaneQuality(&slabs[0], &slabs[1], target, &stats).isOk());
+  REQUIRE(detail::improvePlaneQuality(&slabs[1], nullptr, target, &stats).isOk());
+  const TetMesh after = assembleLevel(slabs, 1);
+  // Conforming (an unmatched plane triangle would leave an inner boundary), closed, manifold.
+  test::requireValidTetMesh(after);
+  const MeshReport b = checkTetMesh(after);
+  CHECK(stats.flips > 0);
+  CHECK(stats.candidates >= stats.flips);
+  CHECK(after.vertexCount() == before.vertexCount());
+  CHECK(b.tet_volume == Approx(a.tet_volume).epsilon(1e-9));
+  CHECK(b.boundary_faces == a.boundary_faces);
+  CHECK(b.dihedral_min >= a.dihedral_min);
+  CHECK(b.dihedral_p5 > a.dihedral_p5);
+  std::printf("plane quality flips, grids 1 / 0.7: %zu of %zu candidate edges flipped, min "
+              "dihedral %.2f -> %.2f, 5th percentile %.2f -> %.2f deg\n",
+              stats.flips, stats.candidates, a.dihedral_min, b.dihedral_min, a.dihedral_p5,
+              b.dihedral_p5);
+  // Deterministic.
+  std::vector<SlabMesh> again = {layerSlab(footprint(kShapeA), LayerPlacement{}, 0, 0.0f, 1.0f),
+                                 layerSlab(footprint(kShapeB), offset, 1, 1.0f, 1.7f)};
+  REQUIRE(conformSlabs(again).isOk());
+  REQUIRE(detail::improvePlaneQuality(nullptr, &again[0], target, nullptr).isOk());
+  REQUIRE(detail::improvePlaneQuality(&again[0], &again[1], target, nullptr).isOk());
+  REQUIRE(detail::improvePlaneQuality(&again[1], nullptr, target, nullptr).isOk());
+  CHECK(again[0].tets == slabs[0].tets);
+  CHECK(again[1].tets == slabs[1].tets);
 }

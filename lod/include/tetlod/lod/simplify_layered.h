@@ -127,6 +127,7 @@ struct LevelReport {
   PlaneConformityStats conformity;
   PlaneCoarseningStats coarsening;
   /// The quality pass (flips inside the slabs, which change no plane or boundary triangle).
+  size_t quality_plane_flips = 0;  ///< plane edges flipped (both slabs of a shared plane)
   size_t quality_flips23 = 0, quality_flips32 = 0;
   double quality_min_before = 0;  ///< smallest dihedral angle before the pass (degrees)
   size_t slab_splits = 0;
