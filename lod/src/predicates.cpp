@@ -15,6 +15,7 @@
 // always sent to the exact stage.
 #include "tetlod/lod/predicates.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 
@@ -111,7 +112,9 @@ void expansionProduct(const ExpansionOf<A>& e, const ExpansionOf<B>& f, Expansio
   for (size_t j = 0; j < f.n; ++j) {
     scaleExpansion(e, f.c[j], term);
     expansionSum(h, term, acc);
-    h = acc;
+    // Only the components in use (a whole-struct copy would move the full capacity each time).
+    std::copy(acc.c, acc.c + acc.n, h.c);
+    h.n = acc.n;
   }
 }
 

@@ -12,6 +12,7 @@
 #include <unordered_map>
 #include <utility>
 
+#include "parallel.h"
 #include "plane_flips.h"
 #include "slab_quality.h"
 #include "tetlod/lod/hex_core.h"
@@ -275,29 +276,50 @@ StatusOr<Attempt> buildLevel(const TetMesh& input, const LayeredSlabs& layered,
   auto grid = makeCoreGrid(input, scale);
   if (!grid) return grid.status();
 
-  std::vector<SlabMesh> slabs;
-  slabs.reserve(layered.slabs.size());
-  for (size_t i = 0; i < layered.slabs.size(); ++i) {
-    SlabMesh slab = layered.slabs[i];
-    TETLOD_RETURN_IF_ERROR(thinSlabContours(slab, keep_above[slab.bottom_plane],
-                                            keep_below[slab.top_plane], &attempt.surface));
-    TETLOD_RETURN_IF_ERROR(checkSlab(slab, options, "thinSlabContours"));
-    if (slab.tetCount() == 0) {  // every part of it was a lobe end (dropped, counted)
-      slabs.push_back(std::move(slab));
-      continue;
+  // Each slab alone (independent, so in parallel; results and statistics kept per slab and
+  // merged in slab order, so the level does not depend on the thread count).
+  struct SlabWork {
+    Status status;
+    SlabMesh slab;
+    SurfaceSimplificationStats surface;
+    HoleFillingStats fill;
+  };
+  const std::vector<uint32_t> none;
+  auto keepOf = [&](const std::map<size_t, std::vector<uint32_t>>& keep, size_t plane)
+      -> const std::vector<uint32_t>& {
+    auto it = keep.find(plane);
+    return it == keep.end() ? none : it->second;
+  };
+  std::vector<SlabWork> work(layered.slabs.size());
+  detail::parallelFor(layered.slabs.size(), options.threads, [&](size_t i) {
+    SlabWork& w = work[i];
+    w.slab = layered.slabs[i];
+    SlabMesh& slab = w.slab;
+    w.status = thinSlabContours(slab, keepOf(keep_above, slab.bottom_plane),
+                                keepOf(keep_below, slab.top_plane), &w.surface);
+    if (w.status) w.status = checkSlab(slab, options, "thinSlabContours");
+    if (!w.status || slab.tetCount() == 0) return;  // empty: every part was a lobe end
+    auto filled = fillSlab(slab, *grid, options.fill, &w.fill);
+    if (!filled) {
+      w.status = filled.status();
+      return;
     }
-    HoleFillingStats fill_stats;
-    auto filled = fillSlab(slab, *grid, options.fill, &fill_stats);
-    if (!filled) return filled.status();
-    addStats(attempt.fill, fill_stats);
-    TETLOD_RETURN_IF_ERROR(checkSlab(*filled, options, "fillSlab"));
-    if (fill_stats.components_filled < fill_stats.components) {
+    w.status = checkSlab(*filled, options, "fillSlab");
+    if (w.status && w.fill.components_filled < w.fill.components) {
       const double share = target_tets * double(layered.slab_tets[i]) / double(input_tets);
-      TETLOD_RETURN_IF_ERROR(coarsenSlabInterior(
-          *filled, static_cast<size_t>(std::max(1.0, std::floor(share))), &attempt.surface));
-      TETLOD_RETURN_IF_ERROR(checkSlab(*filled, options, "coarsenSlabInterior"));
+      w.status = coarsenSlabInterior(
+          *filled, static_cast<size_t>(std::max(1.0, std::floor(share))), &w.surface);
+      if (w.status) w.status = checkSlab(*filled, options, "coarsenSlabInterior");
     }
-    slabs.push_back(std::move(*filled));
+    slab = std::move(*filled);
+  });
+  std::vector<SlabMesh> slabs;
+  slabs.reserve(work.size());
+  for (SlabWork& w : work) {
+    TETLOD_RETURN_IF_ERROR(w.status);
+    addStats(attempt.surface, w.surface);
+    addStats(attempt.fill, w.fill);
+    slabs.push_back(std::move(w.slab));
   }
   Status conformed = conformSlabs(slabs, &attempt.conformity);
   if (!conformed.isOk()) {

@@ -141,6 +141,8 @@ TEST_CASE("simplify_layered: the liver at 90 % is valid, on budget, layered on i
   // The quality pass ran and did not lower the worst angle.
   CHECK(a->report.quality_flips23 + a->report.quality_flips32 > 0);
   CHECK(a->report.dihedral_min >= a->report.quality_min_before);
+  // The same level again, on one thread (the per-slab steps run in parallel by default).
+  options.threads = 1;
   auto b = lod::simplifyLayered(liver->mesh, options);
   REQUIRE(b.isOk());
   CHECK(a->mesh.positions == b->mesh.positions);

@@ -64,6 +64,9 @@ struct LayeredSimplifyOptions {
   double feature_scale_ratio = 2.0;
   /// A fixed length scale s (mm) instead of the budget search; non-positive: search.
   double fixed_scale = -1.0;
+  /// Threads for the per-slab steps (contour thinning, core and hole filling); 0: one per
+  /// hardware thread. The level does not depend on it.
+  unsigned threads = 0;
   /// Most budget search steps.
   int max_search_steps = 40;
   /// Surface simplification (sharp edges).
