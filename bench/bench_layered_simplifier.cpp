@@ -15,7 +15,8 @@
 // with the same Hausdorff distance. Inputs above --peer-max-tets (default 300 000) are skipped
 // for VTK (it is much slower).
 //
-// Usage: bench_layered_simplifier [--liver PATH] [--peer-max-tets N] [--no-peer] [--cases 12x12x5,4x4x5]
+// Usage: bench_layered_simplifier [--liver PATH] [--peer-max-tets N] [--no-peer]
+//        [--cases 12x12x5,4x4x5] [--rates 0.9,0.99]
 #include <malloc.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -41,8 +42,9 @@ namespace {
 
 using namespace tetlod;
 
-const double kRates[] = {0.5, 0.75, 0.9, 0.95, 0.99};
-constexpr int kRateCount = 5;
+constexpr int kRateCount = 5;  // at most this many rates per run
+// The rates run (--rates), by default those of the paper's Table 1.
+std::vector<double> g_rates = {0.5, 0.75, 0.9, 0.95, 0.99};
 
 struct RateResult {
   int ok = 0;
@@ -110,14 +112,15 @@ CaseResult runCase(const std::string& path, std::array<int, 3> f) {
   lod::CheckOptions quick;
   quick.quality = false;
   r.input_layers = lod::checkTetMesh(*mesh, quick).layers.tets_per_layer.size();
-  for (int i = 0; i < kRateCount; ++i) {
+  for (int i = 0; i < int(g_rates.size()); ++i) {
     RateResult& rr = r.rates[i];
     malloc_trim(0);
     resetPeak();
     const double baseline = procStatusMiB("VmRSS");
     r.baseline_mib = baseline;
     lod::LayeredSimplifyOptions options;
-    options.rate = kRates[i];
+    options.rate = g_rates[size_t(i)];
+    options.threads = 1;  // the per-core throughput
     auto level = lod::simplifyLayered(*mesh, options);
     const double peak = procStatusMiB("VmHWM");
     if (!level) {
@@ -196,7 +199,7 @@ std::string sourceDir() {
 void runPeer(const lod::TetMesh& input, const std::string& input_vtu, const std::string& label) {
   const std::string script = sourceDir() + "/bench/peers/vtk_decimate.py";
   for (const char* weight : {"", "0.1"}) {
-    for (double rate : kRates) {
+    for (double rate : g_rates) {
       const std::string out = "/tmp/tetlod_bench_vtk_out.vtu";
       const std::string json = "/tmp/tetlod_bench_vtk.json";
       std::remove(out.c_str());
@@ -280,9 +283,28 @@ int main(int argc, char** argv) {
         cases.push_back(f);
         at = comma + 1;
       }
+    } else if (a == "--rates" && i + 1 < argc) {
+      // A comma-separated list of at most five rates in [0, 1): 0.9,0.99
+      g_rates.clear();
+      std::string list = argv[++i];
+      size_t at = 0;
+      while (at <= list.size()) {
+        const size_t comma = std::min(list.find(',', at), list.size());
+        char* end = nullptr;
+        const std::string item = list.substr(at, comma - at);
+        const double rate = std::strtod(item.c_str(), &end);
+        if (item.empty() || *end != '\0' || !(rate >= 0 && rate < 1) ||
+            g_rates.size() == size_t(kRateCount)) {
+          std::fprintf(stderr, "--rates: '%s' is not a list of at most %d rates in [0, 1)\n",
+                       list.c_str(), kRateCount);
+          return 2;
+        }
+        g_rates.push_back(rate);
+        at = comma + 1;
+      }
     } else {
       std::fprintf(stderr, "usage: bench_layered_simplifier [--liver PATH] [--peer-max-tets N] "
-                           "[--no-peer] [--cases 12x12x5,4x4x5]\n");
+                           "[--no-peer] [--cases 12x12x5,4x4x5] [--rates 0.9,0.99]\n");
       return 2;
     }
   }
@@ -302,11 +324,11 @@ int main(int argc, char** argv) {
       ++failures;
       continue;
     }
-    for (int i = 0; i < kRateCount; ++i) {
+    for (int i = 0; i < int(g_rates.size()); ++i) {
       const RateResult& rr = r.rates[i];
       if (!rr.ok) {
         std::printf("| %s | %zu | %zu | %g %% | %.0f | error: %s |\n", label, r.input_tets,
-                    r.input_layers, 100 * kRates[i], (1 - kRates[i]) * double(r.input_tets),
+                    r.input_layers, 100 * g_rates[size_t(i)], (1 - g_rates[size_t(i)]) * double(r.input_tets),
                     rr.error);
         ++failures;
         continue;
@@ -314,7 +336,7 @@ int main(int argc, char** argv) {
       const double n0 = double(r.input_tets);
       std::printf("| %s | %zu | %zu | %g %% | %.0f | %zu | %.1f %% | %zu | yes | %.2f %% | %+.2f %% | "
                   "%.1f | %.2f | %.2f | %.2f | %.2f | %.2f | %.1f | %.1f | %.2f | %zu | %zu | %zu |\n",
-                  label, r.input_tets, r.input_layers, 100 * kRates[i], rr.target, rr.tets,
+                  label, r.input_tets, r.input_layers, 100 * g_rates[size_t(i)], rr.target, rr.tets,
                   100.0 * (1.0 - double(rr.tets) / n0), rr.layers, rr.hausdorff_pct,
                   100 * rr.volume_error, rr.dihedral_min, rr.total_s, rr.build_s, rr.surface_s,
                   n0 / rr.total_s / 1e6, n0 / (rr.surface_s + rr.build_s) / 1e6,

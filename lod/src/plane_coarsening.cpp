@@ -98,13 +98,21 @@ class LevelCoarsener {
     return it == vertex_of_[j].end() || !engines_[j].used(it->second) ? UINT32_MAX : it->second;
   }
 
-  /// The slab on the other side of v's plane that holds v too, if any.
-  bool partner(size_t i, uint32_t v, size_t* j, uint32_t* pv) {
+  /// The slab on the other side of v's plane, if it shares that plane (else SIZE_MAX).
+  size_t otherSlab(size_t i, uint32_t v) const {
     const uint32_t plane = engines_[i].plane(v);
     const bool top = plane == slabs_[i].top_plane;
-    if ((top && i + 1 >= slabs_.size()) || (!top && i == 0)) return false;
+    if ((top && i + 1 >= slabs_.size()) || (!top && i == 0)) return SIZE_MAX;
     const size_t other = top ? i + 1 : i - 1;
-    if (top ? slabs_[other].bottom_plane != plane : slabs_[other].top_plane != plane) return false;
+    if (top ? slabs_[other].bottom_plane != plane : slabs_[other].top_plane != plane)
+      return SIZE_MAX;
+    return other;
+  }
+
+  /// The slab on the other side of v's plane that holds v too, if any.
+  bool partner(size_t i, uint32_t v, size_t* j, uint32_t* pv) {
+    const size_t other = otherSlab(i, v);
+    if (other == SIZE_MAX) return false;
     const uint32_t x = find(other, keyOf(i, v));
     if (x == UINT32_MAX) return false;
     *j = other;
@@ -216,6 +224,10 @@ class LevelCoarsener {
       e.contourNeighbours(s.v, nb_);
       if (nb_.size() == 2 && (nb_[0] == s.u || nb_[1] == s.u)) {
         const uint32_t w = nb_[0] == s.u ? nb_[1] : nb_[0];
+        // u-w already a contour edge: the region is one triangle wide there, and the collapse
+        // would leave a ridge (two lateral faces, no plane face) on the plane.
+        e.contourNeighbours(s.u, around_);
+        if (std::find(around_.begin(), around_.end(), w) != around_.end()) return kNever;
         cost = std::max(cost, segmentDistance(e.pos(s.v), e.pos(s.u), e.pos(w)));
         if (others) others->push_back(keyOf(s.slab, w));
       } else if (!nb_.empty() || !e.insidePlaneRegion(s.v)) {
@@ -223,6 +235,48 @@ class LevelCoarsener {
       }
     }
     if (cost < 0) return kNever;  // inside every region: the interior pass's move
+    // The two regions of a shared plane must not come to touch along an edge or at a vertex
+    // (the level's boundary would pinch there): where v is on the contours of both sides, the
+    // contours must be the same there (the lateral surface runs through the plane); where v is
+    // on one side only, its contour neighbours must not be on the other side either.
+    // And the new contour edge u-w of a side must not be a contour edge of the slab across the
+    // plane (the regions would meet along it from opposite sides), unless that slab is a side
+    // too with the same contour at v.
+    for (const Side& s : sides_) {
+      const size_t j = otherSlab(s.slab, s.v);
+      if (j == SIZE_MAX) continue;
+      engines_[s.slab].contourNeighbours(s.v, nb_);
+      if (nb_.size() != 2) continue;
+      const uint32_t w = nb_[0] == s.u ? nb_[1] : nb_[0];
+      const uint32_t uj = find(j, keyOf(s.slab, s.u)), wj = find(j, keyOf(s.slab, w));
+      if (uj == UINT32_MAX || wj == UINT32_MAX) continue;
+      engines_[j].contourNeighbours(uj, around_);
+      if (std::find(around_.begin(), around_.end(), wj) == around_.end()) continue;
+      bool same = false;
+      for (const Side& t : sides_)
+        if (t.slab == j) {
+          engines_[j].contourNeighbours(t.v, around_);
+          same = std::find(around_.begin(), around_.end(), wj) != around_.end() &&
+                 std::find(around_.begin(), around_.end(), uj) != around_.end();
+        }
+      if (!same) return kNever;
+    }
+    if (sides_.size() == 2) {
+      std::array<std::vector<PointKey>, 2> around;
+      for (size_t k = 0; k < 2; ++k) {
+        engines_[sides_[k].slab].contourNeighbours(sides_[k].v, nb_);
+        for (uint32_t x : nb_) around[k].push_back(keyOf(sides_[k].slab, x));
+        std::sort(around[k].begin(), around[k].end());
+      }
+      if (!around[0].empty() && !around[1].empty() && around[0] != around[1]) return kNever;
+    } else {
+      const size_t j = otherSlab(i, v);
+      if (j != SIZE_MAX) {
+        engines_[i].contourNeighbours(v, nb_);
+        for (uint32_t x : nb_)
+          if (find(j, keyOf(i, x)) != UINT32_MAX) return kNever;
+      }
+    }
     auto it = carried_.find(keyOf(i, v));
     if (it != carried_.end()) cost += it->second;
     return cost <= options_.contour_tolerance_mm ? cost : kNever;

@@ -657,9 +657,33 @@ StatusOr<LayeredLevel> simplifyLayered(const TetMesh& original, const LayeredSim
   Search found = search(options.tolerance_ratio, scale, max_steps, *layered);
   planes_dropped += found.planes_dropped;
   int steps = found.steps, failures = found.failures;
+  double ratio = options.tolerance_ratio;
+  // The count is not monotone in the scale (a slab's ring may fill or fall back): when the
+  // search ends between two counts on either side of the budget, the other knob, the contour
+  // tolerance, is moved (finer: more tets at a scale; coarser: fewer), each with its own search.
+  auto missOf = [&](const Search& x) {
+    return x.best ? std::abs(double(x.best->mesh.tetCount()) - target) : INFINITY;
+  };
+  for (double factor : {0.5, 2.0, 0.25}) {
+    if (found.accepted || options.fixed_scale > 0) break;
+    LayeredSlabs slabs = *layered;
+    const double start = found.best ? found.best->scale : scale;
+    Search other = search(options.tolerance_ratio * factor, start, options.refinement_steps, slabs);
+    steps += other.steps;
+    failures += other.failures;
+    if (options.trace)
+      options.trace("tolerance ratio " + fmt("%g", options.tolerance_ratio * factor) + ": " +
+                    (other.accepted ? "within the budget" : "not within the budget"));
+    if (!other.accepted && !(missOf(other) < missOf(found))) continue;
+    if (found.first_failure.empty()) found.first_failure = other.first_failure;
+    other.first_failure = found.first_failure;
+    planes_dropped += other.planes_dropped;
+    found = std::move(other);
+    *layered = std::move(slabs);
+    ratio = options.tolerance_ratio * factor;
+  }
   // Then a finer contour tolerance with a coarser core, while the budget is still met: the
   // core's resolution does not change the boundary, the tolerance does.
-  double ratio = options.tolerance_ratio;
   for (int k = 0; k < options.tolerance_refinements && found.accepted && options.fixed_scale <= 0;
        ++k) {
     ratio *= 0.5;

@@ -332,8 +332,12 @@ class IntermediateRemover {
     tolerance_ = h > 0 ? 1e-6 * h * h * h * h : 1e-12;
   }
 
+  /// The order of the intermediate vertices: 0 and 1 nearest a kept plane first (1 visits the
+  /// vertices of a rank in reverse), 2 from the bottom plane up, 3 from the top plane down.
   uint32_t rank(uint32_t v) const {
     const uint32_t p = engine_.plane(v);
+    if (order_ == 2) return uint32_t(p - slab_.bottom_plane);
+    if (order_ == 3) return uint32_t(slab_.top_plane - p);
     return uint32_t(std::min(p - slab_.bottom_plane, slab_.top_plane - p));
   }
 
@@ -376,7 +380,9 @@ class IntermediateRemover {
 
   /// Removes every intermediate vertex, or returns kUnreachable naming the first one left.
   /// `reverse`: visit the vertices of one rank in decreasing index.
-  Status run(bool reverse) {
+  Status run(int order) {
+    order_ = order;
+    const bool reverse = order == 1;
     std::vector<uint32_t> pending;
     for (uint32_t v = 0; v < engine_.vertexCount(); ++v) {
       const uint32_t p = engine_.plane(v);
@@ -641,6 +647,7 @@ class IntermediateRemover {
   size_t fills_left_ = SIZE_MAX;
   size_t fallback_rounds_ = 0;
   double region_area_ = 0;
+  int order_ = 0;
   std::vector<uint32_t> filled_;  ///< tets added by filling (never carved)
   std::vector<uint32_t> neighbours_;
   std::vector<Candidate> candidates_;
@@ -670,7 +677,7 @@ Status removeIntermediateVertices(SlabMesh& slab, const SurfaceSimplificationOpt
   // order. Refusals of a failed attempt were real work and are summed; the rest is the last one.
   const double region_area = regionArea(slab);
   Status status;
-  for (int attempt = 0; attempt < 2; ++attempt) {
+  for (int attempt = 0; attempt < 4; ++attempt) {
     SurfaceSimplificationStats one;
     TetCollapser engine;
     Status built = engine.build(slab);
@@ -689,7 +696,7 @@ Status removeIntermediateVertices(SlabMesh& slab, const SurfaceSimplificationOpt
     engine.setRefuseDeadEnds(true);
     IntermediateRemover remover(slab, engine, one);
     remover.setRegionArea(region_area);
-    status = remover.run(attempt == 1);
+    status = remover.run(attempt);
     one.rejected_link += local.rejected_link;
     one.rejected_orientation += local.rejected_orientation;
     one.rejected_plane_face += local.rejected_plane_face;
