@@ -14,6 +14,7 @@
 #include <tuple>
 
 #include "tet_collapse.h"
+#include "tetlod/lod/predicates.h"
 
 namespace tetlod::lod {
 
@@ -96,6 +97,21 @@ class LevelCoarsener {
   uint32_t find(size_t j, const PointKey& k) {
     auto it = vertex_of_[j].find(k);
     return it == vertex_of_[j].end() || !engines_[j].used(it->second) ? UINT32_MAX : it->second;
+  }
+
+  /// The third vertex of the boundary face of slab i on the plane of a and b that contains the
+  /// edge a-b (UINT32_MAX when there is none).
+  uint32_t planeFaceThird(size_t i, uint32_t a, uint32_t b) {
+    TetCollapser& e = engines_[i];
+    e.boundaryFaces(a, faces_);
+    const uint32_t p = e.plane(a);
+    for (const Tri& f : faces_) {
+      if (e.plane(f[0]) != p || e.plane(f[1]) != p || e.plane(f[2]) != p) continue;
+      if (f[0] != b && f[1] != b && f[2] != b) continue;
+      for (uint32_t x : f)
+        if (x != a && x != b) return x;
+    }
+    return UINT32_MAX;
   }
 
   /// The slab on the other side of v's plane, if it shares that plane (else SIZE_MAX).
@@ -224,10 +240,7 @@ class LevelCoarsener {
       e.contourNeighbours(s.v, nb_);
       if (nb_.size() == 2 && (nb_[0] == s.u || nb_[1] == s.u)) {
         const uint32_t w = nb_[0] == s.u ? nb_[1] : nb_[0];
-        // u-w already a contour edge: the region is one triangle wide there, and the collapse
-        // would leave a ridge (two lateral faces, no plane face) on the plane.
-        e.contourNeighbours(s.u, around_);
-        if (std::find(around_.begin(), around_.end(), w) != around_.end()) return kNever;
+        if (e.leavesRidge(s.u, w)) return kNever;
         cost = std::max(cost, segmentDistance(e.pos(s.v), e.pos(s.u), e.pos(w)));
         if (others) others->push_back(keyOf(s.slab, w));
       } else if (!nb_.empty() || !e.insidePlaneRegion(s.v)) {
@@ -235,47 +248,30 @@ class LevelCoarsener {
       }
     }
     if (cost < 0) return kNever;  // inside every region: the interior pass's move
-    // The two regions of a shared plane must not come to touch along an edge or at a vertex
-    // (the level's boundary would pinch there): where v is on the contours of both sides, the
-    // contours must be the same there (the lateral surface runs through the plane); where v is
-    // on one side only, its contour neighbours must not be on the other side either.
-    // And the new contour edge u-w of a side must not be a contour edge of the slab across the
-    // plane (the regions would meet along it from opposite sides), unless that slab is a side
-    // too with the same contour at v.
+    // The two regions of a shared plane must not come to meet along an edge from opposite sides
+    // (the level's boundary would pinch there): where the new contour edge u-w of a side is a
+    // contour edge of the slab across the plane too, both regions must lie on the same side.
     for (const Side& s : sides_) {
+      if (!options_.keep_regions_apart) break;
       const size_t j = otherSlab(s.slab, s.v);
       if (j == SIZE_MAX) continue;
-      engines_[s.slab].contourNeighbours(s.v, nb_);
+      TetCollapser& e = engines_[s.slab];
+      e.contourNeighbours(s.v, nb_);
       if (nb_.size() != 2) continue;
       const uint32_t w = nb_[0] == s.u ? nb_[1] : nb_[0];
       const uint32_t uj = find(j, keyOf(s.slab, s.u)), wj = find(j, keyOf(s.slab, w));
       if (uj == UINT32_MAX || wj == UINT32_MAX) continue;
       engines_[j].contourNeighbours(uj, around_);
       if (std::find(around_.begin(), around_.end(), wj) == around_.end()) continue;
-      bool same = false;
-      for (const Side& t : sides_)
-        if (t.slab == j) {
-          engines_[j].contourNeighbours(t.v, around_);
-          same = std::find(around_.begin(), around_.end(), wj) != around_.end() &&
-                 std::find(around_.begin(), around_.end(), uj) != around_.end();
-        }
-      if (!same) return kNever;
-    }
-    if (sides_.size() == 2) {
-      std::array<std::vector<PointKey>, 2> around;
-      for (size_t k = 0; k < 2; ++k) {
-        engines_[sides_[k].slab].contourNeighbours(sides_[k].v, nb_);
-        for (uint32_t x : nb_) around[k].push_back(keyOf(sides_[k].slab, x));
-        std::sort(around[k].begin(), around[k].end());
-      }
-      if (!around[0].empty() && !around[1].empty() && around[0] != around[1]) return kNever;
-    } else {
-      const size_t j = otherSlab(i, v);
-      if (j != SIZE_MAX) {
-        engines_[i].contourNeighbours(v, nb_);
-        for (uint32_t x : nb_)
-          if (find(j, keyOf(i, x)) != UINT32_MAX) return kNever;
-      }
+      // The region of side s next to u-w after the collapse: the plane face on (v, w), renamed.
+      const uint32_t x = planeFaceThird(s.slab, s.v, w);
+      const uint32_t y = planeFaceThird(j, uj, wj);
+      if (x == UINT32_MAX || y == UINT32_MAX) return kNever;
+      const double* pu = e.pos(s.u);
+      const double* pw = e.pos(w);
+      const int sx = orient2d(pu, pw, e.pos(x));
+      const int sy = orient2d(pu, pw, engines_[j].pos(y));
+      if (sx == 0 || sy == 0 || sx != sy) return kNever;
     }
     auto it = carried_.find(keyOf(i, v));
     if (it != carried_.end()) cost += it->second;
@@ -351,6 +347,7 @@ class LevelCoarsener {
   size_t tets_ = 0;
   std::vector<Side> sides_;
   std::vector<uint32_t> nb_, around_;
+  std::vector<Tri> faces_;
 };
 
 }  // namespace

@@ -332,7 +332,24 @@ StatusOr<Attempt> buildLevel(const TetMesh& input, const LayeredSlabs& layered,
   PlaneCoarseningOptions coarsen;
   coarsen.target_tets = static_cast<size_t>(std::max(1.0, std::floor(target_tets)));
   coarsen.contour_tolerance_mm = options.contour_coarsening_ratio * attempt.tolerance;
-  TETLOD_RETURN_IF_ERROR(coarsenLevelPlanes(slabs, coarsen, &attempt.coarsening));
+  {
+    // First without the pinch rules (more moves); when the level then pinches on a plane, again
+    // from the conformed slabs with them, and then with the contours kept.
+    const std::vector<SlabMesh> conformed = slabs;
+    CheckOptions quick;
+    quick.quality = false;
+    quick.self_intersections = false;
+    for (int mode = 0; mode < 3; ++mode) {
+      if (mode > 0) slabs = conformed;
+      coarsen.keep_regions_apart = mode > 0;
+      if (mode == 2) coarsen.contour_tolerance_mm = 0;
+      TETLOD_RETURN_IF_ERROR(coarsenLevelPlanes(slabs, coarsen, &attempt.coarsening));
+      if (mode == 2 || coarsen.contour_tolerance_mm == 0) break;
+      const MeshReport pinch = checkTetMesh(assembleLevel(slabs, label), quick);
+      if (pinch.non_manifold_edges.first.empty() && pinch.non_manifold_vertices.first.empty())
+        break;
+    }
+  }
   // Then the quality pass: flips of plane edges off the contours (on both slabs of a shared
   // plane), then flips inside each slab; neither changes the boundary's geometry.
   if (options.quality_target_deg > 0) {
@@ -648,7 +665,9 @@ StatusOr<LayeredLevel> simplifyLayered(const TetMesh& original, const LayeredSim
         next = scale / 1.6;
       }
       if (next > 4 * diag || next < diag * 1e-5) break;
-      if (failure.empty() && s_lo > 0 && s_hi > 0 && s_hi / s_lo < 1.0 + 1e-4) break;
+      // Bracketed within 1 %: the count jumps there (a ring fills or falls back); the other
+      // knob (the tolerance ratio) is the caller's next move.
+      if (failure.empty() && s_lo > 0 && s_hi > 0 && s_hi / s_lo < 1.01) break;
       scale = next;
     }
     return out;

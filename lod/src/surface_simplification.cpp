@@ -764,6 +764,7 @@ Status thinSlabContours(SlabMesh& slab, const std::vector<uint32_t>& keep_bottom
         const double e0 = engine.quadricError(v, nb[0]), e1 = engine.quadricError(v, nb[1]);
         const uint32_t first = e1 < e0 ? nb[1] : nb[0], second = e1 < e0 ? nb[0] : nb[1];
         for (uint32_t u : {first, second}) {
+          if (engine.leavesRidge(u, u == first ? second : first)) continue;
           const CollapseRefusal r = engine.collapse(v, u, PlaneFaceRule::kInPlane);
           count(r, local, nullptr);
           if (r == CollapseRefusal::kNone) {

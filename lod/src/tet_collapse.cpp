@@ -450,6 +450,11 @@ void TetCollapser::contourNeighbours(uint32_t v, std::vector<uint32_t>& out) {
   }
 }
 
+bool TetCollapser::leavesRidge(uint32_t u, uint32_t w) {
+  contourNeighbours(u, ridge_scratch_);
+  return std::find(ridge_scratch_.begin(), ridge_scratch_.end(), w) != ridge_scratch_.end();
+}
+
 bool TetCollapser::insidePlaneRegion(uint32_t v) {
   boundaryFaces(v, contour_faces_);
   if (contour_faces_.empty()) return false;

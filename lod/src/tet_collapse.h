@@ -118,6 +118,12 @@ class TetCollapser {
   /// edge with one boundary face on v's plane and one off it (two for a plain contour vertex,
   /// none off the contours).
   void contourNeighbours(uint32_t v, std::vector<uint32_t>& out);
+  /// Collapsing contour vertex v into its contour neighbour u, w being v's other contour
+  /// neighbour, would leave a ridge on the plane (edge u-w with two lateral faces and no plane
+  /// face): u-w is already a contour edge, so the region is one triangle wide there. The slab
+  /// stays valid, but its plane region pinches, and a level with a region across the plane
+  /// would not be manifold there; contour thinning and coarsening refuse such moves.
+  bool leavesRidge(uint32_t u, uint32_t w);
   /// v has boundary faces and all of them lie on v's plane (a vertex inside a kept-plane region).
   bool insidePlaneRegion(uint32_t v);
   /// The vertices joined to v by a sharp edge.
@@ -227,6 +233,7 @@ class TetCollapser {
   std::vector<uint32_t> vanish_ids_;
   std::vector<std::pair<uint64_t, Tri>> face_scratch_;
   std::vector<Tri> contour_faces_;
+  std::vector<uint32_t> ridge_scratch_;
   std::vector<std::pair<uint32_t, int>> contour_scratch_;
   std::vector<uint32_t> query_;
   std::vector<uint32_t> carve_star_, carve_verts_;

@@ -29,6 +29,12 @@ struct PlaneCoarseningOptions {
   /// a bound accumulated over the collapses). 0: contours are never touched, and the boundary
   /// geometry does not change.
   double contour_tolerance_mm = 0;
+  /// Refuse the contour moves that could make the level's boundary pinch on a plane: a region
+  /// one triangle wide collapsing to a ridge, or the regions of a shared plane coming to meet
+  /// along an edge from opposite sides. Each slab stays valid either way; off, more moves are
+  /// taken and the caller must check the assembled level (simplifyLayered does, and redoes the
+  /// coarsening with this on when the check fails).
+  bool keep_regions_apart = true;
 };
 
 struct PlaneCoarseningStats {
