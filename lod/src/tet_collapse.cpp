@@ -874,6 +874,25 @@ CollapseRefusal TetCollapser::collapseOnce(uint32_t v, uint32_t u, PlaneFaceRule
       }
       new_faces_.push_back(g);
     }
+    // Removing intermediate vertices must not leave a ridge on a kept plane: a boundary edge
+    // u-x on the plane whose boundary faces are all lateral (the slab would touch the plane
+    // along that edge, and the level would not be manifold where the next slab covers it).
+    if (rule == PlaneFaceRule::kKeepKeptPlaneFaces &&
+        (plane_[u] == bottom_plane_ || plane_[u] == top_plane_)) {
+      boundaryFaces(u, ridge_faces_);
+      for (const Tri& g : new_faces_) {
+        if (!triHas(g, u)) continue;
+        for (uint32_t x : g) {
+          if (x == u || plane_[x] != plane_[u]) continue;
+          bool plane_face = false;
+          for (const Tri& h : new_faces_)
+            if (triHas(h, u) && triHas(h, x)) plane_face = plane_face || onKeptPlane(h);
+          for (const Tri& h : ridge_faces_)
+            if (!triHas(h, v) && triHas(h, x)) plane_face = plane_face || onKeptPlane(h);
+          if (!plane_face) return CollapseRefusal::kPlaneFace;
+        }
+      }
+    }
     for (const Tri& f : faces_v_) {
       const uint32_t id = gridFind(f);
       if (id != UINT32_MAX) vanish_ids_.push_back(id);
@@ -1177,6 +1196,18 @@ CarveRefusal TetCollapser::carveTets(const std::vector<uint32_t>& tets, bool all
     for (const Tri& f : carve_new_)
       if (triHas(f, w)) vertex_faces_.push_back(f);
     if (!boundaryIsOneDisk(w, vertex_faces_)) return CarveRefusal::kManifold;
+    // No ridge on a kept plane: an edge w-x there whose boundary faces are all lateral.
+    if (plane_[w] == bottom_plane_ || plane_[w] == top_plane_)
+      for (const Tri& f : carve_new_) {
+        if (!triHas(f, w)) continue;
+        for (uint32_t x : f) {
+          if (x == w || plane_[x] != plane_[w]) continue;
+          bool plane_face = false;
+          for (const Tri& g : vertex_faces_)
+            if (triHas(g, x)) plane_face = plane_face || onKeptPlane(g);
+          if (!plane_face) return CarveRefusal::kManifold;
+        }
+      }
     // The slab's region on a kept plane must not become pinched at w (its faces around w
     // falling into more fans than before): alone the slab stays manifold, but the slab on the
     // other side of the plane would then meet this one in a pinched boundary.

@@ -9,7 +9,9 @@
 //     combinatorial 3-manifold with boundary;
 //  2. every renamed tet is positively oriented (exact orient3d on the double coordinates) and
 //     its 4 vertices are not on one plane;
-//  3. the boundary faces on the kept planes change only as the PlaneFaceRule allows;
+//  3. the boundary faces on the kept planes change only as the PlaneFaceRule allows (and,
+//     removing intermediate vertices, no ridge is left on a kept plane: an edge there whose
+//     boundary faces are all lateral);
 //  4. no renamed boundary triangle intersects another boundary triangle (exact tests with
 //     orient3d / orient2d; triangles that share vertices may only meet in the shared part),
 //     with the boundary triangles kept in a uniform grid updated on every collapse.
@@ -234,6 +236,7 @@ class TetCollapser {
   std::vector<std::pair<uint64_t, Tri>> face_scratch_;
   std::vector<Tri> contour_faces_;
   std::vector<uint32_t> ridge_scratch_;
+  std::vector<Tri> ridge_faces_;
   std::vector<std::pair<uint32_t, int>> contour_scratch_;
   std::vector<uint32_t> query_;
   std::vector<uint32_t> carve_star_, carve_verts_;
