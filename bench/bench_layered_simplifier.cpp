@@ -254,6 +254,18 @@ void runPeer(const lod::TetMesh& input, const std::string& input_vtu, const std:
 
 }  // namespace
 
+// Calls parse(item) for each comma-separated item of `list`; false at the first it refuses.
+template <typename Parse>
+bool forEachItem(const std::string& list, Parse&& parse) {
+  size_t at = 0;
+  while (at <= list.size()) {
+    const size_t comma = std::min(list.find(',', at), list.size());
+    if (!parse(list.substr(at, comma - at))) return false;
+    at = comma + 1;
+  }
+  return true;
+}
+
 int main(int argc, char** argv) {
   std::string path = sourceDir() + "/data/liver.inr.gz";
   size_t peer_max = 300000;
@@ -270,37 +282,34 @@ int main(int argc, char** argv) {
     } else if (a == "--cases" && i + 1 < argc) {
       // A comma-separated list of downsampling factors: 12x12x5,4x4x5
       cases.clear();
-      std::string list = argv[++i];
-      size_t at = 0;
-      while (at <= list.size()) {
-        const size_t comma = std::min(list.find(',', at), list.size());
-        std::array<int, 3> f{0, 0, 0};
-        if (std::sscanf(list.substr(at, comma - at).c_str(), "%dx%dx%d", &f[0], &f[1], &f[2]) != 3 ||
-            f[0] < 1 || f[1] < 1 || f[2] < 1) {
-          std::fprintf(stderr, "--cases: '%s' is not a list like 12x12x5,4x4x5\n", list.c_str());
-          return 2;
-        }
-        cases.push_back(f);
-        at = comma + 1;
+      const std::string list = argv[++i];
+      if (!forEachItem(list, [&](const std::string& item) {
+            std::array<int, 3> f{0, 0, 0};
+            if (std::sscanf(item.c_str(), "%dx%dx%d", &f[0], &f[1], &f[2]) != 3 || f[0] < 1 ||
+                f[1] < 1 || f[2] < 1)
+              return false;
+            cases.push_back(f);
+            return true;
+          })) {
+        std::fprintf(stderr, "--cases: '%s' is not a list like 12x12x5,4x4x5\n", list.c_str());
+        return 2;
       }
     } else if (a == "--rates" && i + 1 < argc) {
       // A comma-separated list of at most five rates in [0, 1): 0.9,0.99
       g_rates.clear();
-      std::string list = argv[++i];
-      size_t at = 0;
-      while (at <= list.size()) {
-        const size_t comma = std::min(list.find(',', at), list.size());
-        char* end = nullptr;
-        const std::string item = list.substr(at, comma - at);
-        const double rate = std::strtod(item.c_str(), &end);
-        if (item.empty() || *end != '\0' || !(rate >= 0 && rate < 1) ||
-            g_rates.size() == size_t(kRateCount)) {
-          std::fprintf(stderr, "--rates: '%s' is not a list of at most %d rates in [0, 1)\n",
-                       list.c_str(), kRateCount);
-          return 2;
-        }
-        g_rates.push_back(rate);
-        at = comma + 1;
+      const std::string list = argv[++i];
+      if (!forEachItem(list, [&](const std::string& item) {
+            char* end = nullptr;
+            const double rate = std::strtod(item.c_str(), &end);
+            if (item.empty() || *end != '\0' || !(rate >= 0 && rate < 1) ||
+                g_rates.size() == size_t(kRateCount))
+              return false;
+            g_rates.push_back(rate);
+            return true;
+          })) {
+        std::fprintf(stderr, "--rates: '%s' is not a list of at most %d rates in [0, 1)\n",
+                     list.c_str(), kRateCount);
+        return 2;
       }
     } else {
       std::fprintf(stderr, "usage: bench_layered_simplifier [--liver PATH] [--peer-max-tets N] "

@@ -455,6 +455,22 @@ bool TetCollapser::leavesRidge(uint32_t u, uint32_t w) {
   return std::find(ridge_scratch_.begin(), ridge_scratch_.end(), w) != ridge_scratch_.end();
 }
 
+bool TetCollapser::leavesRidgeAt(uint32_t w, const std::vector<Tri>& changed,
+                                 const std::vector<Tri>& after) const {
+  if (plane_[w] != bottom_plane_ && plane_[w] != top_plane_) return false;
+  for (const Tri& f : changed) {
+    if (!triHas(f, w)) continue;
+    for (uint32_t x : f) {
+      if (x == w || plane_[x] != plane_[w]) continue;
+      bool plane_face = false;
+      for (const Tri& g : after)
+        if (triHas(g, x)) plane_face = plane_face || onKeptPlane(g);
+      if (!plane_face) return true;
+    }
+  }
+  return false;
+}
+
 bool TetCollapser::insidePlaneRegion(uint32_t v) {
   boundaryFaces(v, contour_faces_);
   if (contour_faces_.empty()) return false;
@@ -879,19 +895,13 @@ CollapseRefusal TetCollapser::collapseOnce(uint32_t v, uint32_t u, PlaneFaceRule
     // along that edge, and the level would not be manifold where the next slab covers it).
     if (rule == PlaneFaceRule::kKeepKeptPlaneFaces &&
         (plane_[u] == bottom_plane_ || plane_[u] == top_plane_)) {
-      boundaryFaces(u, ridge_faces_);
-      for (const Tri& g : new_faces_) {
-        if (!triHas(g, u)) continue;
-        for (uint32_t x : g) {
-          if (x == u || plane_[x] != plane_[u]) continue;
-          bool plane_face = false;
-          for (const Tri& h : new_faces_)
-            if (triHas(h, u) && triHas(h, x)) plane_face = plane_face || onKeptPlane(h);
-          for (const Tri& h : ridge_faces_)
-            if (!triHas(h, v) && triHas(h, x)) plane_face = plane_face || onKeptPlane(h);
-          if (!plane_face) return CollapseRefusal::kPlaneFace;
-        }
-      }
+      boundaryFaces(u, ridge_faces_);  // u's faces after: those without v, and the renamed ones
+      ridge_faces_.erase(std::remove_if(ridge_faces_.begin(), ridge_faces_.end(),
+                                        [&](const Tri& h) { return triHas(h, v); }),
+                         ridge_faces_.end());
+      for (const Tri& g : new_faces_)
+        if (triHas(g, u)) ridge_faces_.push_back(g);
+      if (leavesRidgeAt(u, new_faces_, ridge_faces_)) return CollapseRefusal::kPlaneFace;
     }
     for (const Tri& f : faces_v_) {
       const uint32_t id = gridFind(f);
@@ -1197,17 +1207,7 @@ CarveRefusal TetCollapser::carveTets(const std::vector<uint32_t>& tets, bool all
       if (triHas(f, w)) vertex_faces_.push_back(f);
     if (!boundaryIsOneDisk(w, vertex_faces_)) return CarveRefusal::kManifold;
     // No ridge on a kept plane: an edge w-x there whose boundary faces are all lateral.
-    if (plane_[w] == bottom_plane_ || plane_[w] == top_plane_)
-      for (const Tri& f : carve_new_) {
-        if (!triHas(f, w)) continue;
-        for (uint32_t x : f) {
-          if (x == w || plane_[x] != plane_[w]) continue;
-          bool plane_face = false;
-          for (const Tri& g : vertex_faces_)
-            if (triHas(g, x)) plane_face = plane_face || onKeptPlane(g);
-          if (!plane_face) return CarveRefusal::kManifold;
-        }
-      }
+    if (leavesRidgeAt(w, carve_new_, vertex_faces_)) return CarveRefusal::kManifold;
     // The slab's region on a kept plane must not become pinched at w (its faces around w
     // falling into more fans than before): alone the slab stays manifold, but the slab on the
     // other side of the plane would then meet this one in a pinched boundary.

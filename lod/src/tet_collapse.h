@@ -184,6 +184,10 @@ class TetCollapser {
     const uint32_t p = plane_[f[0]];
     return (p == bottom_plane_ || p == top_plane_) && plane_[f[1]] == p && plane_[f[2]] == p;
   }
+  /// A face of `changed` containing w has an edge w-x on w's kept plane with no face on the
+  /// plane among `after` (w's boundary faces after the change): a ridge would be left.
+  bool leavesRidgeAt(uint32_t w, const std::vector<Tri>& changed,
+                     const std::vector<Tri>& after) const;
   bool allow_flips_ = true;  ///< collapseOnce may flip flat quads
   bool dry_run_ = false;     ///< collapseOnce stops before the commit
   bool flipQuad(uint32_t v, uint32_t u, uint32_t t1);
