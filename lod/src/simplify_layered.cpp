@@ -555,6 +555,7 @@ StatusOr<LayeredLevel> simplifyLayered(const TetMesh& original, const LayeredSim
     std::optional<MeshReport> best_report;
     bool accepted = false;
     int steps = 0, failures = 0;
+    int part_failures = 0;  // of the failures, valid levels that lost or split a part
     std::string first_failure;
     size_t planes_dropped = 0;
   };
@@ -605,6 +606,7 @@ StatusOr<LayeredLevel> simplifyLayered(const TetMesh& original, const LayeredSim
           if (checked->valid() && (checked->components != input_report.components ||
                                    checked->boundary_components != input_report.boundary_components)) {
             // Valid, but not the input's parts (one vanished or split): not a level of it.
+            ++out.part_failures;
             failure = "the level has " + std::to_string(checked->components) + " parts and " +
                       std::to_string(checked->boundary_components) + " boundary shells, the input " +
                       std::to_string(input_report.components) + " and " +
@@ -675,7 +677,7 @@ StatusOr<LayeredLevel> simplifyLayered(const TetMesh& original, const LayeredSim
   const int max_steps = options.fixed_scale > 0 ? 4 : std::max(1, options.max_search_steps);
   Search found = search(options.tolerance_ratio, scale, max_steps, *layered);
   planes_dropped += found.planes_dropped;
-  int steps = found.steps, failures = found.failures;
+  int steps = found.steps, failures = found.failures, part_failures = found.part_failures;
   double ratio = options.tolerance_ratio;
   // The count is not monotone in the scale (a slab's ring may fill or fall back): when the
   // search ends between two counts on either side of the budget, the other knob, the contour
@@ -690,6 +692,7 @@ StatusOr<LayeredLevel> simplifyLayered(const TetMesh& original, const LayeredSim
     Search other = search(options.tolerance_ratio * factor, start, options.refinement_steps, slabs);
     steps += other.steps;
     failures += other.failures;
+    part_failures += other.part_failures;
     if (options.trace)
       options.trace("tolerance ratio " + fmt("%g", options.tolerance_ratio * factor) + ": " +
                     (other.accepted ? "within the budget" : "not within the budget"));
@@ -710,6 +713,7 @@ StatusOr<LayeredLevel> simplifyLayered(const TetMesh& original, const LayeredSim
     Search finer = search(ratio, found.best->scale * 1.6, options.refinement_steps, slabs);
     steps += finer.steps;
     failures += finer.failures;
+    part_failures += finer.part_failures;
     if (!finer.accepted) break;
     if (finer.best->tolerance >= found.best->tolerance) continue;
     if (options.trace)
@@ -727,6 +731,16 @@ StatusOr<LayeredLevel> simplifyLayered(const TetMesh& original, const LayeredSim
   const std::string& first_failure = found.first_failure;
   report.search_steps = steps;
   if (!best) {
+    // Every level built was valid but lost or split a part (a part too small for the rate):
+    // the rate is out of reach, not a failure of ours.
+    const bool only_parts = failures > 0 && part_failures == failures;
+    if (only_parts)
+      return Status(StatusCode::kUnreachable,
+                    "rate " + fmt("%g", options.rate) + " needs " + fmt("%.0f", target) +
+                        " tets of the input's " + std::to_string(input.tetCount()) +
+                        ", but each of the " + std::to_string(steps) +
+                        " levels built lost or split a part of the input (a part too small for "
+                        "the rate); first at " + first_failure);
     return Status(failures ? StatusCode::kInternal : StatusCode::kUnreachable,
                   "rate " + fmt("%g", options.rate) + ": no valid level in " +
                       std::to_string(steps) + " tries" +

@@ -190,3 +190,22 @@ TEST_CASE("simplify_layered: bad input gets one clear error") {
   CHECK(tiny.status().code() == StatusCode::kUnreachable);
   CHECK(tiny.status().message().find("needs") != std::string::npos);
 }
+
+TEST_CASE("simplify_layered: a part too small for the rate makes it unreachable, with the reason") {
+  // A 6 x 6 x 9 block and, beside it, one voxel in layer 4: at 90 % (3 layers per slab) that
+  // voxel touches one kept plane of its slab only, so every level would lose it.
+  lod::VoxelMask mask = test::emptyMask({10, 6, 9});
+  for (int64_t z = 0; z < 9; ++z)
+    for (int64_t y = 0; y < 6; ++y)
+      for (int64_t x = 0; x < 6; ++x) mask.inside[mask.index(x, y, z)] = 1;
+  mask.inside[mask.index(8, 2, 4)] = 1;
+  auto voxels = lod::meshVoxels(mask, {});
+  REQUIRE(voxels.isOk());
+  REQUIRE(lod::checkTetMesh(voxels->mesh).components == 2);
+  auto level = lod::simplifyLayered(voxels->mesh, lod::LayeredSimplifyOptions{0.9});
+  REQUIRE_FALSE(level.isOk());
+  INFO(level.status().toString());
+  CHECK(level.status().code() == StatusCode::kUnreachable);
+  CHECK(level.status().message().find("needs") != std::string::npos);
+  CHECK(level.status().message().find("part") != std::string::npos);
+}
