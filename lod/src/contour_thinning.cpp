@@ -33,6 +33,7 @@
 #include <tuple>
 #include <unordered_map>
 
+#include "plane_geometry.h"
 #include "tetlod/lod/predicates.h"
 
 namespace tetlod::lod {
@@ -71,15 +72,8 @@ bool segmentsMeet(const Pt& a, const Pt& b, const Pt& c, const Pt& d) {
 
 /// Distance of p to the closed segment a-b; exactly 0 for a point of the segment.
 double segmentDistance(const Pt& a, const Pt& b, const Pt& p) {
-  const double dx = b.x - a.x, dy = b.y - a.y;
-  const double len2 = dx * dx + dy * dy;
-  const double px = p.x - a.x, py = p.y - a.y;
-  if (len2 <= 0) return std::hypot(px, py);
-  const double t = (px * dx + py * dy) / len2;
-  if (t <= 0) return std::hypot(px, py);
-  if (t >= 1) return std::hypot(p.x - b.x, p.y - b.y);
-  if (orient(a, b, p) == 0) return 0.0;
-  return std::fabs(px * dy - py * dx) / std::sqrt(len2);
+  const double pa[2] = {a.x, a.y}, pb[2] = {b.x, b.y}, pp[2] = {p.x, p.y};
+  return detail::segmentDistance2d(pa, pb, pp);
 }
 
 enum class Verdict { kOk, kJunction, kPinch, kSharp, kDegenerate, kError, kIntersect };

@@ -13,6 +13,7 @@
 #include <string>
 #include <tuple>
 
+#include "plane_geometry.h"
 #include "tet_collapse.h"
 #include "tetlod/lod/predicates.h"
 
@@ -40,14 +41,6 @@ struct Side {
 using Entry = std::tuple<double, size_t, uint32_t, uint32_t>;
 using MinHeap = std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>>;
 
-/// In-plane distance from p to the segment ab.
-double segmentDistance(const double* p, const double* a, const double* b) {
-  const double dx = b[0] - a[0], dy = b[1] - a[1];
-  const double len2 = dx * dx + dy * dy;
-  double t = len2 > 0 ? ((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / len2 : 0.0;
-  t = std::clamp(t, 0.0, 1.0);
-  return std::hypot(p[0] - (a[0] + t * dx), p[1] - (a[1] + t * dy));
-}
 
 class LevelCoarsener {
  public:
@@ -241,7 +234,7 @@ class LevelCoarsener {
       if (nb_.size() == 2 && (nb_[0] == s.u || nb_[1] == s.u)) {
         const uint32_t w = nb_[0] == s.u ? nb_[1] : nb_[0];
         if (e.leavesRidge(s.u, w)) return kNever;
-        cost = std::max(cost, segmentDistance(e.pos(s.v), e.pos(s.u), e.pos(w)));
+        cost = std::max(cost, detail::segmentDistance2d(e.pos(s.u), e.pos(w), e.pos(s.v)));
         if (others) others->push_back(keyOf(s.slab, w));
       } else if (!nb_.empty() || !e.insidePlaneRegion(s.v)) {
         return kNever;  // a pinch, a meeting of contours, or u off v's contour
