@@ -26,6 +26,7 @@ struct SimplifyArgs {
   MeshInputArgs mesh;
   std::optional<double> scale;
   std::optional<double> tolerance_ratio;
+  std::string planes = "chosen";
   bool verbose = false;
   std::string dump_invalid;
 };
@@ -34,8 +35,21 @@ struct TableArgs {
   std::string input;
   std::string rates = "0.5,0.75,0.9,0.95,0.99";
   std::string json;
+  std::string planes = "chosen";
   MeshInputArgs mesh;
 };
+
+// --planes: "chosen" (the estimate's choice, the default) or "every-m" (the paper's).
+bool parsePlanes(const std::string& value, lod::LayeredSimplifyOptions* options) {
+  if (value == "chosen") options->adaptive_planes = true;
+  else if (value == "every-m") options->adaptive_planes = false;
+  else return false;
+  return true;
+}
+
+constexpr const char* kPlanesHelp =
+    "kept planes: chosen (default: the paper's count, placed where the estimated boundary error "
+    "of the worst slab is smallest) or every-m (every M-th plane, as in the paper)";
 
 // Writes `text` to `path` atomically enough for a report (whole file or nothing on error).
 Status writeText(const std::string& path, const std::string& text) {
@@ -63,6 +77,8 @@ int runSimplify(const SimplifyArgs& args) {
   if (!input) return reportError(cmd, input.status());
   lod::LayeredSimplifyOptions options;
   options.rate = args.rate;
+  if (!parsePlanes(args.planes, &options))
+    return reportError(cmd, "unknown --planes '" + args.planes + "' (chosen or every-m)");
   if (args.scale) options.fixed_scale = *args.scale;
   if (args.tolerance_ratio) options.tolerance_ratio = *args.tolerance_ratio;
   if (args.verbose)
@@ -113,6 +129,9 @@ int runTable(const TableArgs& args) {
   std::vector<double> rates;
   std::string error;
   if (!parseRates(args.rates, &rates, &error)) return reportError(cmd, "--rates: " + error);
+  lod::LayeredSimplifyOptions planes;
+  if (!parsePlanes(args.planes, &planes))
+    return reportError(cmd, "unknown --planes '" + args.planes + "' (chosen or every-m)");
   auto input = loadLayeredInput(args.input, args.mesh, /*verbose=*/true);
   if (!input) return reportError(cmd, input.status());
   lod::CheckOptions quick;
@@ -128,6 +147,7 @@ int runTable(const TableArgs& args) {
   for (size_t i = 0; i < rates.size(); ++i) {
     lod::LayeredSimplifyOptions options;
     options.rate = rates[i];
+    options.adaptive_planes = planes.adaptive_planes;
     auto level = lod::simplifyLayered(*input, options);
     if (!level) {
       std::printf("%-9.4g %s\n", rates[i], level.status().message().c_str());
@@ -176,6 +196,7 @@ Command addSimplifyCommand(CLI::App& parent) {
   app->add_option("--format", args->format, "output variant (see tetlod mesh --help)");
   app->add_option("--scale", args->scale,
                   "fixed core grid spacing in mm instead of the budget search");
+  app->add_option("--planes", args->planes, kPlanesHelp);
   app->add_option("--tolerance-ratio", args->tolerance_ratio,
                   "contour thinning tolerance as a fraction of the core spacing (default 0.5)");
   app->add_flag("-v,--verbose", args->verbose, "print every budget-search attempt on stderr");
@@ -194,6 +215,7 @@ Command addTableCommand(CLI::App& parent) {
       ->required();
   app->add_option("--rates", args->rates, "rates to build, comma separated");
   app->add_option("--json", args->json, "also write every level report as a JSON array");
+  app->add_option("--planes", args->planes, kPlanesHelp);
   addMeshInputOptions(app, &args->mesh);
   return {app, [args] { return runTable(*args); }};
 }

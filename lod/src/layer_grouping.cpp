@@ -72,4 +72,29 @@ StatusOr<LayerGrouping> groupLayers(double rate, const std::vector<size_t>& tets
   return g;
 }
 
+StatusOr<LayerGrouping> regroupLayers(const LayerGrouping& grouping,
+                                      const std::vector<size_t>& kept_planes,
+                                      const std::vector<size_t>& tets_per_layer) {
+  bool ok = kept_planes.size() == grouping.slabs + 1 && kept_planes.front() == 0 &&
+            kept_planes.back() == grouping.input_layers &&
+            tets_per_layer.size() == grouping.input_layers;
+  for (size_t i = 1; ok && i < kept_planes.size(); ++i) ok = kept_planes[i] > kept_planes[i - 1];
+  if (!ok)
+    return Status(StatusCode::kInvalidArgument,
+                  "kept planes: not " + std::to_string(grouping.slabs + 1) +
+                      " increasing planes from 0 to " + std::to_string(grouping.input_layers));
+  LayerGrouping g = grouping;
+  g.kept_planes = kept_planes;
+  g.slab_list.clear();
+  for (size_t s = 0; s + 1 < kept_planes.size(); ++s) {
+    LayerSlab slab;
+    slab.first_layer = kept_planes[s];
+    slab.layer_count = kept_planes[s + 1] - kept_planes[s];
+    for (size_t l = kept_planes[s]; l < kept_planes[s + 1]; ++l)
+      slab.input_tets += tets_per_layer[l];
+    g.slab_list.push_back(slab);
+  }
+  return g;
+}
+
 }  // namespace tetlod::lod

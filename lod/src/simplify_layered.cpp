@@ -16,6 +16,7 @@
 #include "plane_flips.h"
 #include "slab_quality.h"
 #include "tetlod/lod/hex_core.h"
+#include "tetlod/lod/plane_choice.h"
 #include "tetlod/lod/layer_grouping.h"
 #include "tetlod/lod/layered_model.h"
 #include "tetlod/lod/plane_sections.h"
@@ -445,9 +446,8 @@ TetMesh snapToLattice(const TetMesh& mesh, double* unit) {
   return out;
 }
 
-}  // namespace
-
-StatusOr<LayeredLevel> simplifyLayered(const TetMesh& original, const LayeredSimplifyOptions& options) {
+StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
+                                        const LayeredSimplifyOptions& options) {
   const double t_start = nowSeconds();
   if (!(options.rate >= 0.0 && options.rate < 1.0))
     return Status(StatusCode::kInvalidArgument,
@@ -501,6 +501,18 @@ StatusOr<LayeredLevel> simplifyLayered(const TetMesh& original, const LayeredSim
   if (!model) return model.status();
   auto grouping = groupLayers(options.rate, model->tets_per_layer);
   if (!grouping) return grouping.status();
+  std::optional<PlaneChoice> choice;
+  if (options.adaptive_planes && grouping->slabs > 1 && grouping->slabs < grouping->input_layers) {
+    PlaneChoiceOptions choice_options = options.plane_choice;
+    if (choice_options.threads == 0) choice_options.threads = options.threads;
+    auto chosen = chooseKeptPlanes(input, *model, grouping->slabs, grouping->kept_planes,
+                                   choice_options);
+    if (!chosen) return chosen.status();
+    auto regrouped = regroupLayers(*grouping, chosen->kept_planes, model->tets_per_layer);
+    if (!regrouped) return regrouped.status();
+    *grouping = std::move(*regrouped);
+    choice = std::move(*chosen);
+  }
 
   LayeredLevel level;
   LevelReport& report = level.report;
@@ -511,6 +523,11 @@ StatusOr<LayeredLevel> simplifyLayered(const TetMesh& original, const LayeredSim
   report.layers_per_slab = grouping->layers_per_slab;
   report.paper_layers = grouping->slabs;
   report.target_tets = grouping->target_tets;
+  report.adaptive_planes = choice.has_value();
+  if (choice) {
+    report.plane_estimate_mm = choice->estimate_mm;
+    report.uniform_plane_estimate_mm = choice->uniform_estimate_mm;
+  }
   report.input_volume = input_report.tet_volume;
 
   auto layered_or = layerSlabs(input, *model, *grouping, options);
@@ -814,6 +831,29 @@ StatusOr<LayeredLevel> simplifyLayered(const TetMesh& original, const LayeredSim
   return level;
 }
 
+}  // namespace
+
+StatusOr<LayeredLevel> simplifyLayered(const TetMesh& input, const LayeredSimplifyOptions& options) {
+  const double t_start = nowSeconds();
+  auto level = simplifyOnPlanes(input, options);
+  if (level || level.status().code() != StatusCode::kUnreachable || !options.adaptive_planes)
+    return level;
+  // The chosen planes may need more slab splits than every M-th plane (a slab that cannot be
+  // layered is split); the paper's planes are the fallback.
+  if (options.trace) options.trace("chosen planes: " + level.status().message() + "; every M-th plane");
+  LayeredSimplifyOptions uniform = options;
+  uniform.adaptive_planes = false;
+  auto second = simplifyOnPlanes(input, uniform);
+  if (!second)
+    return Status(second.status().code(),
+                  second.status().message() + " (with the planes chosen by their error estimate: " +
+                      level.status().message() + ")");
+  second->report.fallbacks.push_back(
+      {"planes: the chosen planes could not reach the budget; every M-th plane kept", 1});
+  second->report.seconds = nowSeconds() - t_start;
+  return second;
+}
+
 std::string formatLevelReport(const LevelReport& r) {
   std::string out;
   char buf[512];
@@ -823,6 +863,18 @@ std::string formatLevelReport(const LevelReport& r) {
                 r.rate, r.layers_per_slab, r.layers, r.paper_layers, r.vertices, r.tets,
                 r.target_tets, 100.0 * r.achieved_rate);
   out += buf;
+  {
+    std::string planes;
+    for (size_t p : r.kept_planes) planes += (planes.empty() ? "" : " ") + std::to_string(p);
+    if (r.adaptive_planes)
+      std::snprintf(buf, sizeof buf,
+                    "Planes      %s (chosen: estimated worst slab %.3g mm, every M-th plane "
+                    "%.3g mm)\n",
+                    planes.c_str(), r.plane_estimate_mm, r.uniform_plane_estimate_mm);
+    else
+      std::snprintf(buf, sizeof buf, "Planes      %s\n", planes.c_str());
+    out += buf;
+  }
   std::snprintf(buf, sizeof buf,
                 "Fidelity    volume %.6g mm^3 (error %+.2f %%), Hausdorff %.4g mm = %.2f %% of the "
                 "diagonal (input->level %.4g, level->input %.4g)\n",

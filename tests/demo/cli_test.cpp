@@ -2,6 +2,7 @@
 #include <sys/wait.h>
 
 #include <catch2/catch.hpp>
+#include <cmath>
 #include <cstdlib>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -61,6 +62,11 @@ std::string writeSmallVolume(const std::string& name) {
 }
 
 std::string q(const std::string& s) { return "'" + s + "'"; }
+
+nlohmann::json parseFile(const std::string& path) {
+  const auto bytes = test::readBytes(path);
+  return nlohmann::json::parse(std::string(bytes.begin(), bytes.end()));
+}
 
 }  // namespace
 
@@ -164,6 +170,59 @@ TEST_CASE("cli: user errors name the file and leave no output behind") {
   Run bad_mesh = runCli("check " + q(garbage));
   CHECK(bad_mesh.exit_code == 2);
   CHECK(bad_mesh.err.find("garbage.msh") != std::string::npos);
+}
+
+TEST_CASE("cli: simplify and table a layered volume") {
+  // A 6 x 6 block on 6 slices with a notch through its upper half: 1 188 tets.
+  lod::LabelVolume v;
+  v.dims = {8, 8, 8};
+  v.spacing = {1.0, 1.0, 1.0};
+  v.type = lod::VoxelType::kUInt8;
+  v.data.assign(v.voxelCount(), 0);
+  for (int k = 1; k < 7; ++k)
+    for (int j = 1; j < 7; ++j)
+      for (int i = 1; i < 7; ++i)
+        if (!(k > 3 && i > 2 && i < 5 && j < 4)) v.data[v.index(i, j, k)] = 3;
+  const std::string vol = test::scratchPath("block.nii.gz");
+  REQUIRE(io::writeLabelVolume(vol, v).isOk());
+  const std::string out = test::scratchPath("block75.vtu");
+  const std::string report = test::scratchPath("block75.json");
+
+  Run s = runCli("simplify " + q(vol) + " --label 3 --rate 0.75 -o " + q(out) + " --report " +
+                 q(report));
+  INFO(s.out << s.err);
+  REQUIRE(s.exit_code == 0);
+  CHECK(s.out.find("Planes") != std::string::npos);
+  auto doc = parseFile(report);
+  const auto& level = doc.at("level");
+  const double target = level.at("target_tets").get<double>();
+  CHECK(std::abs(level.at("tets").get<double>() - target) <= 0.05 * target);
+  CHECK(level.at("valid").get<bool>());
+  CHECK(level.at("adaptive_planes").get<bool>());
+  CHECK(runCli("check " + q(out)).exit_code == 0);
+
+  // The paper's planes: every second one (M = 2 at 75 %).
+  Run every = runCli("simplify " + q(vol) + " --label 3 --rate 0.75 --planes every-m -o " +
+                     q(out) + " --report " + q(report));
+  REQUIRE(every.exit_code == 0);
+  doc = parseFile(report);
+  CHECK_FALSE(doc.at("level").at("adaptive_planes").get<bool>());
+  for (size_t p : doc.at("level").at("kept_planes").get<std::vector<size_t>>())
+    CHECK((p % 2 == 0 || p == 6));
+
+  const std::string none = test::scratchPath("block_none.vtu");
+  Run bad = runCli("simplify " + q(vol) + " --label 3 --rate 0.75 --planes some -o " + q(none));
+  CHECK(bad.exit_code == 2);
+  CHECK(bad.err.find("--planes") != std::string::npos);
+  CHECK(lineCount(bad.err) == 1);
+  CHECK_FALSE(test::fileExists(none));
+
+  Run t = runCli("table " + q(vol) + " --label 3 --rates 0.5,0.75");
+  INFO(t.out << t.err);
+  CHECK(t.exit_code == 0);
+  CHECK(t.out.find("original") != std::string::npos);
+  CHECK(t.out.find("50%") != std::string::npos);
+  CHECK(t.out.find("75%") != std::string::npos);
 }
 
 TEST_CASE("cli: check exits 1 on an invalid mesh") {

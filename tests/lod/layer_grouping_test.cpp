@@ -205,3 +205,41 @@ TEST_CASE("layer_grouping: invalid rates and no layers are kInvalidArgument nami
   // -0.0 is a valid rate (it equals 0).
   CHECK(groupLayers(-0.0, counts).isOk());
 }
+
+TEST_CASE("layer_grouping: regrouping on other kept planes") {
+  std::vector<size_t> tets_per_layer(23);
+  for (size_t i = 0; i < 23; ++i) tets_per_layer[i] = 100 + 7 * i;
+  auto g = groupLayers(0.9, tets_per_layer);
+  REQUIRE(g.isOk());
+  REQUIRE(g->slabs == 8);
+  const std::vector<size_t> planes{0, 2, 5, 9, 12, 15, 18, 21, 23};
+  auto r = regroupLayers(*g, planes, tets_per_layer);
+  REQUIRE(r.isOk());
+  CHECK(r->kept_planes == planes);
+  CHECK(r->slabs == g->slabs);
+  CHECK(r->target_tets == g->target_tets);
+  CHECK(r->layers_per_slab == g->layers_per_slab);
+  REQUIRE(r->slab_list.size() == 8);
+  size_t tets = 0;
+  for (size_t s = 0; s < 8; ++s) {
+    const LayerSlab& slab = r->slab_list[s];
+    CHECK(slab.first_layer == planes[s]);
+    CHECK(slab.layer_count == planes[s + 1] - planes[s]);
+    size_t expected = 0;
+    for (size_t l = planes[s]; l < planes[s + 1]; ++l) expected += tets_per_layer[l];
+    CHECK(slab.input_tets == expected);
+    tets += slab.input_tets;
+  }
+  CHECK(tets == g->input_tets);
+  // Not slabs + 1 planes, not from 0 to L_T, not increasing, wrong layer count.
+  CHECK(regroupLayers(*g, {0, 5, 23}, tets_per_layer).status().code() ==
+        StatusCode::kInvalidArgument);
+  CHECK(regroupLayers(*g, {1, 2, 5, 9, 12, 15, 18, 21, 23}, tets_per_layer).status().code() ==
+        StatusCode::kInvalidArgument);
+  CHECK(regroupLayers(*g, {0, 2, 5, 9, 9, 15, 18, 21, 23}, tets_per_layer).status().code() ==
+        StatusCode::kInvalidArgument);
+  CHECK(regroupLayers(*g, {0, 2, 5, 9, 12, 15, 18, 21, 22}, tets_per_layer).status().code() ==
+        StatusCode::kInvalidArgument);
+  CHECK(regroupLayers(*g, planes, std::vector<size_t>(22, 1)).status().code() ==
+        StatusCode::kInvalidArgument);
+}

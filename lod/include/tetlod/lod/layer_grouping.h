@@ -51,4 +51,11 @@ size_t layersPerSlab(double rate);
 /// kInvalidArgument, naming the value, when rate is NaN or outside [0, 1), or L_T is 0.
 StatusOr<LayerGrouping> groupLayers(double rate, const std::vector<size_t>& tets_per_layer);
 
+/// `grouping` with other kept planes (the same rate, budget and counts otherwise): slab s lies
+/// between kept_planes[s] and kept_planes[s + 1]. kInvalidArgument unless kept_planes holds
+/// grouping.slabs + 1 strictly increasing planes from 0 to L_T.
+StatusOr<LayerGrouping> regroupLayers(const LayerGrouping& grouping,
+                                      const std::vector<size_t>& kept_planes,
+                                      const std::vector<size_t>& tets_per_layer);
+
 }  // namespace tetlod::lod

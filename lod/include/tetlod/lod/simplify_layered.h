@@ -28,6 +28,7 @@
 #include "tetlod/lod/contour_thinning.h"
 #include "tetlod/lod/hole_filling.h"
 #include "tetlod/lod/mesh_check.h"
+#include "tetlod/lod/plane_choice.h"
 #include "tetlod/lod/plane_coarsening.h"
 #include "tetlod/lod/plane_conformity.h"
 #include "tetlod/lod/status.h"
@@ -43,6 +44,10 @@ struct LayeredSimplifyOptions {
   double rate = 0.9;
   /// Accepted relative deviation of the tet count from (1 - r) * N0.
   double budget_tolerance = 0.05;
+  /// Keep the paper's number of planes but place them where the estimated boundary error of
+  /// the worst slab is smallest (plane_choice.h); false: every M-th plane, as in the paper.
+  bool adaptive_planes = true;
+  PlaneChoiceOptions plane_choice;  ///< its raster; threads 0 follows `threads`
   /// Contour thinning tolerance as a fraction of the core grid spacing h.
   double tolerance_ratio = 0.5;
   /// After a level within the budget is found, the tolerance ratio is halved this many times,
@@ -106,6 +111,11 @@ struct LevelReport {
   size_t paper_layers = 0;     ///< L_S = ceil(L_T / M)
   size_t layers = 0;           ///< layers of the level (L_S plus slab splits)
   std::vector<size_t> kept_planes;  ///< input plane indices of the level's planes
+  /// Whether the kept planes were chosen by chooseKeptPlanes (else every M-th plane), and the
+  /// estimated worst slab error of its choice and of the uniform one (mm; plane_choice.h).
+  bool adaptive_planes = false;
+  double plane_estimate_mm = 0;
+  double uniform_plane_estimate_mm = 0;
   size_t vertices = 0;
   size_t tets = 0;
   double target_tets = 0;      ///< (1 - r) * N0
