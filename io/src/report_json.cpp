@@ -149,7 +149,8 @@ std::string levelReportToJson(const lod::LevelReport& r, int indent) {
   doc["method"] = {{"core_spacing_mm", number(r.scale)},
                    {"thinning_tolerance_mm", number(r.tolerance)},
                    {"search_steps", r.search_steps},
-                   {"slab_splits", r.slab_splits}};
+                   {"slab_splits", r.slab_splits},
+                   {"plane_shifts", r.plane_shifts}};
   doc["surface_simplification"] = {
       {"intermediate_vertices", r.surface.intermediate_vertices},
       {"intermediate_removed", r.surface.intermediate_removed},
@@ -163,6 +164,8 @@ std::string levelReportToJson(const lod::LevelReport& r, int indent) {
       {"rejected_orientation", r.surface.rejected_orientation},
       {"rejected_plane_face", r.surface.rejected_plane_face},
       {"rejected_intersection", r.surface.rejected_intersection},
+      {"unblock_edges", r.surface.unblock_edges},
+      {"unblocked", r.surface.unblocked},
       {"carved_stars", r.surface.carved_stars},
       {"carved_tets", r.surface.carved_tets},
       {"carved_area_mm2", number(r.surface.carved_bottom_area + r.surface.carved_top_area)},

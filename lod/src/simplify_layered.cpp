@@ -52,6 +52,8 @@ void addStats(SurfaceSimplificationStats& sum, const SurfaceSimplificationStats&
   sum.rejected_intersection += s.rejected_intersection;
   sum.rejected_dead_end += s.rejected_dead_end;
   sum.carved_stars += s.carved_stars;
+  sum.unblock_edges += s.unblock_edges;
+  sum.unblocked += s.unblocked;
   sum.carved_tets += s.carved_tets;
   sum.carved_removed += s.carved_removed;
   sum.carved_bottom_area += s.carved_bottom_area;
@@ -130,6 +132,7 @@ struct LayeredSlabs {
   std::vector<size_t> kept_planes;   ///< bottom planes of the slabs, then the last top plane
   SurfaceSimplificationStats stats;  ///< of removeIntermediateVertices
   size_t splits = 0;
+  size_t shifts = 0;  ///< slabs layered after their top plane was moved
 };
 
 // Stage 1: extract each slab and remove its intermediate vertices; a slab that cannot be
@@ -147,6 +150,43 @@ StatusOr<LayeredSlabs> layerSlabs(const TetMesh& input, const LayeredModel& mode
     if (!extracted) return extracted.status();
     SurfaceSimplificationStats stats;
     Status status = removeIntermediateVertices(*extracted, options.surface, &stats);
+    // A slab that cannot be layered first tries moving its top plane by a layer or two (the
+    // slab above, not built yet, takes the difference), which keeps the number of slabs.
+    const bool next_above = !todo.empty() && todo.back().first_layer == slab.first_layer + slab.layer_count;
+    if (status.code() == StatusCode::kUnreachable && next_above && options.max_plane_shift > 0) {
+      const size_t a = slab.first_layer, b = a + slab.layer_count;
+      const size_t next_top = todo.back().first_layer + todo.back().layer_count;
+      for (int d = 1; d <= options.max_plane_shift && status.code() == StatusCode::kUnreachable; ++d)
+        for (int sign : {-1, 1}) {
+          const long moved = long(b) + sign * d;
+          if (moved < long(a) + 2 || moved >= long(next_top)) continue;
+          LayerSlab shifted = slab;
+          shifted.layer_count = size_t(moved) - a;
+          shifted.input_tets = 0;
+          for (size_t l = a; l < size_t(moved); ++l) shifted.input_tets += model.tets_per_layer[l];
+          auto other = extractSlab(input, model, shifted, out.slabs.size());
+          if (!other) return other.status();
+          SurfaceSimplificationStats other_stats;
+          Status other_status = removeIntermediateVertices(*other, options.surface, &other_stats);
+          if (other_status.code() == StatusCode::kUnreachable) continue;
+          if (options.trace)
+            options.trace("moved the top plane of layers " + std::to_string(a) + " .. " +
+                          std::to_string(b) + " to " + std::to_string(moved) + ": " +
+                          status.message());
+          ++out.shifts;
+          LayerSlab& next = todo.back();
+          next.first_layer = size_t(moved);
+          next.layer_count = next_top - size_t(moved);
+          next.input_tets = 0;
+          for (size_t l = next.first_layer; l < next_top; ++l)
+            next.input_tets += model.tets_per_layer[l];
+          slab = shifted;
+          extracted = std::move(other);
+          stats = other_stats;
+          status = other_status;
+          break;
+        }
+    }
     if (status.code() == StatusCode::kUnreachable && slab.layer_count > 1) {
       if (int(out.splits) >= options.max_slab_splits)
         return Status(StatusCode::kUnreachable,
@@ -534,6 +574,7 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
   if (!layered_or) return layered_or.status();
   LayeredSlabs* layered = &*layered_or;
   report.slab_splits = layered->splits;
+  report.plane_shifts = layered->shifts;
   report.kept_planes = layered->kept_planes;
   report.layers = layered->slabs.size();
 
@@ -810,6 +851,9 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
   auto fallback = [&](const std::string& what, size_t n) {
     if (n) report.fallbacks.push_back({what, n});
   };
+  fallback("kept plane moved: a slab could not be layered up to it (moved by at most " +
+               std::to_string(options.max_plane_shift) + " layers)",
+           report.plane_shifts);
   fallback("slab split: a part of the model starts and ends between its kept planes",
            report.slab_splits);
   fallback("kept plane dropped: its two slabs could not be made to conform there (rebuilt as one)",
@@ -835,23 +879,53 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
 
 StatusOr<LayeredLevel> simplifyLayered(const TetMesh& input, const LayeredSimplifyOptions& options) {
   const double t_start = nowSeconds();
-  auto level = simplifyOnPlanes(input, options);
-  if (level || level.status().code() != StatusCode::kUnreachable || !options.adaptive_planes)
-    return level;
-  // The chosen planes may need more slab splits than every M-th plane (a slab that cannot be
-  // layered is split); the paper's planes are the fallback.
-  if (options.trace) options.trace("chosen planes: " + level.status().message() + "; every M-th plane");
-  LayeredSimplifyOptions uniform = options;
-  uniform.adaptive_planes = false;
-  auto second = simplifyOnPlanes(input, uniform);
-  if (!second)
-    return Status(second.status().code(),
-                  second.status().message() + " (with the planes chosen by their error estimate: " +
-                      level.status().message() + ")");
-  second->report.fallbacks.push_back(
-      {"planes: the chosen planes could not reach the budget; every M-th plane kept", 1});
-  second->report.seconds = nowSeconds() - t_start;
-  return second;
+  // The first level within the budget of: the chosen planes (or every M-th plane), stuck slabs
+  // split; then, when the budget is missed, the same with stuck slabs first trying a moved top
+  // plane (the slab count stays, the planes move away from the choice); then every M-th plane,
+  // split and moved. A slab that cannot be layered is split, and each split adds a slab.
+  struct Variant {
+    bool adaptive;
+    int shift;
+    const char* what;
+  };
+  std::vector<Variant> variants;
+  const int shift = std::max(0, options.max_plane_shift);
+  const char* base = options.adaptive_planes ? "the chosen planes" : "every M-th plane";
+  variants.push_back({options.adaptive_planes, 0, base});
+  if (shift > 0)
+    variants.push_back({options.adaptive_planes, shift,
+                        options.adaptive_planes ? "the chosen planes, moved where a slab could not be layered"
+                                                : "every M-th plane, moved where a slab could not be layered"});
+  if (options.adaptive_planes) {
+    variants.push_back({false, 0, "every M-th plane"});
+    if (shift > 0)
+      variants.push_back({false, shift, "every M-th plane, moved where a slab could not be layered"});
+  }
+  std::string missed;
+  for (size_t i = 0; i < variants.size(); ++i) {
+    LayeredSimplifyOptions o = options;
+    o.adaptive_planes = variants[i].adaptive;
+    o.max_plane_shift = variants[i].shift;
+    auto level = simplifyOnPlanes(input, o);
+    if (level) {
+      if (i > 0) {
+        level->report.fallbacks.push_back(
+            {std::string("planes: the budget was missed on ") + variants[0].what + "; built on " +
+                 variants[i].what,
+             1});
+        level->report.seconds = nowSeconds() - t_start;
+      }
+      return level;
+    }
+    if (level.status().code() != StatusCode::kUnreachable || i + 1 == variants.size())
+      return Status(level.status().code(),
+                    level.status().message() + (missed.empty() ? "" : " (" + missed + ")"));
+    if (options.trace)
+      options.trace(std::string("on ") + variants[i].what + ": " + level.status().message());
+    missed += std::string(missed.empty() ? "" : "; ") + "on " + variants[i].what + ": " +
+              level.status().message();
+  }
+  return Status(StatusCode::kInternal, "no simplification variant");  // not reached
 }
 
 std::string formatLevelReport(const LevelReport& r) {

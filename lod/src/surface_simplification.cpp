@@ -131,6 +131,8 @@ void addStats(SurfaceSimplificationStats* out, const SurfaceSimplificationStats&
   out->rejected_intersection += s.rejected_intersection;
   out->rejected_dead_end += s.rejected_dead_end;
   out->carved_stars += s.carved_stars;
+  out->unblock_edges += s.unblock_edges;
+  out->unblocked += s.unblocked;
   out->carved_tets += s.carved_tets;
   out->carved_removed += s.carved_removed;
   out->carved_bottom_area += s.carved_bottom_area;
@@ -287,6 +289,10 @@ constexpr double kMaxCarvedAreaFraction = 0.1;
 /// search looks at, so a hopeless slab costs bounded time.
 constexpr size_t kMaxFallbackRounds = 64;
 constexpr size_t kMaxAreaSearch = 32;
+/// Interior edges one stuck vertex may lose to flips per fallback round, and the 2-3 flips one
+/// edge removal may take.
+constexpr int kMaxUnblockEdges = 24;
+constexpr int kMaxEdgeFlips = 8;
 
 /// (x, y) area of the slab's faces on its two kept planes (every such face is a boundary face).
 double regionArea(const SlabMesh& slab) {
@@ -586,6 +592,11 @@ class IntermediateRemover {
     // Bounded work: a slab needing more rounds is left to the caller (kUnreachable: it splits
     // the slab), and the least-area search looks at the first vertices left only.
     if (++fallback_rounds_ > kMaxFallbackRounds) return false;
+    // Flips first: they change no geometry.
+    bool unblocked = false;
+    for (uint32_t v : pending)
+      if (engine_.used(v) && !engine_.isBoundary(v) && unblockByFlips(v)) unblocked = true;
+    if (unblocked) return true;
     std::vector<CarveOption> options;
     bool changed = false;
     for (uint32_t v : pending) {
@@ -622,14 +633,47 @@ class IntermediateRemover {
     // Filling adds a tet, so it is bounded: at most one fill per vertex left at the first
     // stagnation (plus a few), and a filled tet is never carved again.
     if (fills_left_ == SIZE_MAX) fills_left_ = pending.size() + 8;
-    if (fills_left_ == 0) return false;
-    for (uint32_t v : pending) {
-      if (!engine_.used(v)) continue;
-      const uint32_t t = engine_.fill(v);
-      if (t != TetCollapser::kNoTet) {
-        filled_.push_back(t);
-        --fills_left_;
-        ++stats_.filled_tets;
+    if (fills_left_ > 0)
+      for (uint32_t v : pending) {
+        if (!engine_.used(v)) continue;
+        const uint32_t t = engine_.fill(v);
+        if (t != TetCollapser::kNoTet) {
+          filled_.push_back(t);
+          --fills_left_;
+          ++stats_.filled_tets;
+          return true;
+        }
+      }
+    // Last: flips around the stuck boundary vertices (they change no geometry, but they
+    // reshape the stars the carving and filling above work on, so they come after them).
+    for (uint32_t v : pending)
+      if (engine_.used(v) && engine_.isBoundary(v) && unblockByFlips(v)) return true;
+    return false;
+  }
+
+  /// Removes interior edges of stuck vertex v by flips (TetCollapser::removeInteriorEdge),
+  /// those with the fewest tets around first, retrying v's collapses after each. True when v
+  /// was removed.
+  bool unblockByFlips(uint32_t v) {
+    std::vector<std::pair<size_t, uint32_t>> edges;
+    std::vector<uint32_t> ring_tets, ring;
+    for (int round = 0; round < kMaxUnblockEdges; ++round) {
+      engine_.neighbours(v, neighbours_);
+      edges.clear();
+      for (uint32_t w : neighbours_)
+        if (engine_.edgeRing(v, w, ring_tets, ring)) edges.push_back({ring.size(), w});
+      std::sort(edges.begin(), edges.end());
+      bool flipped = false;
+      for (const auto& [size, w] : edges)
+        if (engine_.removeInteriorEdge(v, w, kMaxEdgeFlips)) {
+          flipped = true;
+          break;
+        }
+      if (!flipped) return false;
+      ++stats_.unblock_edges;
+      if (remove(v, false, false, nullptr)) {
+        ++stats_.unblocked;
+        ++stats_.intermediate_removed;
         return true;
       }
     }

@@ -615,6 +615,97 @@ uint32_t TetCollapser::addTet(uint32_t a, uint32_t b, uint32_t c, uint32_t d) {
   return t;
 }
 
+bool TetCollapser::hasEdge(uint32_t a, uint32_t b) {
+  for (uint32_t t : star(a))
+    if (hasVertex(tet(t), b)) return true;
+  return false;
+}
+
+bool TetCollapser::edgeRing(uint32_t a, uint32_t b, std::vector<uint32_t>& ring_tets,
+                            std::vector<uint32_t>& ring) {
+  ring_tets.clear();
+  ring.clear();
+  std::vector<std::array<uint32_t, 3>> around;  // tet, its two other vertices
+  for (uint32_t t : star(a)) {
+    const uint32_t* q = tet(t);
+    if (!hasVertex(q, b)) continue;
+    std::array<uint32_t, 3> e{t, 0, 0};
+    int n = 1;
+    for (int k = 0; k < 4; ++k)
+      if (q[k] != a && q[k] != b) e[size_t(n++)] = q[k];
+    around.push_back(e);
+  }
+  if (around.size() < 3) return false;
+  // Walk the ring: each other vertex must be in exactly two of the tets.
+  std::vector<uint8_t> used(around.size(), 0);
+  ring_tets.push_back(around[0][0]);
+  used[0] = 1;
+  ring.push_back(around[0][1]);
+  uint32_t next = around[0][2];
+  while (ring.size() < around.size()) {
+    ring.push_back(next);
+    size_t found = SIZE_MAX;
+    for (size_t i = 0; i < around.size(); ++i)
+      if (!used[i] && (around[i][1] == next || around[i][2] == next)) {
+        if (found != SIZE_MAX) return false;  // three tets meet at one face: not a ring
+        found = i;
+      }
+    if (found == SIZE_MAX) return false;  // open: a boundary edge
+    used[found] = 1;
+    ring_tets.push_back(around[found][0]);
+    next = around[found][1] == next ? around[found][2] : around[found][1];
+  }
+  return next == ring.front();
+}
+
+bool TetCollapser::removeInteriorEdge(uint32_t a, uint32_t b, int max_flips) {
+  std::vector<uint32_t> ring_tets, ring;
+  for (int flips = 0;; ) {
+    if (!edgeRing(a, b, ring_tets, ring)) return false;
+    const size_t k = ring.size();
+    if (k == 3) {
+      const uint32_t p = ring[0], q = ring[1], r = ring[2];
+      const double oa = orient3d(pos(p), pos(q), pos(r), pos(a));
+      const double ob = orient3d(pos(p), pos(q), pos(r), pos(b));
+      if (oa == 0 || ob == 0 || (oa > 0) == (ob > 0)) return false;
+      // Face pqr must be new: no tet outside the ring holds it.
+      for (uint32_t t : star(p)) {
+        const uint32_t* x = tet(t);
+        if (hasVertex(x, q) && hasVertex(x, r)) return false;
+      }
+      for (uint32_t t : ring_tets) killTet(t);
+      addTet(p, q, r, a);
+      addTet(p, q, r, b);
+      ++flips_;
+      return true;
+    }
+    if (flips >= max_flips) return false;
+    // A 2-3 flip of face (a, b, ring[i]) between the tets (a, b, ring[i-1], ring[i]) and
+    // (a, b, ring[i], ring[i+1]) takes ring[i] out of the ring: the new edge ring[i-1]-ring[i+1]
+    // must cross the face inside.
+    bool done = false;
+    for (size_t i = 0; i < k && !done; ++i) {
+      const uint32_t x = ring[i], y = ring[(i + k - 1) % k], z = ring[(i + 1) % k];
+      const uint32_t t1 = ring_tets[(i + k - 1) % k], t2 = ring_tets[i];
+      const double o1 = orient3d(pos(y), pos(z), pos(a), pos(b));
+      const double o2 = orient3d(pos(y), pos(z), pos(b), pos(x));
+      const double o3 = orient3d(pos(y), pos(z), pos(x), pos(a));
+      if (o1 == 0 || o2 == 0 || o3 == 0) continue;
+      if ((o1 > 0) != (o2 > 0) || (o2 > 0) != (o3 > 0)) continue;
+      if (hasEdge(y, z)) continue;
+      killTet(t1);
+      killTet(t2);
+      addTet(y, z, a, b);
+      addTet(y, z, b, x);
+      addTet(y, z, x, a);
+      ++flips_;
+      ++flips;
+      done = true;
+    }
+    if (!done) return false;
+  }
+}
+
 bool TetCollapser::flipQuad(uint32_t v, uint32_t u, uint32_t t1) {
   // t1 = (v, a, b, c) with u coplanar with its link face abc; find t2 = (v, u, x, y), {x, y} in
   // {a, b, c}, and flip the diagonal xy of the planar quad (u, x, c', y) to uc'.

@@ -168,6 +168,18 @@ class TetCollapser {
   /// the new tet, or kNoTet.
   uint32_t fill(uint32_t v);
 
+  /// Removes the interior edge a-b by flips that change no boundary face and no geometry of the
+  /// slab's union: 2-3 flips of the faces around the edge until three tets are left, then the
+  /// 3-2 flip. Every new tet is strictly positive (exact orient3d) and no new edge or face
+  /// exists already. At most `max_flips` flips; the ones done stay done when the edge cannot be
+  /// removed. True when a-b is gone. Refused (false, nothing changed) for a boundary edge.
+  bool removeInteriorEdge(uint32_t a, uint32_t b, int max_flips);
+  /// The alive tets containing edge a-b, and the ring of their other vertices in order (ring[i],
+  /// ring[i + 1] in ring_tets[i]); false when the ring is not closed (a boundary edge).
+  bool edgeRing(uint32_t a, uint32_t b, std::vector<uint32_t>& ring_tets,
+                std::vector<uint32_t>& ring);
+  bool hasEdge(uint32_t a, uint32_t b);
+
   size_t flipCount() const { return flips_; }
   /// Refuse collapses that leave a vertex strictly between the kept planes whose neighbours all
   /// lie on one kept plane (removeIntermediateVertices turns this on).

@@ -80,6 +80,11 @@ struct LayeredSimplifyOptions {
   HoleFillingOptions fill;
   /// Sample spacing of the Hausdorff distance in the report (SurfaceDistanceOptions).
   double distance_spacing = -1.0;
+  /// A slab that cannot be layered (an intermediate vertex no collapse removes) is split, which
+  /// adds a slab. When that misses the budget, the level is built again with such a slab first
+  /// trying its top plane moved by 1 .. this many layers (down, then up) before it is split;
+  /// then on every M-th plane (when adaptive_planes), split, and moved. 0: splits only.
+  int max_plane_shift = 2;
   /// Most times a slab is split when it cannot be layered, over the whole level.
   int max_slab_splits = 64;
   /// Most kept planes dropped (their two slabs merged) where the slabs could not be made to
@@ -144,6 +149,7 @@ struct LevelReport {
   size_t quality_flips23 = 0, quality_flips32 = 0;
   double quality_min_before = 0;  ///< smallest dihedral angle before the pass (degrees)
   size_t slab_splits = 0;
+  size_t plane_shifts = 0;  ///< slabs layered after their top plane was moved (max_plane_shift)
   /// Kept planes dropped because the two slabs on them could not be made to conform there
   /// (the two slabs were rebuilt as one).
   size_t planes_dropped = 0;

@@ -57,6 +57,10 @@ struct SurfaceSimplificationStats {
   size_t rejected_dead_end = 0;
   // Fallbacks of removeIntermediateVertices, used only when no collapse of any vertex left is
   // valid (each keeps the slab valid; see removeIntermediateVertices).
+  /// Flips: interior edges of stuck vertices removed by 2-3 and 3-2 flips (no geometry changes),
+  /// and the stuck vertices whose collapse they made valid.
+  size_t unblock_edges = 0;
+  size_t unblocked = 0;
   /// Carving: stars of stuck boundary vertices whose tets were removed.
   size_t carved_stars = 0;
   size_t carved_tets = 0;     ///< tets removed by carving
