@@ -150,42 +150,48 @@ StatusOr<LayeredSlabs> layerSlabs(const TetMesh& input, const LayeredModel& mode
     if (!extracted) return extracted.status();
     SurfaceSimplificationStats stats;
     Status status = removeIntermediateVertices(*extracted, options.surface, &stats);
-    // A slab that cannot be layered first tries moving its top plane by a layer or two (the
-    // slab above, not built yet, takes the difference), which keeps the number of slabs.
-    const bool next_above = !todo.empty() && todo.back().first_layer == slab.first_layer + slab.layer_count;
+    // A slab that cannot be layered may first try another top plane (the slab above, not built
+    // yet, takes the difference), which keeps the number of slabs.
+    const bool next_above =
+        !todo.empty() && todo.back().first_layer == slab.first_layer + slab.layer_count;
     if (status.code() == StatusCode::kUnreachable && next_above && options.max_plane_shift > 0) {
       const size_t a = slab.first_layer, b = a + slab.layer_count;
       const size_t next_top = todo.back().first_layer + todo.back().layer_count;
-      for (int d = 1; d <= options.max_plane_shift && status.code() == StatusCode::kUnreachable; ++d)
-        for (int sign : {-1, 1}) {
-          const long moved = long(b) + sign * d;
-          if (moved < long(a) + 2 || moved >= long(next_top)) continue;
-          LayerSlab shifted = slab;
-          shifted.layer_count = size_t(moved) - a;
-          shifted.input_tets = 0;
-          for (size_t l = a; l < size_t(moved); ++l) shifted.input_tets += model.tets_per_layer[l];
-          auto other = extractSlab(input, model, shifted, out.slabs.size());
-          if (!other) return other.status();
-          SurfaceSimplificationStats other_stats;
-          Status other_status = removeIntermediateVertices(*other, options.surface, &other_stats);
-          if (other_status.code() == StatusCode::kUnreachable) continue;
-          if (options.trace)
-            options.trace("moved the top plane of layers " + std::to_string(a) + " .. " +
-                          std::to_string(b) + " to " + std::to_string(moved) + ": " +
-                          status.message());
-          ++out.shifts;
-          LayerSlab& next = todo.back();
-          next.first_layer = size_t(moved);
-          next.layer_count = next_top - size_t(moved);
-          next.input_tets = 0;
-          for (size_t l = next.first_layer; l < next_top; ++l)
-            next.input_tets += model.tets_per_layer[l];
-          slab = shifted;
-          extracted = std::move(other);
-          stats = other_stats;
-          status = other_status;
-          break;
-        }
+      // The planes 1 .. max_plane_shift layers down and up, then the plane holding most of the
+      // vertices left (they become kept-plane vertices).
+      std::vector<long> tops;
+      for (int d = 1; d <= options.max_plane_shift; ++d)
+        for (int sign : {-1, 1}) tops.push_back(long(b) + sign * d);
+      if (stats.stuck_plane > a && stats.stuck_plane < b) tops.push_back(long(stats.stuck_plane));
+      for (const long moved : tops) {
+        if (moved < long(a) + 1 || moved >= long(next_top) || moved == long(b)) continue;
+        if (moved == long(a) + 1 && moved != long(stats.stuck_plane)) continue;
+        LayerSlab shifted = slab;
+        shifted.layer_count = size_t(moved) - a;
+        shifted.input_tets = 0;
+        for (size_t l = a; l < size_t(moved); ++l) shifted.input_tets += model.tets_per_layer[l];
+        auto other = extractSlab(input, model, shifted, out.slabs.size());
+        if (!other) return other.status();
+        SurfaceSimplificationStats other_stats;
+        Status other_status = removeIntermediateVertices(*other, options.surface, &other_stats);
+        if (other_status.code() == StatusCode::kUnreachable) continue;
+        if (options.trace)
+          options.trace("moved the top plane of layers " + std::to_string(a) + " .. " +
+                        std::to_string(b) + " to " + std::to_string(moved) + ": " +
+                        status.message());
+        ++out.shifts;
+        LayerSlab& next = todo.back();
+        next.first_layer = size_t(moved);
+        next.layer_count = next_top - size_t(moved);
+        next.input_tets = 0;
+        for (size_t l = next.first_layer; l < next_top; ++l)
+          next.input_tets += model.tets_per_layer[l];
+        slab = shifted;
+        extracted = std::move(other);
+        stats = other_stats;
+        status = other_status;
+        break;
+      }
     }
     if (status.code() == StatusCode::kUnreachable && slab.layer_count > 1) {
       if (int(out.splits) >= options.max_slab_splits)
@@ -573,6 +579,17 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
   auto layered_or = layerSlabs(input, *model, *grouping, options);
   if (!layered_or) return layered_or.status();
   LayeredSlabs* layered = &*layered_or;
+  size_t layered_tets = 0;
+  for (const SlabMesh& slab : layered->slabs) layered_tets += slab.tetCount();
+  if (layered_tets == 0)
+    return Status(StatusCode::kUnreachable,
+                  "rate " + fmt("%g", options.rate) + " needs " +
+                      fmt("%.0f", grouping->target_tets) + " tets of the input's " +
+                      std::to_string(input.tetCount()) + ", but on " +
+                      std::to_string(grouping->slabs) + " slabs of " +
+                      std::to_string(grouping->layers_per_slab) +
+                      " layers every part of the input touches one kept plane of its slab only "
+                      "and is dropped");
   report.slab_splits = layered->splits;
   report.plane_shifts = layered->shifts;
   report.kept_planes = layered->kept_planes;
@@ -651,10 +668,18 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
         }
       }
       std::string failure;
+      bool empty_level = false;
       std::optional<MeshReport> checked;
       const size_t attempt_tets = attempt ? attempt->mesh.tetCount() : 0;
       if (!attempt) {
         failure = attempt.status().message();
+      } else if (attempt->mesh.tetCount() == 0) {
+        // Every part vanished (each too small for the rate): not a level of the input, and
+        // a finer scale keeps more.
+        ++out.part_failures;
+        failure = "the level has no tets (every part of the input vanished)";
+        empty_level = true;
+        s_hi = scale;
       } else {
         const double count = double(attempt->mesh.tetCount());
         const double miss = std::abs(count - target) / target;
@@ -715,6 +740,8 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
         ++failures;
         if (out.first_failure.empty())
           out.first_failure = "core spacing " + fmt("%.6g", scale) + " mm: " + failure;
+      }
+      if (!failure.empty() && !empty_level) {
         // Step aside a little, alternating up and down.
         next = scale * (failures % 2 ? 1.0 + 0.013 * failures : 1.0 / (1.0 + 0.013 * failures));
       } else if (s_lo > 0 && s_hi > 0) {
@@ -727,7 +754,7 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
       if (next > 4 * diag || next < diag * 1e-5) break;
       // Bracketed within 1 %: the count jumps there (a ring fills or falls back); the other
       // knob (the tolerance ratio) is the caller's next move.
-      if (failure.empty() && s_lo > 0 && s_hi > 0 && s_hi / s_lo < 1.01) break;
+      if ((failure.empty() || empty_level) && s_lo > 0 && s_hi > 0 && s_hi / s_lo < 1.01) break;
       scale = next;
     }
     return out;
@@ -901,31 +928,43 @@ StatusOr<LayeredLevel> simplifyLayered(const TetMesh& input, const LayeredSimpli
     if (shift > 0)
       variants.push_back({false, shift, "every M-th plane, moved where a slab could not be layered"});
   }
+  // The first variant's level is kept when it meets the budget; otherwise every other variant
+  // is built and the one closest to the input (Hausdorff distance) among those meeting the
+  // budget is kept.
   std::string missed;
+  std::optional<LayeredLevel> best;
+  size_t best_variant = 0;
   for (size_t i = 0; i < variants.size(); ++i) {
     LayeredSimplifyOptions o = options;
     o.adaptive_planes = variants[i].adaptive;
     o.max_plane_shift = variants[i].shift;
     auto level = simplifyOnPlanes(input, o);
     if (level) {
-      if (i > 0) {
-        level->report.fallbacks.push_back(
-            {std::string("planes: the budget was missed on ") + variants[0].what + "; built on " +
-                 variants[i].what,
-             1});
-        level->report.seconds = nowSeconds() - t_start;
+      if (i == 0) return level;
+      if (options.trace)
+        options.trace(std::string("on ") + variants[i].what + ": " +
+                      std::to_string(level->report.tets) + " tets, Hausdorff " +
+                      fmt("%.4g", level->report.hausdorff_mm) + " mm");
+      if (!best || level->report.hausdorff_mm < best->report.hausdorff_mm) {
+        best = std::move(*level);
+        best_variant = i;
       }
-      return level;
+      continue;
     }
-    if (level.status().code() != StatusCode::kUnreachable || i + 1 == variants.size())
-      return Status(level.status().code(),
-                    level.status().message() + (missed.empty() ? "" : " (" + missed + ")"));
+    if (level.status().code() != StatusCode::kUnreachable) return level.status();
     if (options.trace)
       options.trace(std::string("on ") + variants[i].what + ": " + level.status().message());
     missed += std::string(missed.empty() ? "" : "; ") + "on " + variants[i].what + ": " +
               level.status().message();
   }
-  return Status(StatusCode::kInternal, "no simplification variant");  // not reached
+  if (!best) return Status(StatusCode::kUnreachable, missed);
+  best->report.fallbacks.push_back({std::string("planes: the budget was missed on ") +
+                                        variants[0].what + "; built on " +
+                                        variants[best_variant].what +
+                                        " (the closest of the variants that met it)",
+                                    1});
+  best->report.seconds = nowSeconds() - t_start;
+  return std::move(*best);
 }
 
 std::string formatLevelReport(const LevelReport& r) {

@@ -209,3 +209,18 @@ TEST_CASE("simplify_layered: a part too small for the rate makes it unreachable,
   CHECK(level.status().message().find("needs") != std::string::npos);
   CHECK(level.status().message().find("part") != std::string::npos);
 }
+
+TEST_CASE("simplify_layered: a rate at which every part vanishes is unreachable, with the reason") {
+  // Random blobs of 1 896 tets on few layers: at 99 % (M = 10) one slab holds every layer, and
+  // each part touches only one of its kept planes.
+  std::string kind;
+  lod::VoxelMask mask = test::randomVolume(10, {18, 16, 14}, &kind);
+  auto voxels = lod::meshVoxels(mask, {});
+  REQUIRE(voxels.isOk());
+  REQUIRE(voxels->mesh.tetCount() == 1896);
+  auto level = lod::simplifyLayered(voxels->mesh, lod::LayeredSimplifyOptions{0.99});
+  REQUIRE_FALSE(level.isOk());
+  INFO(level.status().toString());
+  CHECK(level.status().code() == StatusCode::kUnreachable);
+  CHECK(level.status().message().find("needs") != std::string::npos);
+}
