@@ -873,6 +873,7 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
   report.coarsening = chosen.coarsening;
   report.quality_flips23 = chosen.quality.flips23;
   report.quality_flips32 = chosen.quality.flips32;
+  report.quality_edge_removals = chosen.quality.edge_removals;
   report.quality_plane_flips = chosen.plane_quality.flips;
   report.quality_min_before = chosen.quality.min_dihedral_before;
   auto fallback = [&](const std::string& what, size_t n) {
@@ -1029,10 +1030,10 @@ std::string formatLevelReport(const LevelReport& r) {
                 r.coarsening.tets_before, r.coarsening.tets_after);
   out += buf;
   std::snprintf(buf, sizeof buf,
-                "Quality pass %zu plane edge flips, %zu 2-3 and %zu 3-2 flips inside the slabs; "
-                "min dihedral %.2f -> %.2f deg\n",
+                "Quality pass %zu plane edge flips, %zu 2-3 and %zu 3-2 flips and %zu edge "
+                "removals inside the slabs; min dihedral %.2f -> %.2f deg\n",
                 r.quality_plane_flips, r.quality_flips23, r.quality_flips32,
-                r.quality_min_before, r.dihedral_min);
+                r.quality_edge_removals, r.quality_min_before, r.dihedral_min);
   out += buf;
   std::snprintf(buf, sizeof buf, "Time        %.3f s (final build %.3f s)\n", r.seconds,
                 r.build_seconds);

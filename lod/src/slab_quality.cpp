@@ -69,6 +69,9 @@ FaceKey keyOf(uint32_t a, uint32_t b, uint32_t c) {
   return k;
 }
 
+/// Most tets around an edge that edge removal replaces.
+constexpr size_t kMaxRing = 7;
+
 class SlabFlipper {
  public:
   explicit SlabFlipper(const SlabMesh& slab) {
@@ -160,10 +163,105 @@ class SlabFlipper {
         made = {a, b};
         consider();
       }
+    // Edge removal of each edge with 4 .. kMaxRing tets around it: the ring's polygon is
+    // triangulated for the best smallest angle (dynamic program over its sub-polygons) and
+    // each triangle joined to both ends of the edge.
+    for (int i = 0; i < 4; ++i)
+      for (int j = i + 1; j < 4; ++j) {
+        std::vector<uint32_t> ring;
+        if (!ringOf(t, q[i], q[j], old, ring) || ring.size() < 4) continue;
+        if (edgeRemoval(q[i], q[j], ring, made)) consider();
+      }
     if (best_new.empty()) return false;
     for (uint32_t o : best_old) remove(o);
     for (const Tet& m : best_new) add(m);  // cannot fail: the old tets' faces were freed
-    ++(best_old.size() == 2 ? stats.flips23 : stats.flips32);
+    if (best_old.size() == 2)
+      ++stats.flips23;
+    else if (best_old.size() == 3 && best_new.size() == 2)
+      ++stats.flips32;
+    else {
+      ++stats.edge_removals;
+      stats.removal_old_tets += best_old.size();
+      stats.removal_new_tets += best_new.size();
+    }
+    return true;
+  }
+
+  /// The tets around edge ab of tet t, and their other vertices in ring order; false when the
+  /// edge is on the boundary (the ring is open) or has more than kMaxRing tets.
+  bool ringOf(uint32_t t, uint32_t a, uint32_t b, std::vector<uint32_t>& tets,
+              std::vector<uint32_t>& ring) const {
+    tets.clear();
+    ring.clear();
+    uint32_t c = kNone, d = kNone;
+    for (uint32_t x : tets_[t])
+      if (x != a && x != b) (c == kNone ? c : d) = x;
+    tets.push_back(t);
+    ring.push_back(c);
+    ring.push_back(d);
+    uint32_t cur = t;
+    for (;;) {
+      const uint32_t next = find(keyOf(a, b, ring.back()), cur);
+      if (next == kNone) return false;
+      const uint32_t e = apexOf(next, a, b, ring.back());
+      if (e == ring.front()) {
+        tets.push_back(next);
+        return true;
+      }
+      if (ring.size() >= kMaxRing) return false;
+      tets.push_back(next);
+      ring.push_back(e);
+      cur = next;
+    }
+  }
+
+  /// The best triangulation of the ring polygon of edge ab (see improve) as new tets, each
+  /// positive; false when none has all its tets positive and its faces new.
+  bool edgeRemoval(uint32_t a, uint32_t b, const std::vector<uint32_t>& ring,
+                   std::vector<Tet>& made) const {
+    const size_t k = ring.size();
+    // best[s][e]: the best smallest angle of the sub-polygon ring[s .. e]; -1: none.
+    double best[kMaxRing][kMaxRing];
+    int split[kMaxRing][kMaxRing];
+    for (size_t s = 0; s + 1 < k; ++s) best[s][s + 1] = 180;
+    auto positive = [&](uint32_t x, uint32_t y, uint32_t z, uint32_t apex) {
+      Tet m{apex, x, y, z};
+      if (orient(m) < 0) std::swap(m[2], m[3]);
+      return m;
+    };
+    for (size_t len = 2; len < k; ++len)
+      for (size_t s = 0; s + len < k; ++s) {
+        const size_t e = s + len;
+        best[s][e] = -1;
+        for (size_t m = s + 1; m < e; ++m) {
+          if (best[s][m] < 0 || best[m][e] < 0) continue;
+          const uint32_t x = ring[s], y = ring[m], z = ring[e];
+          const int oa = orient3d(p(x), p(y), p(z), p(a)), ob = orient3d(p(x), p(y), p(z), p(b));
+          if (oa == 0 || ob == 0 || (oa > 0) == (ob > 0)) continue;
+          if (faces_.count(keyOf(x, y, z))) continue;
+          const double v = std::min({best[s][m], best[m][e], qualityOf(positive(x, y, z, a)),
+                                     qualityOf(positive(x, y, z, b))});
+          if (v > best[s][e]) best[s][e] = v, split[s][e] = int(m);
+        }
+      }
+    if (best[0][k - 1] <= 0) return false;
+    made.clear();
+    std::vector<std::pair<size_t, size_t>> todo{{0, k - 1}};
+    while (!todo.empty()) {
+      const auto [s, e] = todo.back();
+      todo.pop_back();
+      if (e - s < 2) continue;
+      const size_t m = size_t(split[s][e]);
+      // The diagonals' faces with a and b must be new too.
+      for (const auto& [u, w] : {std::pair<size_t, size_t>{s, m}, {m, e}})
+        if (w - u >= 2 && (faces_.count(keyOf(a, ring[u], ring[w])) ||
+                           faces_.count(keyOf(b, ring[u], ring[w]))))
+          return false;
+      made.push_back(positive(ring[s], ring[m], ring[e], a));
+      made.push_back(positive(ring[s], ring[m], ring[e], b));
+      todo.push_back({s, m});
+      todo.push_back({m, e});
+    }
     return true;
   }
 
@@ -257,6 +355,9 @@ Status improveSlabQuality(SlabMesh& slab, double target_deg, int max_passes,
   if (stats) {
     stats->flips23 += local.flips23;
     stats->flips32 += local.flips32;
+    stats->edge_removals += local.edge_removals;
+    stats->removal_old_tets += local.removal_old_tets;
+    stats->removal_new_tets += local.removal_new_tets;
     stats->min_dihedral_before = std::min(stats->min_dihedral_before, local.min_dihedral_before);
     stats->min_dihedral_after = std::min(stats->min_dihedral_after, local.min_dihedral_after);
   }

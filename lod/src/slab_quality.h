@@ -8,7 +8,10 @@
 // operations, here without vertex moves or insertions):
 //  - 2-3: an interior face xyz with apexes d and e becomes the three tets around the new edge de;
 //  - 3-2: an interior edge ab with exactly three tets around it (link cde) becomes the two tets
-//    acde and bcde.
+//    acde and bcde;
+//  - edge removal (Shewchuk 2002): an interior edge ab with 4 to 7 tets around it goes, and the
+//    polygon of its ring is triangulated for the best smallest angle (a dynamic program over
+//    the sub-polygons), each triangle joined to a and to b.
 // A flip is taken only when every new tet is positively oriented (exact orient3d, the test that
 // the new edge crosses the old face, or the old edge the new face) and the smallest dihedral
 // angle of the new tets exceeds that of the old ones. Deterministic: the worst tet first, ties
@@ -25,6 +28,8 @@ namespace tetlod::lod::detail {
 struct SlabQualityStats {
   size_t flips23 = 0;
   size_t flips32 = 0;
+  size_t edge_removals = 0;  ///< edges with 4 or more tets around them removed
+  size_t removal_old_tets = 0, removal_new_tets = 0;  ///< tets those replaced, and made
   double min_dihedral_before = 180;  ///< degrees, over the slab's tets
   double min_dihedral_after = 180;
 };

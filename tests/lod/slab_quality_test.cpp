@@ -1,4 +1,4 @@
-// Tests of the slab quality pass (lod/src/slab_quality.cpp): 2-3 and 3-2 flips inside a slab
+// Tests of the slab quality pass (lod/src/slab_quality.cpp): flips and edge removals inside a slab
 // raise its worst dihedral angles and change nothing else (vertices, boundary triangles, volume,
 // validity), deterministically; and the dihedral angle function against known tets.
 #include "../../lod/src/slab_quality.h"
@@ -116,8 +116,12 @@ TEST_CASE("slab_quality: flips raise the worst angles and keep the boundary, vol
   const TetMesh after = toTetMesh(slab);
   test::requireValidTetMesh(after);
   CHECK(stats.flips23 + stats.flips32 > 0);
+  CHECK(stats.edge_removals > 0);
   // A 2-3 flip adds a tet, a 3-2 flip removes one.
-  CHECK(after.tetCount() + stats.flips32 == before.tetCount() + stats.flips23);
+  CHECK(after.tetCount() + stats.flips32 + stats.removal_old_tets ==
+        before.tetCount() + stats.flips23 + stats.removal_new_tets);
+  // An edge removal of k tets makes 2 (k - 2).
+  CHECK(stats.removal_new_tets + 4 * stats.edge_removals == 2 * stats.removal_old_tets);
   CHECK(after.positions == before.positions);
   CHECK(boundaryTriangles(after) == boundaryTriangles(before));
   const MeshReport a = checkTetMesh(before), b = checkTetMesh(after);
@@ -133,9 +137,9 @@ TEST_CASE("slab_quality: flips raise the worst angles and keep the boundary, vol
   const size_t bad_after = tetsBelow(slab, 10);
   CHECK(bad_after <= bad_before);
   std::printf("slab quality liver, 3 layers, planes %zu-%zu: %zu -> %zu tets below 10 deg, min %.3f -> %.3f, "
-              "%zu 2-3 and %zu 3-2 flips\n",
+              "%zu 2-3 and %zu 3-2 flips, %zu edge removals\n",
               slab.bottom_plane, slab.top_plane, bad_before, bad_after, stats.min_dihedral_before, stats.min_dihedral_after,
-              stats.flips23, stats.flips32);
+              stats.flips23, stats.flips32, stats.edge_removals);
   // Deterministic.
   SlabMesh again = collapsedSlab();
   REQUIRE(detail::improveSlabQuality(again, 20, 8, nullptr).isOk());

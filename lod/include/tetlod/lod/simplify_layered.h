@@ -147,6 +147,7 @@ struct LevelReport {
   /// The quality pass (flips inside the slabs, which change no plane or boundary triangle).
   size_t quality_plane_flips = 0;  ///< plane edges flipped (both slabs of a shared plane)
   size_t quality_flips23 = 0, quality_flips32 = 0;
+  size_t quality_edge_removals = 0;  ///< edges with 4 or more tets around them removed
   double quality_min_before = 0;  ///< smallest dihedral angle before the pass (degrees)
   size_t slab_splits = 0;
   size_t plane_shifts = 0;  ///< slabs layered after their top plane was moved (max_plane_shift)
