@@ -122,6 +122,9 @@ std::string levelReportToJson(const lod::LevelReport& r, int indent) {
                   {"layers_per_slab", r.layers_per_slab},
                   {"kept_planes", r.kept_planes},
                   {"adaptive_planes", r.adaptive_planes},
+                  {"plane_objective", r.plane_objective == lod::PlaneObjective::kSlabSum
+                                          ? "slab_sum"
+                                          : "worst_slab"},
                   {"plane_estimate_mm", number(r.plane_estimate_mm)},
                   {"uniform_plane_estimate_mm", number(r.uniform_plane_estimate_mm)},
                   {"vertices", r.vertices},

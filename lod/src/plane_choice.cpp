@@ -219,7 +219,9 @@ double skippedPlaneError(const Grid& g, const std::vector<PlaneRaster>& r,
 struct Score {
   double worst = std::numeric_limits<double>::infinity();
   double sum = std::numeric_limits<double>::infinity();
-  bool betterThan(const Score& o) const {
+  bool betterThan(const Score& o, PlaneObjective objective) const {
+    if (objective == PlaneObjective::kSlabSum)
+      return sum < o.sum || (sum == o.sum && worst < o.worst);
     return worst < o.worst || (worst == o.worst && sum < o.sum);
   }
 };
@@ -284,7 +286,8 @@ StatusOr<SlabErrorTable> slabErrorTable(const TetMesh& mesh, const LayeredModel&
 }
 
 StatusOr<PlaneChoice> chooseKeptPlanes(const SlabErrorTable& table, size_t slabs,
-                                       const std::vector<size_t>& uniform) {
+                                       const std::vector<size_t>& uniform,
+                                       PlaneObjective objective) {
   const size_t layers = table.planes - 1;
   if (slabs == 0 || slabs > layers)
     return Status(StatusCode::kInvalidArgument,
@@ -319,7 +322,7 @@ StatusOr<PlaneChoice> chooseKeptPlanes(const SlabErrorTable& table, size_t slabs
         if (!std::isfinite(best[s - 1][q].worst)) continue;
         const double e = slabError(q, p);
         const Score cand{std::max(best[s - 1][q].worst, e), best[s - 1][q].sum + e};
-        if (cand.betterThan(best[s][p])) best[s][p] = cand, from[s][p] = q;
+        if (cand.betterThan(best[s][p], objective)) best[s][p] = cand, from[s][p] = q;
       }
   const Score found = best[slabs][layers];
   choice.uniform_estimate_mm = uniform_score.worst;
@@ -328,7 +331,7 @@ StatusOr<PlaneChoice> chooseKeptPlanes(const SlabErrorTable& table, size_t slabs
                   "plane choice: no " + std::to_string(slabs) + " slabs of at most " +
                       std::to_string(table.span) + " layers cover " + std::to_string(layers) +
                       " layers");
-  if (!found.betterThan(uniform_score)) {
+  if (!found.betterThan(uniform_score, objective)) {
     choice.kept_planes = uniform;
     choice.estimate_mm = uniform_score.worst;
     return choice;
@@ -353,7 +356,7 @@ StatusOr<PlaneChoice> chooseKeptPlanes(const TetMesh& mesh, const LayeredModel& 
     if (uniform[i + 1] > uniform[i]) span = std::max(span, uniform[i + 1] - uniform[i]);
   auto table = slabErrorTable(mesh, model, std::max<size_t>(1, span), options);
   if (!table) return table.status();
-  return chooseKeptPlanes(*table, slabs, uniform);
+  return chooseKeptPlanes(*table, slabs, uniform, options.objective);
 }
 
 }  // namespace tetlod::lod

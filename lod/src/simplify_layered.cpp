@@ -570,6 +570,7 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
   report.paper_layers = grouping->slabs;
   report.target_tets = grouping->target_tets;
   report.adaptive_planes = choice.has_value();
+  report.plane_objective = options.plane_choice.objective;
   if (choice) {
     report.plane_estimate_mm = choice->estimate_mm;
     report.uniform_plane_estimate_mm = choice->uniform_estimate_mm;
@@ -940,8 +941,23 @@ StatusOr<LayeredLevel> simplifyLayered(const TetMesh& input, const LayeredSimpli
     o.adaptive_planes = variants[i].adaptive;
     o.max_plane_shift = variants[i].shift;
     auto level = simplifyOnPlanes(input, o);
+    if (level && i == 0) {
+      // Few slabs: the planes of the other objective too, and the closer level.
+      if (!level->report.adaptive_planes ||
+          level->report.paper_layers > options.both_objectives_max_slabs)
+        return level;
+      o.plane_choice.objective = o.plane_choice.objective == PlaneObjective::kWorstSlab
+                                     ? PlaneObjective::kSlabSum
+                                     : PlaneObjective::kWorstSlab;
+      auto other = simplifyOnPlanes(input, o);
+      if (options.trace && other)
+        options.trace("planes of the other objective: " + std::to_string(other->report.tets) +
+                      " tets, Hausdorff " + fmt("%.4g", other->report.hausdorff_mm) + " mm");
+      if (other && other->report.hausdorff_mm < level->report.hausdorff_mm) level = std::move(other);
+      level->report.seconds = nowSeconds() - t_start;
+      return level;
+    }
     if (level) {
-      if (i == 0) return level;
       if (options.trace)
         options.trace(std::string("on ") + variants[i].what + ": " +
                       std::to_string(level->report.tets) + " tets, Hausdorff " +
@@ -982,9 +998,12 @@ std::string formatLevelReport(const LevelReport& r) {
     for (size_t p : r.kept_planes) planes += (planes.empty() ? "" : " ") + std::to_string(p);
     if (r.adaptive_planes)
       std::snprintf(buf, sizeof buf,
-                    "Planes      %s (chosen: estimated worst slab %.3g mm, every M-th plane "
-                    "%.3g mm)\n",
-                    planes.c_str(), r.plane_estimate_mm, r.uniform_plane_estimate_mm);
+                    "Planes      %s (chosen for the smallest %s: estimated worst slab %.3g mm, "
+                    "every M-th plane %.3g mm)\n",
+                    planes.c_str(),
+                    r.plane_objective == PlaneObjective::kSlabSum ? "sum of slab errors"
+                                                                  : "worst slab error",
+                    r.plane_estimate_mm, r.uniform_plane_estimate_mm);
     else
       std::snprintf(buf, sizeof buf, "Planes      %s\n", planes.c_str());
     out += buf;

@@ -122,9 +122,11 @@ TEST_CASE("plane_choice: the dynamic program agrees with brute force") {
     for (size_t a = 0; a < t.planes; ++a)
       for (size_t b = a + 2; b <= layers && b <= a + t.span; ++b)
         t.errors[a * t.span + (b - a - 1)] = 0.5 * value(rng);
+    for (PlaneObjective objective : {PlaneObjective::kWorstSlab, PlaneObjective::kSlabSum})
     for (size_t slabs = 1; slabs <= layers; ++slabs) {
+      const bool by_sum = objective == PlaneObjective::kSlabSum;
       INFO("round " << round << ", " << layers << " layers, span " << t.span << ", " << slabs
-                    << " slabs");
+                    << " slabs, " << (by_sum ? "sum" : "worst"));
       // Every choice of slabs - 1 inner planes.
       Scored best{INFINITY, INFINITY};
       std::vector<size_t> any_feasible;
@@ -137,7 +139,9 @@ TEST_CASE("plane_choice: the dynamic program agrees with brute force") {
         const Scored s = scoreOf(t, planes);
         if (!std::isfinite(s.worst)) continue;
         if (any_feasible.empty()) any_feasible = planes;
-        if (s.worst < best.worst || (s.worst == best.worst && s.sum < best.sum)) best = s;
+        const bool better = by_sum ? (s.sum < best.sum || (s.sum == best.sum && s.worst < best.worst))
+                                   : (s.worst < best.worst || (s.worst == best.worst && s.sum < best.sum));
+        if (better) best = s;
       }
       // A uniform reference: the first feasible choice, or any when none is.
       std::vector<size_t> reference = any_feasible;
@@ -145,7 +149,7 @@ TEST_CASE("plane_choice: the dynamic program agrees with brute force") {
         for (size_t p = 0; p < slabs; ++p) reference.push_back(p);
         reference.push_back(layers);
       }
-      auto choice = chooseKeptPlanes(t, slabs, reference);
+      auto choice = chooseKeptPlanes(t, slabs, reference, objective);
       if (any_feasible.empty()) {
         CHECK_FALSE(choice.isOk());
         continue;

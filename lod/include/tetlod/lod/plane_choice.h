@@ -27,7 +27,14 @@
 
 namespace tetlod::lod {
 
+/// What the dynamic program minimises over the slabs' estimated errors (ties by the other).
+enum class PlaneObjective {
+  kWorstSlab,  ///< the largest (the Hausdorff distance is a maximum)
+  kSlabSum,    ///< the sum
+};
+
 struct PlaneChoiceOptions {
+  PlaneObjective objective = PlaneObjective::kWorstSlab;
   /// Cells of the raster along the longer side of the (x, y) bounding box.
   size_t raster_cells = 160;
   /// Most input layers one slab may cover; 0: any number.
@@ -63,7 +70,7 @@ StatusOr<SlabErrorTable> slabErrorTable(const TetMesh& mesh, const LayeredModel&
                                         size_t span, const PlaneChoiceOptions& options = {});
 
 /// The kept planes for `slabs` slabs (1 <= slabs <= L_T) that minimise the largest estimated slab
-/// error, then their sum; `uniform` (the paper's planes, the same count) is returned when it is
+/// error, then their sum (or the other way round: options.objective); `uniform` (the paper's planes, the same count) is returned when it is
 /// as good. Deterministic. kInvalidArgument for a slab count out of range, a `uniform` that is
 /// not slabs + 1 increasing planes from 0 to L_T, or no choice within options.max_span.
 StatusOr<PlaneChoice> chooseKeptPlanes(const TetMesh& mesh, const LayeredModel& model,
@@ -72,6 +79,7 @@ StatusOr<PlaneChoice> chooseKeptPlanes(const TetMesh& mesh, const LayeredModel& 
 
 /// chooseKeptPlanes on a tabulated error table.
 StatusOr<PlaneChoice> chooseKeptPlanes(const SlabErrorTable& table, size_t slabs,
-                                       const std::vector<size_t>& uniform);
+                                       const std::vector<size_t>& uniform,
+                                       PlaneObjective objective = PlaneObjective::kWorstSlab);
 
 }  // namespace tetlod::lod

@@ -47,7 +47,10 @@ struct LayeredSimplifyOptions {
   /// Keep the paper's number of planes but place them where the estimated boundary error of
   /// the worst slab is smallest (plane_choice.h); false: every M-th plane, as in the paper.
   bool adaptive_planes = true;
-  PlaneChoiceOptions plane_choice;  ///< its raster; threads 0 follows `threads`
+  PlaneChoiceOptions plane_choice;  ///< its raster and objective; threads 0 follows `threads`
+  /// A level of at most this many slabs (high rates, cheap to build) is also built on the planes
+  /// of the other objective (PlaneObjective), and the one closer to the input is kept.
+  size_t both_objectives_max_slabs = 4;
   /// Contour thinning tolerance as a fraction of the core grid spacing h.
   double tolerance_ratio = 0.5;
   /// After a level within the budget is found, the tolerance ratio is halved this many times,
@@ -119,6 +122,7 @@ struct LevelReport {
   /// Whether the kept planes were chosen by chooseKeptPlanes (else every M-th plane), and the
   /// estimated worst slab error of its choice and of the uniform one (mm; plane_choice.h).
   bool adaptive_planes = false;
+  PlaneObjective plane_objective = PlaneObjective::kWorstSlab;  ///< when adaptive_planes
   double plane_estimate_mm = 0;
   double uniform_plane_estimate_mm = 0;
   size_t vertices = 0;
