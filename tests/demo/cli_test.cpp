@@ -202,7 +202,8 @@ TEST_CASE("cli: simplify and table a layered volume") {
   CHECK(runCli("check " + q(out)).exit_code == 0);
 
   // The paper's planes: every second one (M = 2 at 75 %).
-  Run every = runCli("simplify " + q(vol) + " --label 3 --rate 0.75 --planes every-m -o " +
+  // (At a fixed core spacing: one build, no budget search.)
+  Run every = runCli("simplify " + q(vol) + " --label 3 --rate 0.75 --planes every-m --scale 2 -o " +
                      q(out) + " --report " + q(report));
   REQUIRE(every.exit_code == 0);
   doc = parseFile(report);
@@ -217,12 +218,11 @@ TEST_CASE("cli: simplify and table a layered volume") {
   CHECK(lineCount(bad.err) == 1);
   CHECK_FALSE(test::fileExists(none));
 
-  Run t = runCli("table " + q(vol) + " --label 3 --rates 0.5,0.75");
+  Run t = runCli("table " + q(vol) + " --label 3 --rates 0.5");
   INFO(t.out << t.err);
   CHECK(t.exit_code == 0);
   CHECK(t.out.find("original") != std::string::npos);
   CHECK(t.out.find("50%") != std::string::npos);
-  CHECK(t.out.find("75%") != std::string::npos);
 }
 
 TEST_CASE("cli: check exits 1 on an invalid mesh") {

@@ -193,11 +193,12 @@ TEST_CASE("plane_choice: bad arguments are refused") {
 
 TEST_CASE("plane_choice: the chosen planes give a closer level than every M-th plane") {
   // A block that widens by two voxels on one side at plane 4.
-  const Meshed m = meshOf({14, 14, 12}, [](int64_t i, int64_t j, int64_t k) {
-    return i >= 2 && i < (k < 4 ? 10 : 12) && j >= 2 && j < 12;
+  const Meshed m = meshOf({11, 10, 12}, [](int64_t i, int64_t j, int64_t k) {
+    return i >= 1 && i < (k < 4 ? 7 : 9) && j >= 1 && j < 9;
   });
   LayeredSimplifyOptions options;
   options.rate = 0.9;  // M = 3: planes 0 3 6 9 12 on the paper's grouping
+  options.tolerance_refinements = 0;  // the planes are under test, not the contour tolerance
   auto adaptive = simplifyLayered(m.mesh, options);
   REQUIRE(adaptive.isOk());
   options.adaptive_planes = false;

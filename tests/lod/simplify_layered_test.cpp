@@ -134,6 +134,11 @@ TEST_CASE("simplify_layered: the liver at 90 % is valid, on budget, layered on i
   // No refinement of the contour tolerance (the default makes two), to keep the test short.
   lod::LayeredSimplifyOptions options{0.9};
   options.tolerance_refinements = 0;
+#if defined(__SANITIZE_ADDRESS__)
+  // Under the sanitizers the paper's planes: their search takes fewer attempts on this input
+  // (the chosen planes run under the sanitizers in plane_choice_test).
+  options.adaptive_planes = false;
+#endif
   auto a = lod::simplifyLayered(liver->mesh, options);
   INFO(a.status().toString());
   REQUIRE(a.isOk());
