@@ -135,6 +135,15 @@ struct LayeredSlabs {
   size_t shifts = 0;  ///< slabs layered after their top plane was moved
 };
 
+// The input layers [first, end) as one slab, with their tets.
+LayerSlab layersBetween(const LayeredModel& model, size_t first, size_t end) {
+  LayerSlab slab;
+  slab.first_layer = first;
+  slab.layer_count = end - first;
+  for (size_t l = first; l < end; ++l) slab.input_tets += model.tets_per_layer[l];
+  return slab;
+}
+
 // Stage 1: extract each slab and remove its intermediate vertices; a slab that cannot be
 // layered between its planes is split in two (lower half first) and both halves retried.
 StatusOr<LayeredSlabs> layerSlabs(const TetMesh& input, const LayeredModel& model,
@@ -166,10 +175,7 @@ StatusOr<LayeredSlabs> layerSlabs(const TetMesh& input, const LayeredModel& mode
       for (const long moved : tops) {
         if (moved < long(a) + 1 || moved >= long(next_top) || moved == long(b)) continue;
         if (moved == long(a) + 1 && moved != long(stats.stuck_plane)) continue;
-        LayerSlab shifted = slab;
-        shifted.layer_count = size_t(moved) - a;
-        shifted.input_tets = 0;
-        for (size_t l = a; l < size_t(moved); ++l) shifted.input_tets += model.tets_per_layer[l];
+        const LayerSlab shifted = layersBetween(model, a, size_t(moved));
         auto other = extractSlab(input, model, shifted, out.slabs.size());
         if (!other) return other.status();
         SurfaceSimplificationStats other_stats;
@@ -180,12 +186,7 @@ StatusOr<LayeredSlabs> layerSlabs(const TetMesh& input, const LayeredModel& mode
                         std::to_string(b) + " to " + std::to_string(moved) + ": " +
                         status.message());
         ++out.shifts;
-        LayerSlab& next = todo.back();
-        next.first_layer = size_t(moved);
-        next.layer_count = next_top - size_t(moved);
-        next.input_tets = 0;
-        for (size_t l = next.first_layer; l < next_top; ++l)
-          next.input_tets += model.tets_per_layer[l];
+        todo.back() = layersBetween(model, size_t(moved), next_top);
         slab = shifted;
         extracted = std::move(other);
         stats = other_stats;
@@ -204,20 +205,11 @@ StatusOr<LayeredSlabs> layerSlabs(const TetMesh& input, const LayeredModel& mode
                       std::to_string(slab.first_layer + slab.layer_count) + ": " +
                       status.message());
       // At the plane of the vertices left, which become kept-plane vertices; else halved.
-      LayerSlab lower = slab, upper = slab;
-      lower.layer_count = slab.layer_count / 2;
-      if (stats.stuck_plane > slab.first_layer &&
-          stats.stuck_plane < slab.first_layer + slab.layer_count)
-        lower.layer_count = stats.stuck_plane - slab.first_layer;
-      upper.first_layer = slab.first_layer + lower.layer_count;
-      upper.layer_count = slab.layer_count - lower.layer_count;
-      lower.input_tets = upper.input_tets = 0;
-      for (size_t l = lower.first_layer; l < lower.first_layer + lower.layer_count; ++l)
-        lower.input_tets += model.tets_per_layer[l];
-      for (size_t l = upper.first_layer; l < upper.first_layer + upper.layer_count; ++l)
-        upper.input_tets += model.tets_per_layer[l];
-      todo.push_back(upper);
-      todo.push_back(lower);
+      const size_t top = slab.first_layer + slab.layer_count;
+      size_t cut = slab.first_layer + slab.layer_count / 2;
+      if (stats.stuck_plane > slab.first_layer && stats.stuck_plane < top) cut = stats.stuck_plane;
+      todo.push_back(layersBetween(model, cut, top));
+      todo.push_back(layersBetween(model, slab.first_layer, cut));
       continue;
     }
     if (!status.isOk())
