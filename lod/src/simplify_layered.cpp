@@ -13,6 +13,7 @@
 #include <utility>
 
 #include "parallel.h"
+#include "pinch_repair.h"
 #include "plane_flips.h"
 #include "slab_quality.h"
 #include "tetlod/lod/hex_core.h"
@@ -278,6 +279,7 @@ struct Attempt {
   PlaneCoarseningStats coarsening;
   detail::SlabQualityStats quality;
   detail::PlaneQualityStats plane_quality;
+  detail::PinchRepairStats pinch;
   double seconds = 0;
 };
 
@@ -365,6 +367,9 @@ StatusOr<Attempt> buildLevel(const TetMesh& input, const LayeredSlabs& layered,
     *failed_plane = attempt.conformity.failed_plane;
     return conformed;
   }
+  // Two caps of a shared plane meeting at a vertex only (a carved notch next to a notch of the
+  // other side's section): one notch is filled (pinch_repair.h).
+  detail::repairPlanePinches(slabs, label, 16, &attempt.pinch);
   // The budget's last step: in-plane collapses inside the kept planes' regions (no boundary
   // geometry changes), then along the contours within the thinning tolerance, both sides of a
   // shared plane at once.
@@ -875,6 +880,9 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
   fallback("kept plane moved: a slab could not be layered up to it (moved by at most " +
                std::to_string(options.max_plane_shift) + " layers)",
            report.plane_shifts);
+  fallback("pinched shared-plane vertex: a notch of one slab's cap filled with " +
+               std::to_string(chosen.pinch.tets_added) + " tets",
+           chosen.pinch.repaired);
   fallback("slab split: a part of the model starts and ends between its kept planes",
            report.slab_splits);
   fallback("kept plane dropped: its two slabs could not be made to conform there (rebuilt as one)",

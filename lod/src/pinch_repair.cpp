@@ -1,0 +1,216 @@
+// Repair of pinched vertices on a shared kept plane: see pinch_repair.h.
+#include "pinch_repair.h"
+
+#include <algorithm>
+#include <array>
+#include <map>
+#include <optional>
+
+#include "tetlod/lod/mesh_check.h"
+#include "tetlod/lod/plane_conformity.h"
+#include "tetlod/lod/predicates.h"
+
+namespace tetlod::lod::detail {
+namespace {
+
+using Face = std::array<uint32_t, 3>;
+
+Face sorted(Face f) {
+  std::sort(f.begin(), f.end());
+  return f;
+}
+
+std::array<double, 3> at(const SlabMesh& s, uint32_t v) {
+  return {double(s.positions[3 * v]), double(s.positions[3 * v + 1]),
+          double(s.positions[3 * v + 2])};
+}
+
+int orient(const SlabMesh& s, uint32_t a, uint32_t b, uint32_t c, uint32_t d) {
+  const auto pa = at(s, a), pb = at(s, b), pc = at(s, c), pd = at(s, d);
+  return orient3d(pa.data(), pb.data(), pc.data(), pd.data());
+}
+
+// The vertex of `s` on the plane z = `z` at (x, y) of `p` (exact float keys).
+std::optional<uint32_t> findVertex(const SlabMesh& s, float z, float x, float y) {
+  for (uint32_t v = 0; v < s.vertexCount(); ++v)
+    if (s.positions[3 * v + 2] == z && coordinateBits(s.positions[3 * v]) == coordinateBits(x) &&
+        coordinateBits(s.positions[3 * v + 1]) == coordinateBits(y))
+      return v;
+  return std::nullopt;
+}
+
+// The faces through `v` used by one tet of `s` (its boundary star), each with the opposite
+// vertex of that tet.
+std::map<Face, uint32_t> boundaryStar(const SlabMesh& s, uint32_t v) {
+  std::map<Face, std::pair<int, uint32_t>> uses;
+  for (size_t t = 0; t < s.tetCount(); ++t) {
+    const uint32_t* q = &s.tets[4 * t];
+    if (q[0] != v && q[1] != v && q[2] != v && q[3] != v) continue;
+    for (int k = 0; k < 4; ++k) {
+      const Face f = sorted({q[(k + 1) % 4], q[(k + 2) % 4], q[(k + 3) % 4]});
+      if (f[0] != v && f[1] != v && f[2] != v) continue;
+      auto& u = uses[f];
+      ++u.first;
+      u.second = q[k];
+    }
+  }
+  std::map<Face, uint32_t> out;
+  for (const auto& [f, u] : uses)
+    if (u.first == 1) out.emplace(f, u.second);
+  return out;
+}
+
+bool onPlane(const SlabMesh& s, const Face& f, float z) {
+  return s.positions[3 * f[0] + 2] == z && s.positions[3 * f[1] + 2] == z &&
+         s.positions[3 * f[2] + 2] == z;
+}
+
+uint32_t third(const Face& f, uint32_t a, uint32_t b) {
+  for (uint32_t x : f)
+    if (x != a && x != b) return x;
+  return a;
+}
+
+bool slabValid(const SlabMesh& s) {
+  CheckOptions check;
+  check.quality = false;
+  const MeshReport r = checkTetMesh(toTetMesh(s), check);
+  return r.valid() && r.layers.layered && r.layers.planes.size() == 2;
+}
+
+// Tries to fill the notch (v, x, y) of `s` (plane z); true when tets were added.
+bool fillNotch(SlabMesh& s, float z, uint32_t v, uint32_t x, uint32_t y, size_t* added) {
+  const std::map<Face, uint32_t> star = boundaryStar(s, v);
+  if (star.count(sorted({v, x, y}))) return false;
+  // Walks s's lateral boundary around v from edge v-x; the polygon x, p_1 .. p_k, y.
+  for (int start = 0; start < 2; ++start) {
+    std::vector<uint32_t> polygon{x};
+    Face previous{0, 0, 0};
+    uint32_t current = x;
+    int seen = 0;
+    bool ok = false;
+    for (int step = 0; step < 4; ++step) {
+      std::optional<Face> next;
+      int index = 0;
+      for (const auto& [f, apex] : star) {
+        (void)apex;
+        if (f == previous || std::find(f.begin(), f.end(), current) == f.end()) continue;
+        if (step == 0 && index++ != start) continue;
+        next = f;
+        break;
+      }
+      if (!next || onPlane(s, *next, z)) break;
+      const uint32_t p = third(*next, v, current);
+      previous = *next;
+      current = p;
+      ++seen;
+      if (p == y) {
+        ok = true;
+        break;
+      }
+      polygon.push_back(p);
+    }
+    if (!ok || seen < 1) continue;
+    polygon.push_back(y);
+    const size_t n = polygon.size();
+    for (size_t pivot = 0; pivot < n; ++pivot) {
+      std::vector<std::array<uint32_t, 4>> fan;
+      bool good = true;
+      for (size_t i = 1; i + 1 < n && good; ++i) {
+        std::array<uint32_t, 4> t{v, polygon[pivot], polygon[(pivot + i) % n],
+                                  polygon[(pivot + i + 1) % n]};
+        const int o = orient(s, t[0], t[1], t[2], t[3]);
+        if (o == 0) good = false;
+        if (o < 0) std::swap(t[2], t[3]);
+        fan.push_back(t);
+      }
+      if (!good) continue;
+      // Every face a new tet shares with s or with another new tet: apexes on opposite sides.
+      std::map<Face, uint32_t> mine;
+      for (const auto& t : fan)
+        for (int k = 0; k < 4 && good; ++k) {
+          const Face f = sorted({t[(k + 1) % 4], t[(k + 2) % 4], t[(k + 3) % 4]});
+          std::optional<uint32_t> other;
+          if (auto it = star.find(f); it != star.end()) other = it->second;
+          if (auto it = mine.find(f); it != mine.end()) {
+            if (other) good = false;  // three tets on one face
+            other = it->second;
+          }
+          if (other) {
+            const int a = orient(s, f[0], f[1], f[2], t[k]);
+            const int b = orient(s, f[0], f[1], f[2], *other);
+            if (a == 0 || b == 0 || a == b) good = false;
+          }
+          mine.emplace(f, t[k]);
+        }
+      if (!good) continue;
+      const size_t before = s.tets.size();
+      for (const auto& t : fan) s.tets.insert(s.tets.end(), t.begin(), t.end());
+      if (slabValid(s)) {
+        *added += fan.size();
+        return true;
+      }
+      s.tets.resize(before);
+    }
+  }
+  return false;
+}
+
+}  // namespace
+
+size_t repairPlanePinches(std::vector<SlabMesh>& slabs, int32_t label, size_t max_vertices,
+                          PinchRepairStats* stats) {
+  CheckOptions quick;
+  quick.quality = false;
+  quick.self_intersections = false;
+  quick.max_listed = max_vertices;
+  const TetMesh level = assembleLevel(slabs, label);
+  const MeshReport report = checkTetMesh(level, quick);
+  size_t repaired = 0;
+  for (uint64_t u : report.non_manifold_vertices.first) {
+    const float x = level.positions[3 * u], y = level.positions[3 * u + 1],
+                z = level.positions[3 * u + 2];
+    for (size_t i = 0; i + 1 < slabs.size(); ++i) {
+      SlabMesh& lower = slabs[i];
+      SlabMesh& upper = slabs[i + 1];
+      if (lower.tetCount() == 0 || upper.tetCount() == 0 || lower.top_plane != upper.bottom_plane ||
+          lower.z_top != z)
+        continue;
+      if (stats) ++stats->pinched;
+      bool filled = false;
+      for (int side = 0; side < 2 && !filled; ++side) {
+        SlabMesh& s = side == 0 ? upper : lower;
+        const SlabMesh& o = side == 0 ? lower : upper;
+        const auto vs = findVertex(s, z, x, y);
+        const auto vo = findVertex(o, z, x, y);
+        if (!vs || !vo) continue;
+        // The other side's cap triangles at v, in s's vertices.
+        for (const auto& [f, apex] : boundaryStar(o, *vo)) {
+          (void)apex;
+          if (!onPlane(o, f, z)) continue;
+          std::array<uint32_t, 2> ends{};
+          int m = 0;
+          for (uint32_t w : f)
+            if (w != *vo) ends[size_t(m++)] = w;
+          const auto a = findVertex(s, z, o.positions[3 * ends[0]], o.positions[3 * ends[0] + 1]);
+          const auto b = findVertex(s, z, o.positions[3 * ends[1]], o.positions[3 * ends[1] + 1]);
+          if (!a || !b) continue;
+          size_t added = 0;
+          if (fillNotch(s, z, *vs, *a, *b, &added)) {
+            filled = true;
+            if (stats) stats->tets_added += added;
+            break;
+          }
+        }
+      }
+      if (filled) {
+        ++repaired;
+        if (stats) ++stats->repaired;
+      }
+      break;
+    }
+  }
+  return repaired;
+}
+
+}  // namespace tetlod::lod::detail
