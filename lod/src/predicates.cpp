@@ -18,6 +18,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <utility>
 
 namespace tetlod::lod {
 
@@ -233,6 +234,30 @@ int incircle(const double a[2], const double b[2], const double c[2], const doub
   return incircleExact(a, b, c, d);
 }
 
+/// The exact stage for the layered models' common degenerate cases. Four points on one plane
+/// z = const: every row of the determinant has a zero z difference, so it is exactly 0. Three on
+/// z = z0 and one (q) off it: with q moved to the last place (a swap flips the sign), the
+/// determinant is (q.z - z0) times the 2D orientation of the other three, both signs exact.
+/// Anything else goes to the expansion arithmetic.
+int orient3dUnfiltered(const double a[3], const double b[3], const double c[3], const double d[3]) {
+  const bool ab = a[2] == b[2], ac = a[2] == c[2], ad = a[2] == d[2], bc = b[2] == c[2],
+             bd = b[2] == d[2], cd = c[2] == d[2];
+  const int equal = ab + ac + ad + bc + bd + cd;
+  if (equal == 6) return 0;
+  if (equal == 3) {
+    const double* p[4] = {a, b, c, d};
+    int odd = 3, sign = 1;
+    if (ab && ac) odd = 3;
+    else if (ab && ad) odd = 2;
+    else if (ac && ad) odd = 1;
+    else odd = 0;  // b, c, d share z
+    if (odd != 3) std::swap(p[odd], p[3]), sign = -1;
+    const int height = p[3][2] > p[0][2] ? 1 : -1;
+    return sign * height * orient2d(p[0], p[1], p[2]);
+  }
+  return orient3dExact(a, b, c, d);
+}
+
 int orient3d(const double a[3], const double b[3], const double c[3], const double d[3]) {
   const double ux = b[0] - a[0], uy = b[1] - a[1], uz = b[2] - a[2];
   const double vx = c[0] - a[0], vy = c[1] - a[1], vz = c[2] - a[2];
@@ -250,7 +275,7 @@ int orient3d(const double a[3], const double b[3], const double c[3], const doub
     if (det > bound) return 1;
     if (-det > bound) return -1;
   }
-  return orient3dExact(a, b, c, d);
+  return orient3dUnfiltered(a, b, c, d);
 }
 
 int orient2d(const double a[2], const double b[2], const double c[2]) {

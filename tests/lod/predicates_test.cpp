@@ -237,3 +237,40 @@ TEST_CASE("predicates: double inputs that a naive determinant gets wrong") {
   CHECK(orient3d(p, q, s, r) == -sign);
   CHECK(orient3d(p, q, r, q) == 0);
 }
+
+TEST_CASE("predicates: three points on one plane z = const, the fourth off it, in every order") {
+  // The layered models' common case: the shortcut (height times a 2D orientation) must give the
+  // exact sign whichever of the four is off the plane, also for collinear and nearly collinear
+  // triples on the plane.
+  std::mt19937_64 rng(4242);
+  std::uniform_int_distribution<int> small(-40, 40);
+  int zeros = 0, signs = 0;
+  for (int i = 0; i < 4000; ++i) {
+    auto grid = [&] { return std::ldexp(float(small(rng)), -8); };
+    const bool collinear = i % 2 == 0;  // then every coordinate on a grid of 2^-8
+    auto any = [&] { return collinear ? grid() : randomFloat(rng); };
+    const float z = any(), h = any();
+    if (h == z) continue;
+    P3 a{any(), any(), z}, b{any(), any(), z}, c{any(), any(), z};
+    if (collinear) {
+      // c on the line ab (exact on the grid), or one ulp off it.
+      const int s = small(rng) / 8;
+      for (int k = 0; k < 2; ++k)
+        c[size_t(k)] = a[size_t(k)] + float(s) * (b[size_t(k)] - a[size_t(k)]);
+      if (i % 4 == 0 && c[0] != 0) c[0] = nudge(c[0], 1);
+    }
+    const P3 d{any(), any(), h};
+    const std::array<std::array<P3, 4>, 4> orders{{{d, a, b, c}, {a, d, b, c}, {a, b, d, c},
+                                                    {a, b, c, d}}};
+    for (const auto& o : orders) {
+      const int expected = referenceOrient3d(o[0], o[1], o[2], o[3]);
+      REQUIRE(tested3d(o[0], o[1], o[2], o[3]) == expected);
+      const double p[4][3] = {{o[0][0], o[0][1], o[0][2]}, {o[1][0], o[1][1], o[1][2]},
+                              {o[2][0], o[2][1], o[2][2]}, {o[3][0], o[3][1], o[3][2]}};
+      REQUIRE(tetlod::lod::orient3dUnfiltered(p[0], p[1], p[2], p[3]) == expected);
+      (expected == 0 ? zeros : signs) += 1;
+    }
+  }
+  CHECK(zeros > 1000);
+  CHECK(signs > 1000);
+}

@@ -10,6 +10,11 @@ namespace tetlod::lod {
 /// (a, b, c) that its counter-clockwise normal points to. This is TetMesh's positive orientation.
 int orient3d(const double a[3], const double b[3], const double c[3], const double d[3]);
 
+/// orient3d without its floating-point filter: the exact stage every undecided call takes (with
+/// shortcuts for four points on one plane z = const, and for three of them on one). Same result
+/// as orient3d, slower; for tests of the exact stage.
+int orient3dUnfiltered(const double a[3], const double b[3], const double c[3], const double d[3]);
+
 /// Sign (+1, 0, -1) of det[b - a, c - a] in the plane: +1 when (a, b, c) turn counter-clockwise.
 int orient2d(const double a[2], const double b[2], const double c[2]);
 
