@@ -174,6 +174,28 @@ int orient3dExact(const double a[3], const double b[3], const double c[3], const
   return expansionSign(det);
 }
 
+/// Exact sign of (q - p) x (r - s) in the plane.
+int crossExact(const double p[2], const double q[2], const double r[2], const double s[2]) {
+  const Expansion ux = difference(q[0], p[0]), uy = difference(q[1], p[1]);
+  const Expansion wx = difference(r[0], s[0]), wy = difference(r[1], s[1]);
+  return expansionSign(cross2(ux, wy, uy, wx));
+}
+
+/// Sign of (q - p) x (r - s): orient2d's filter (the same four rounded differences and two
+/// products), then the exact stage.
+int crossSign(const double p[2], const double q[2], const double r[2], const double s[2]) {
+  const double ux = q[0] - p[0], uy = q[1] - p[1];
+  const double wx = r[0] - s[0], wy = r[1] - s[1];
+  const double left = ux * wy, right = uy * wx;
+  const double det = left - right;
+  const double bound = kOrient2dBound * (std::fabs(left) + std::fabs(right));
+  if (std::fabs(left) + std::fabs(right) > kTinyPermanent) {
+    if (det > bound) return 1;
+    if (-det > bound) return -1;
+  }
+  return crossExact(p, q, r, s);
+}
+
 int orient2dExact(const double a[2], const double b[2], const double c[2]) {
   const Expansion ux = difference(b[0], a[0]), uy = difference(b[1], a[1]);
   const Expansion vx = difference(c[0], a[0]), vy = difference(c[1], a[1]);
@@ -237,7 +259,8 @@ int incircle(const double a[2], const double b[2], const double c[2], const doub
 /// The exact stage for the layered models' common degenerate cases. Four points on one plane
 /// z = const: every row of the determinant has a zero z difference, so it is exactly 0. Three on
 /// z = z0 and one (q) off it: with q moved to the last place (a swap flips the sign), the
-/// determinant is (q.z - z0) times the 2D orientation of the other three, both signs exact.
+/// determinant is (q.z - z0) times the 2D orientation of the other three, both signs exact. Two
+/// and two on two planes: the height times the cross product of the two pairs' differences.
 /// Anything else goes to the expansion arithmetic.
 int orient3dUnfiltered(const double a[3], const double b[3], const double c[3], const double d[3]) {
   const bool ab = a[2] == b[2], ac = a[2] == c[2], ad = a[2] == d[2], bc = b[2] == c[2],
@@ -254,6 +277,17 @@ int orient3dUnfiltered(const double a[3], const double b[3], const double c[3], 
     if (odd != 3) std::swap(p[odd], p[3]), sign = -1;
     const int height = p[3][2] > p[0][2] ? 1 : -1;
     return sign * height * orient2d(p[0], p[1], p[2]);
+  }
+  if (equal == 2) {
+    // Two disjoint pairs (two equal pairs sharing a point would make three): two on z0 (p, q),
+    // two on z1 (r, s): the determinant is (z1 - z0) ((q - p) x (r - s)).
+    // (a, c, b, d) is one swap from (a, b, c, d), (a, d, b, c) two.
+    const double *p = a, *q = b, *r = c, *s = d;
+    int sign = 1;
+    if (ac) q = c, r = b, sign = -1;
+    else if (ad) q = d, r = b, s = c;
+    const int height = r[2] > p[2] ? 1 : -1;
+    return sign * height * crossSign(p, q, r, s);
   }
   return orient3dExact(a, b, c, d);
 }

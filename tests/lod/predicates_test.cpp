@@ -274,3 +274,36 @@ TEST_CASE("predicates: three points on one plane z = const, the fourth off it, i
   CHECK(zeros > 1000);
   CHECK(signs > 1000);
 }
+
+TEST_CASE("predicates: two points on each of two planes z = const, in every pairing") {
+  // The two pairs' cross product times the height: exact for parallel and one-ulp-off pairs,
+  // whichever two of the four share a plane.
+  std::mt19937_64 rng(5151);
+  std::uniform_int_distribution<int> small(-40, 40);
+  int zeros = 0, signs = 0;
+  for (int i = 0; i < 4000; ++i) {
+    const bool parallel = i % 2 == 0;  // then every coordinate on a grid of 2^-8
+    auto any = [&] { return parallel ? std::ldexp(float(small(rng)), -8) : randomFloat(rng); };
+    const float z0 = any(), z1 = any();
+    if (z0 == z1) continue;
+    P3 a{any(), any(), z0}, b{any(), any(), z0}, c{any(), any(), z1}, d{any(), any(), z1};
+    if (parallel) {
+      // d - c parallel to b - a (exact on the grid), or one ulp off it.
+      const int s = small(rng) / 8;
+      for (int k = 0; k < 2; ++k) d[size_t(k)] = c[size_t(k)] + float(s) * (b[size_t(k)] - a[size_t(k)]);
+      if (i % 4 == 0 && d[1] != 0) d[1] = nudge(d[1], -1);
+    }
+    const std::array<std::array<P3, 4>, 6> orders{{{a, b, c, d}, {a, c, b, d}, {a, c, d, b},
+                                                    {c, a, d, b}, {c, d, a, b}, {d, a, b, c}}};
+    for (const auto& o : orders) {
+      const int expected = referenceOrient3d(o[0], o[1], o[2], o[3]);
+      REQUIRE(tested3d(o[0], o[1], o[2], o[3]) == expected);
+      const double p[4][3] = {{o[0][0], o[0][1], o[0][2]}, {o[1][0], o[1][1], o[1][2]},
+                              {o[2][0], o[2][1], o[2][2]}, {o[3][0], o[3][1], o[3][2]}};
+      REQUIRE(tetlod::lod::orient3dUnfiltered(p[0], p[1], p[2], p[3]) == expected);
+      (expected == 0 ? zeros : signs) += 1;
+    }
+  }
+  CHECK(zeros > 1000);
+  CHECK(signs > 1000);
+}

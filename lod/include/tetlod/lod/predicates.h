@@ -11,7 +11,8 @@ namespace tetlod::lod {
 int orient3d(const double a[3], const double b[3], const double c[3], const double d[3]);
 
 /// orient3d without its floating-point filter: the exact stage every undecided call takes (with
-/// shortcuts for four points on one plane z = const, and for three of them on one). Same result
+/// shortcuts for four points on one plane z = const, three of them on one, or two on each of
+/// two). Same result
 /// as orient3d, slower; for tests of the exact stage.
 int orient3dUnfiltered(const double a[3], const double b[3], const double c[3], const double d[3]);
 
