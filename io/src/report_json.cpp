@@ -127,6 +127,8 @@ std::string levelReportToJson(const lod::LevelReport& r, int indent) {
                                           : "worst_slab"},
                   {"plane_estimate_mm", number(r.plane_estimate_mm)},
                   {"uniform_plane_estimate_mm", number(r.uniform_plane_estimate_mm)},
+                  {"plane_rebuilds", r.plane_rebuilds},
+                  {"planes_refined", r.planes_refined},
                   {"vertices", r.vertices},
                   {"tets", r.tets},
                   {"target_tets", number(r.target_tets)},

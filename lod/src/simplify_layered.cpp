@@ -22,6 +22,7 @@
 #include "tetlod/lod/layered_model.h"
 #include "tetlod/lod/plane_sections.h"
 #include "tetlod/lod/slab_mesh.h"
+#include "tetlod/lod/surface_distance.h"
 
 namespace tetlod::lod {
 
@@ -489,8 +490,53 @@ TetMesh snapToLattice(const TetMesh& mesh, double* unit) {
   return out;
 }
 
+/// What simplifyOnPlanes shares with its caller across calls on one input: the slab error
+/// table of the kept-plane choice (computed on the first call, possibly raised by measured
+/// errors before the next) and the planes chosen on the last call (before any split).
+struct PlaneHints {
+  std::optional<SlabErrorTable> table;
+  std::vector<double> plane_z;        ///< z of every input plane
+  std::vector<size_t> chosen_planes;  ///< out: the last choice's kept planes
+  size_t slabs = 0;                   ///< the paper's slab count at the rate
+  std::vector<size_t> uniform;        ///< every M-th plane
+};
+
+/// The largest distance (mm) between the boundaries of `input` and `level` seen inside each
+/// slab [planes[k], planes[k + 1]] (z of the input planes `plane_z`): samples of either surface
+/// at `spacing` against the other's closest points, a sample on a kept plane counting for both
+/// slabs there.
+std::vector<double> slabDistances(const TetMesh& input, const TetMesh& level,
+                                  const std::vector<double>& plane_z,
+                                  const std::vector<size_t>& planes, double spacing) {
+  std::vector<double> out(planes.size() > 1 ? planes.size() - 1 : 0, 0.0);
+  if (out.empty()) return out;
+  const TriangleMesh a = boundarySurface(input), b = boundarySurface(level);
+  std::vector<double> z(planes.size());
+  for (size_t k = 0; k < planes.size(); ++k) z[k] = plane_z[planes[k]];
+  const double on_plane = 1e-6 * std::max(1.0, std::abs(z.back() - z.front()));
+  for (int side = 0; side < 2; ++side) {
+    SurfaceClosestPoint other(side == 0 ? b : a);
+    if (other.empty()) continue;
+    const std::vector<double> samples = surfaceSamplePoints(side == 0 ? a : b, spacing);
+    for (size_t i = 0; i + 2 < samples.size(); i += 3) {
+      const double* p = &samples[i];
+      const size_t k = size_t(std::upper_bound(z.begin(), z.end(), p[2]) - z.begin());
+      // Slab k - 1 holds z in [z[k - 1], z[k]); clamp to the first and last slab.
+      const size_t slab = std::min(out.size() - 1, k == 0 ? 0 : k - 1);
+      const double d = other.distance(p);
+      out[slab] = std::max(out[slab], d);
+      if (slab > 0 && std::abs(p[2] - z[slab]) <= on_plane)
+        out[slab - 1] = std::max(out[slab - 1], d);
+      if (slab + 1 < out.size() && std::abs(p[2] - z[slab + 1]) <= on_plane)
+        out[slab + 1] = std::max(out[slab + 1], d);
+    }
+  }
+  return out;
+}
+
 StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
-                                        const LayeredSimplifyOptions& options) {
+                                        const LayeredSimplifyOptions& options,
+                                        PlaneHints* hints = nullptr) {
   const double t_start = nowSeconds();
   if (!(options.rate >= 0.0 && options.rate < 1.0))
     return Status(StatusCode::kInvalidArgument,
@@ -548,9 +594,25 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
   if (options.adaptive_planes && grouping->slabs > 1 && grouping->slabs < grouping->input_layers) {
     PlaneChoiceOptions choice_options = options.plane_choice;
     if (choice_options.threads == 0) choice_options.threads = options.threads;
-    auto chosen = chooseKeptPlanes(input, *model, grouping->slabs, grouping->kept_planes,
-                                   choice_options);
+    PlaneHints local;
+    PlaneHints& h = hints ? *hints : local;
+    if (!h.table) {
+      const size_t layers = model->layerCount();
+      size_t span = choice_options.max_span == 0 ? layers : std::min(choice_options.max_span, layers);
+      const std::vector<size_t>& uniform = grouping->kept_planes;
+      for (size_t i = 0; i + 1 < uniform.size(); ++i)
+        if (uniform[i + 1] > uniform[i]) span = std::max(span, uniform[i + 1] - uniform[i]);
+      auto table = slabErrorTable(input, *model, std::max<size_t>(1, span), choice_options);
+      if (!table) return table.status();
+      h.table = std::move(*table);
+      h.plane_z = model->planes;
+    }
+    auto chosen = chooseKeptPlanes(*h.table, grouping->slabs, grouping->kept_planes,
+                                   choice_options.objective);
     if (!chosen) return chosen.status();
+    h.chosen_planes = chosen->kept_planes;
+    h.slabs = grouping->slabs;
+    h.uniform = grouping->kept_planes;
     auto regrouped = regroupLayers(*grouping, chosen->kept_planes, model->tets_per_layer);
     if (!regrouped) return regrouped.status();
     *grouping = std::move(*regrouped);
@@ -940,20 +1002,84 @@ StatusOr<LayeredLevel> simplifyLayered(const TetMesh& input, const LayeredSimpli
     LayeredSimplifyOptions o = options;
     o.adaptive_planes = variants[i].adaptive;
     o.max_plane_shift = variants[i].shift;
-    auto level = simplifyOnPlanes(input, o);
+    PlaneHints hints;
+    auto level = simplifyOnPlanes(input, o, &hints);
     if (level && i == 0) {
+      if (!level->report.adaptive_planes) return level;
+      std::vector<size_t> level_planes = hints.chosen_planes;
       // Few slabs: the planes of the other objective too, and the closer level.
-      if (!level->report.adaptive_planes ||
-          level->report.paper_layers > options.both_objectives_max_slabs)
-        return level;
-      o.plane_choice.objective = o.plane_choice.objective == PlaneObjective::kWorstSlab
-                                     ? PlaneObjective::kSlabSum
-                                     : PlaneObjective::kWorstSlab;
-      auto other = simplifyOnPlanes(input, o);
-      if (options.trace && other)
-        options.trace("planes of the other objective: " + std::to_string(other->report.tets) +
-                      " tets, Hausdorff " + fmt("%.4g", other->report.hausdorff_mm) + " mm");
-      if (other && other->report.hausdorff_mm < level->report.hausdorff_mm) level = std::move(other);
+      if (level->report.paper_layers <= options.both_objectives_max_slabs) {
+        LayeredSimplifyOptions other_options = o;
+        other_options.plane_choice.objective =
+            o.plane_choice.objective == PlaneObjective::kWorstSlab ? PlaneObjective::kSlabSum
+                                                                   : PlaneObjective::kWorstSlab;
+        auto other = simplifyOnPlanes(input, other_options, &hints);
+        if (options.trace && other)
+          options.trace("planes of the other objective: " + std::to_string(other->report.tets) +
+                        " tets, Hausdorff " + fmt("%.4g", other->report.hausdorff_mm) + " mm");
+        if (other && other->report.hausdorff_mm < level->report.hausdorff_mm) {
+          level = std::move(other);
+          level_planes = hints.chosen_planes;
+        }
+      }
+      // The estimate against the measurement: raise the chosen slabs' entries to the distances
+      // measured in them, choose again, rebuild while a choice promises a closer level.
+      std::vector<std::vector<size_t>> tried{level_planes};
+      size_t rebuilds = 0;
+      bool refined = false;
+      SlabErrorTable& table = *hints.table;
+      const double spacing = 0.0025 * level->report.distance.diagonal;
+      // Each level built teaches the table its slabs' distances, the kept one or not.
+      const LayeredLevel* last = &*level;
+      std::vector<size_t> last_planes = level_planes;
+      std::optional<LayeredLevel> farther;
+      for (int r = 0; r < options.plane_refinements; ++r) {
+        const std::vector<double> measured =
+            slabDistances(input, last->mesh, hints.plane_z, last_planes, spacing);
+        for (size_t k = 0; k < measured.size(); ++k) {
+          const size_t a = last_planes[k], b = last_planes[k + 1];
+          if (b - a > table.span) continue;
+          double& e = table.errors[a * table.span + (b - a - 1)];
+          e = std::max(e, measured[k]);
+        }
+        if (options.trace) {
+          std::string text = "measured slab distances:";
+          for (size_t k = 0; k < measured.size(); ++k)
+            text += " " + std::to_string(last_planes[k]) + ".." + std::to_string(last_planes[k + 1]) +
+                    " " + fmt("%.2f", measured[k]) + " (est " +
+                    fmt("%.2f", table.error(last_planes[k], last_planes[k + 1])) + ")";
+          options.trace(text);
+        }
+        auto again = chooseKeptPlanes(table, hints.slabs, hints.uniform, o.plane_choice.objective);
+        if (!again) break;
+        if (std::find(tried.begin(), tried.end(), again->kept_planes) != tried.end()) break;
+        if (!(again->estimate_mm < 0.99 * level->report.hausdorff_mm)) break;
+        tried.push_back(again->kept_planes);
+        ++rebuilds;
+        auto rebuilt = simplifyOnPlanes(input, o, &hints);
+        if (options.trace)
+          options.trace("planes chosen again with measured slab errors (estimate " +
+                        fmt("%.4g", again->estimate_mm) + " mm): " +
+                        (rebuilt ? std::to_string(rebuilt->report.tets) + " tets, Hausdorff " +
+                                       fmt("%.4g", rebuilt->report.hausdorff_mm) + " mm"
+                                 : rebuilt.status().message()));
+        if (!rebuilt) {
+          if (rebuilt.status().code() != StatusCode::kUnreachable) return rebuilt.status();
+          break;
+        }
+        if (rebuilt->report.hausdorff_mm < level->report.hausdorff_mm) {
+          level = std::move(rebuilt);
+          level_planes = hints.chosen_planes;
+          last = &*level;
+          refined = true;
+        } else {
+          farther = std::move(*rebuilt);
+          last = &*farther;
+        }
+        last_planes = hints.chosen_planes;
+      }
+      level->report.plane_rebuilds = rebuilds;
+      level->report.planes_refined = refined;
       level->report.seconds = nowSeconds() - t_start;
       return level;
     }
@@ -1007,6 +1133,14 @@ std::string formatLevelReport(const LevelReport& r) {
     else
       std::snprintf(buf, sizeof buf, "Planes      %s\n", planes.c_str());
     out += buf;
+    if (r.plane_rebuilds > 0) {
+      std::snprintf(buf, sizeof buf,
+                    "            chosen again with the slab errors measured on the levels built: "
+                    "%zu rebuilt, %s\n",
+                    r.plane_rebuilds,
+                    r.planes_refined ? "a rebuilt level kept (closer)" : "the first level kept");
+      out += buf;
+    }
   }
   std::snprintf(buf, sizeof buf,
                 "Fidelity    volume %.6g mm^3 (error %+.2f %%), Hausdorff %.4g mm = %.2f %% of the "

@@ -8,8 +8,10 @@
 #include <functional>
 #include <random>
 
+#include "atlas_fixture.h"
 #include "random_volumes.h"
 #include "tetlod/lod/layered_model.h"
+#include "tetlod/lod/mesh_check.h"
 #include "tetlod/lod/simplify_layered.h"
 #include "tetlod/lod/voxel_mesher.h"
 
@@ -199,6 +201,7 @@ TEST_CASE("plane_choice: the chosen planes give a closer level than every M-th p
   LayeredSimplifyOptions options;
   options.rate = 0.9;  // M = 3: planes 0 3 6 9 12 on the paper's grouping
   options.tolerance_refinements = 0;  // the planes are under test, not the contour tolerance
+  options.plane_refinements = 0;      // the first choice (its refinement is tested below)
   auto adaptive = simplifyLayered(m.mesh, options);
   REQUIRE(adaptive.isOk());
   options.adaptive_planes = false;
@@ -212,4 +215,37 @@ TEST_CASE("plane_choice: the chosen planes give a closer level than every M-th p
   CHECK(std::count(adaptive->report.kept_planes.begin(), adaptive->report.kept_planes.end(),
                    size_t(4)) == 1);
   CHECK(adaptive->report.hausdorff_mm < 0.5 * uniform->report.hausdorff_mm);
+}
+
+TEST_CASE("plane_choice: planes chosen again with measured slab errors give a closer level") {
+  // AAL Thalamus_R at 2 x 2 x 1 (23 layers) at 90 %: the estimate of the chosen planes' worst
+  // slab is below what the level measures there, so the table learns the measured distances
+  // and a second choice is built; the closer level is kept.
+#if defined(__SANITIZE_ADDRESS__)
+  return;  // three budget searches: minutes under the sanitizers
+#endif
+  const VoxelMeshResult* thalamus = test::atlasVoxelMesh("aal.nii.gz", 78, {2, 2, 1});
+  if (!thalamus) return;
+  LayeredSimplifyOptions options;
+  options.rate = 0.9;
+  options.tolerance_refinements = 0;
+  options.plane_refinements = 0;
+  auto first = simplifyLayered(thalamus->mesh, options);
+  REQUIRE(first.isOk());
+  options.plane_refinements = 2;
+  auto refined = simplifyLayered(thalamus->mesh, options);
+  REQUIRE(refined.isOk());
+  INFO(formatLevelReport(first->report));
+  INFO(formatLevelReport(refined->report));
+  CHECK(first->report.plane_rebuilds == 0);
+  CHECK_FALSE(first->report.planes_refined);
+  CHECK(first->report.hausdorff_mm > first->report.plane_estimate_mm);
+  CHECK(refined->report.plane_rebuilds >= 1);
+  CHECK(refined->report.planes_refined);
+  CHECK(refined->report.kept_planes != first->report.kept_planes);
+  CHECK(refined->report.hausdorff_mm < first->report.hausdorff_mm);
+  // Still a level of the budget.
+  const double target = 0.1 * double(thalamus->mesh.tetCount());
+  CHECK(std::abs(double(refined->mesh.tetCount()) - target) <= 0.05 * target);
+  CHECK(checkTetMesh(refined->mesh).valid());
 }

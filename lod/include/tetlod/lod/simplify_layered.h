@@ -51,6 +51,11 @@ struct LayeredSimplifyOptions {
   /// A level of at most this many slabs (high rates, cheap to build) is also built on the planes
   /// of the other objective (PlaneObjective), and the one closer to the input is kept.
   size_t both_objectives_max_slabs = 4;
+  /// The choice's error table is an estimate. When the level built on the chosen planes is
+  /// farther from the input than the estimate of its worst slab, every chosen slab's entry is
+  /// raised to the distance measured inside it, the planes are chosen again, and the level is
+  /// rebuilt when the choice changed; at most this many rebuilds, the closest level kept.
+  int plane_refinements = 2;
   /// Contour thinning tolerance as a fraction of the core grid spacing h.
   double tolerance_ratio = 0.5;
   /// After a level within the budget is found, the tolerance ratio is halved this many times,
@@ -125,6 +130,10 @@ struct LevelReport {
   PlaneObjective plane_objective = PlaneObjective::kWorstSlab;  ///< when adaptive_planes
   double plane_estimate_mm = 0;
   double uniform_plane_estimate_mm = 0;
+  /// Levels rebuilt on planes chosen again with measured slab errors (plane_refinements), and
+  /// whether the kept level is one of them.
+  size_t plane_rebuilds = 0;
+  bool planes_refined = false;
   size_t vertices = 0;
   size_t tets = 0;
   double target_tets = 0;      ///< (1 - r) * N0
