@@ -156,7 +156,119 @@ bool fillNotch(SlabMesh& s, float z, uint32_t v, uint32_t x, uint32_t y, size_t*
   return false;
 }
 
+// The vertices of `s` on the plane z = `z`, by their exact (x, y).
+std::map<std::pair<uint32_t, uint32_t>, uint32_t> planeVertices(const SlabMesh& s, float z) {
+  std::map<std::pair<uint32_t, uint32_t>, uint32_t> out;
+  for (uint32_t v = 0; v < s.vertexCount(); ++v)
+    if (s.positions[3 * v + 2] == z)
+      out.emplace(std::make_pair(coordinateBits(s.positions[3 * v]),
+                                 coordinateBits(s.positions[3 * v + 1])),
+                  v);
+  return out;
+}
+
+// The faces of `s` with three vertices on the plane z = `z` (its cap there), sorted.
+std::vector<Face> capFaces(const SlabMesh& s, float z) {
+  std::vector<Face> out;
+  for (size_t t = 0; t < s.tetCount(); ++t) {
+    const uint32_t* q = &s.tets[4 * t];
+    for (int k = 0; k < 4; ++k) {
+      const Face f = sorted({q[(k + 1) % 4], q[(k + 2) % 4], q[(k + 3) % 4]});
+      if (onPlane(s, f, z)) out.push_back(f);
+    }
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+double planarArea(const SlabMesh& s, const Face& f) {
+  const auto a = at(s, f[0]), b = at(s, f[1]), c = at(s, f[2]);
+  return 0.5 * std::abs((b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]));
+}
+
+// Fills, in `s`, the triangles of `o`'s cap on z that `s` lacks; returns the fills made.
+size_t fillNotchesOf(SlabMesh& s, const SlabMesh& o, float z, PinchRepairStats* stats) {
+  size_t fills = 0;
+  const std::vector<Face> other = capFaces(o, z);
+  for (bool progress = true; progress;) {
+    progress = false;
+    const auto mine = planeVertices(s, z);
+    const std::vector<Face> have = capFaces(s, z);
+    for (const Face& f : other) {
+      std::array<uint32_t, 3> w{};
+      bool all = true;
+      for (int k = 0; k < 3; ++k) {
+        const auto it = mine.find({coordinateBits(o.positions[3 * f[size_t(k)]]),
+                                   coordinateBits(o.positions[3 * f[size_t(k)] + 1])});
+        if (it == mine.end()) {
+          all = false;
+          break;
+        }
+        w[size_t(k)] = it->second;
+      }
+      if (!all) continue;
+      const Face g = sorted(w);
+      if (std::binary_search(have.begin(), have.end(), g)) continue;
+      size_t added = 0;
+      for (int k = 0; k < 3 && !added; ++k)
+        if (fillNotch(s, z, w[size_t(k)], w[size_t(k + 1) % 3], w[size_t(k + 2) % 3], &added)) {
+          ++fills;
+          if (stats) {
+            ++stats->notches_filled;
+            stats->notch_tets += added;
+            stats->notch_area_mm2 += planarArea(s, g);
+          }
+        }
+      if (added) {
+        progress = true;
+        break;  // the cap and the walls changed: look again
+      }
+    }
+  }
+  return fills;
+}
+
 }  // namespace
+
+void fillPlaneNotches(std::vector<SlabMesh>& slabs, int32_t label, PinchRepairStats* stats) {
+  CheckOptions quick;
+  quick.quality = false;
+  quick.self_intersections = false;
+  size_t pinched_before = SIZE_MAX;
+  for (size_t i = 0; i + 1 < slabs.size(); ++i) {
+    SlabMesh& lower = slabs[i];
+    SlabMesh& upper = slabs[i + 1];
+    if (lower.tetCount() == 0 || upper.tetCount() == 0 || lower.top_plane != upper.bottom_plane)
+      continue;
+    const SlabMesh lower_was = lower, upper_was = upper;
+    PinchRepairStats local;
+    size_t fills = fillNotchesOf(upper, lower, lower.z_top, &local);
+    fills += fillNotchesOf(lower, upper, lower.z_top, &local);
+    if (fills == 0) continue;
+    // Kept only when the level has no more non-manifold places than before.
+    if (pinched_before == SIZE_MAX) {
+      std::vector<SlabMesh> was = slabs;
+      was[i] = lower_was;
+      was[i + 1] = upper_was;
+      const MeshReport r = checkTetMesh(assembleLevel(was, label), quick);
+      pinched_before = r.non_manifold_vertices.count + r.non_manifold_edges.count;
+    }
+    const MeshReport r = checkTetMesh(assembleLevel(slabs, label), quick);
+    const size_t pinched = r.non_manifold_vertices.count + r.non_manifold_edges.count;
+    if (pinched > pinched_before) {
+      lower = lower_was;
+      upper = upper_was;
+      if (stats) ++stats->notch_fills_undone;
+      continue;
+    }
+    pinched_before = pinched;
+    if (stats) {
+      stats->notches_filled += local.notches_filled;
+      stats->notch_tets += local.notch_tets;
+      stats->notch_area_mm2 += local.notch_area_mm2;
+    }
+  }
+}
 
 size_t repairPlanePinches(std::vector<SlabMesh>& slabs, int32_t label, size_t max_vertices,
                           PinchRepairStats* stats) {

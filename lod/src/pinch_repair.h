@@ -29,7 +29,18 @@ struct PinchRepairStats {
   size_t pinched = 0;     ///< non-manifold boundary vertices found on shared planes
   size_t repaired = 0;    ///< of them, filled so that the level is manifold there
   size_t tets_added = 0;  ///< tets the fills added
+  size_t notches_filled = 0;     ///< cap triangles given back by fillPlaneNotches
+  size_t notch_tets = 0;         ///< tets those fills added
+  double notch_area_mm2 = 0;     ///< (x, y) area of the triangles given back
+  size_t notch_fills_undone = 0; ///< shared planes whose fills were undone (the level pinched)
 };
+
+/// Gives back to each slab the triangles of a shared plane that the other slab covers and this
+/// one lost (a star carved next to a stuck intermediate vertex leaves a pit in the slab under
+/// the other's cap): every such triangle whose three corners the slab still has is filled as a
+/// notch (above), repeatedly while a fill succeeds. A plane whose fills would make the
+/// assembled level non-manifold there keeps its slabs as they were.
+void fillPlaneNotches(std::vector<SlabMesh>& slabs, int32_t label, PinchRepairStats* stats);
 
 /// Fills notches at the non-manifold boundary vertices of assembleLevel(slabs) that lie on a
 /// plane shared by two consecutive slabs (at most `max_vertices` of them, first by index).

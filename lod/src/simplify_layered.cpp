@@ -288,7 +288,7 @@ StatusOr<Attempt> buildLevel(const TetMesh& input, const LayeredSlabs& layered,
                              const std::vector<PlaneSection>& sections, double scale,
                              const LayeredSimplifyOptions& options, double target_tets,
                              size_t input_tets, int32_t label, double tolerance_ratio,
-                             size_t* failed_plane) {
+                             size_t* failed_plane, bool fill_notches = false) {
   const double t0 = nowSeconds();
   *failed_plane = SIZE_MAX;
   Attempt attempt;
@@ -370,6 +370,7 @@ StatusOr<Attempt> buildLevel(const TetMesh& input, const LayeredSlabs& layered,
   }
   // Two caps of a shared plane meeting at a vertex only (a carved notch next to a notch of the
   // other side's section): one notch is filled (pinch_repair.h).
+  if (fill_notches) detail::fillPlaneNotches(slabs, label, &attempt.pinch);
   detail::repairPlanePinches(slabs, label, 16, &attempt.pinch);
   // The budget's last step: in-plane collapses inside the kept planes' regions (no boundary
   // geometry changes), then along the contours within the thinning tolerance, both sides of a
@@ -694,6 +695,7 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
     std::string first_failure;
     size_t planes_dropped = 0;
   };
+  bool search_fills = false;  // the search runs without fillPlaneNotches (see below)
   auto search = [&](double ratio, double scale, int max_steps, LayeredSlabs& slabs) {
     Search out;
     double best_miss = INFINITY;
@@ -707,7 +709,7 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
       if (lattice_unit > 0)
         scale = std::max(lattice_unit, std::round(scale / lattice_unit) * lattice_unit);
       auto attempt = buildLevel(input, slabs, *sections, scale, options, target,
-                                input.tetCount(), label, ratio, &failed_plane);
+                                input.tetCount(), label, ratio, &failed_plane, search_fills);
       if (!attempt && failed_plane != SIZE_MAX &&
           int(planes_dropped + out.planes_dropped) < options.max_plane_drops) {
         // The fallback: drop that kept plane (rebuild its two slabs as one) and try again at
@@ -903,6 +905,43 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
                       (failures ? ", " + std::to_string(failures) + " failed: " + first_failure
                                 : std::string()) +
                       ")");
+  // The chosen level again with the carved triangles given back where the other slab covers
+  // them (fillPlaneNotches); kept when it is valid, within the budget and closer. (The search
+  // runs without: the fills move the count, and the count's jumps would steer the search.)
+  SurfaceDistanceOptions distance;
+  distance.sample_spacing = options.distance_spacing;
+  std::optional<SurfaceDistance> measured;
+  if (options.fill_plane_notches && options.fixed_scale <= 0) {
+    // A short search with the fills, from the chosen scale and tolerance.
+    search_fills = true;
+    LayeredSlabs slabs = *layered;
+    Search filled = search(chosen.tolerance / chosen.scale, chosen.scale,
+                           options.refinement_steps, slabs);
+    search_fills = false;
+    steps += filled.steps;
+    report.search_steps = steps;
+    if (filled.accepted && filled.best->pinch.notches_filled > 0) {
+      const SurfaceDistance with = boundaryDistance(original, filled.best->mesh, distance);
+      const SurfaceDistance without = boundaryDistance(original, chosen.mesh, distance);
+      if (options.trace)
+        options.trace("carved triangles given back: " +
+                      std::to_string(filled.best->pinch.notches_filled) + ", " +
+                      std::to_string(filled.best->mesh.tetCount()) + " tets, Hausdorff " +
+                      fmt("%.4g", with.hausdorff) + " mm (without " +
+                      fmt("%.4g", without.hausdorff) + " mm)");
+      if (with.hausdorff < without.hausdorff) {
+        chosen = std::move(*filled.best);
+        best_report = std::move(filled.best_report);
+        planes_dropped += filled.planes_dropped;
+        *layered = std::move(slabs);
+        measured = with;
+      } else {
+        measured = without;
+      }
+    } else if (options.trace) {
+      options.trace("carved triangles given back: no level within the budget with them");
+    }
+  }
   const MeshReport& level_report = *best_report;
   report.failed_attempts = size_t(failures);
   report.valid = true;
@@ -912,9 +951,7 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
   report.volume = level_report.tet_volume;
   report.volume_error =
       report.input_volume > 0 ? (report.volume - report.input_volume) / report.input_volume : 0;
-  SurfaceDistanceOptions distance;
-  distance.sample_spacing = options.distance_spacing;
-  report.distance = boundaryDistance(original, chosen.mesh, distance);
+  report.distance = measured ? *measured : boundaryDistance(original, chosen.mesh, distance);
   report.hausdorff_mm = report.distance.hausdorff;
   report.hausdorff_percent = diag > 0 ? 100.0 * report.hausdorff_mm / diag : 0;
   report.dihedral_min = level_report.dihedral_min;
@@ -945,6 +982,10 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
   fallback("pinched shared-plane vertex: a notch of one slab's cap filled with " +
                std::to_string(chosen.pinch.tets_added) + " tets",
            chosen.pinch.repaired);
+  fallback("carved kept-plane triangle given back: the other slab covers it (" +
+               fmt("%.4g", chosen.pinch.notch_area_mm2) + " mm^2, " +
+               std::to_string(chosen.pinch.notch_tets) + " tets)",
+           chosen.pinch.notches_filled);
   fallback("slab split: a part of the model starts and ends between its kept planes",
            report.slab_splits);
   fallback("kept plane dropped: its two slabs could not be made to conform there (rebuilt as one)",

@@ -222,3 +222,44 @@ TEST_CASE("pinch_repair: slabs that do not share a plane are not touched") {
   CHECK(stats.pinched == 0);
   CHECK(slabs[1].tets == upper);
 }
+
+TEST_CASE("pinch_repair: a slab's lost triangle under the other slab's cap is given back") {
+  // Below the plane every sector, above every sector but 2 (as if a star carved there): the
+  // level is valid but has a step where the input had none. fillPlaneNotches gives sector 2's
+  // plane triangle back to the upper slab.
+  std::vector<SlabMesh> slabs{hexagonSlab(0, 1, 0, {0, 1, 2, 3, 4, 5}),
+                              hexagonSlab(1, 2, 1, {0, 1, 3, 4, 5})};
+  slabs[1].slab_index = 1;
+  const TetMesh before = assembleLevel(slabs, 1);
+  REQUIRE(check(before).valid());
+  const std::vector<uint32_t> lower_tets = slabs[0].tets;
+  detail::PinchRepairStats stats;
+  detail::fillPlaneNotches(slabs, 1, &stats);
+  CHECK(stats.notches_filled == 1);
+  CHECK(stats.notch_tets == 1);
+  CHECK(stats.notch_area_mm2 == Approx(std::sqrt(3.0) / 4.0 * 16.0));
+  CHECK(stats.notch_fills_undone == 0);
+  CHECK(slabs[0].tets == lower_tets);
+  const TetMesh after = assembleLevel(slabs, 1);
+  CHECK(check(after).valid());
+  CHECK(check(toTetMesh(slabs[1])).valid());
+  CHECK(volume(after) - volume(before) == Approx(std::sqrt(3.0) / 4.0 * 16.0 / 3.0).epsilon(1e-6));
+  // Nothing left to give back.
+  detail::PinchRepairStats again;
+  detail::fillPlaneNotches(slabs, 1, &again);
+  CHECK(again.notches_filled == 0);
+}
+
+TEST_CASE("pinch_repair: giving back lost triangles also mends a pinch") {
+  std::vector<SlabMesh> slabs{hexagonSlab(0, 1, 0, {0, 1, 2, 3, 4}),
+                              hexagonSlab(1, 2, 1, {0, 1, 3, 4, 5})};
+  slabs[1].slab_index = 1;
+  REQUIRE(check(assembleLevel(slabs, 1)).non_manifold_vertices.count == 1);
+  detail::PinchRepairStats stats;
+  detail::fillPlaneNotches(slabs, 1, &stats);
+  // Sector 2 back to the upper slab, sector 5 back to the lower one.
+  CHECK(stats.notches_filled == 2);
+  const MeshReport r = check(assembleLevel(slabs, 1));
+  CHECK(r.valid());
+  CHECK(r.non_manifold_vertices.count == 0);
+}

@@ -131,9 +131,11 @@ TEST_CASE("simplify_layered: the liver at 90 % is valid, on budget, layered on i
   // The one rate of the issue-3 acceptance tests run by default (the others are [issue3]).
   const lod::VoxelMeshResult* liver = test::liverVoxelMesh({12, 12, 5});
   if (!liver) return;
-  // No refinement of the contour tolerance (the default makes two), to keep the test short.
+  // No refinement of the contour tolerance or of the planes (the defaults make two each), to keep
+  // the test short.
   lod::LayeredSimplifyOptions options{0.9};
   options.tolerance_refinements = 0;
+  options.plane_refinements = 0;  // tested in plane_choice_test
 #if defined(__SANITIZE_ADDRESS__)
   // Under the sanitizers the paper's planes: their search takes fewer attempts on this input
   // (the chosen planes run under the sanitizers in plane_choice_test).

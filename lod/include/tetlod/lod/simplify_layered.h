@@ -56,6 +56,9 @@ struct LayeredSimplifyOptions {
   /// raised to the distance measured inside it, the planes are chosen again, and the level is
   /// rebuilt when the choice changed; at most this many rebuilds, the closest level kept.
   int plane_refinements = 2;
+  /// Give back to a slab the triangles of a shared plane it lost to carving where the other
+  /// slab covers them (pinch_repair.h, fillPlaneNotches).
+  bool fill_plane_notches = true;
   /// Contour thinning tolerance as a fraction of the core grid spacing h.
   double tolerance_ratio = 0.5;
   /// After a level within the budget is found, the tolerance ratio is halved this many times,
