@@ -500,6 +500,9 @@ struct PlaneHints {
   std::vector<size_t> chosen_planes;  ///< out: the last choice's kept planes
   size_t slabs = 0;                   ///< the paper's slab count at the rate
   std::vector<size_t> uniform;        ///< every M-th plane
+  /// The core spacing the budget search starts from (0: from the sections' mean area); a
+  /// level built again on other planes starts from the last level's spacing.
+  double start_scale = 0;
 };
 
 /// The largest distance (mm) between the boundaries of `input` and `level` seen inside each
@@ -675,6 +678,7 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
             (input_report.bbox_max[a] - input_report.bbox_min[a]);
   diag = std::sqrt(diag);
   double scale = options.fixed_scale;
+  if (scale <= 0 && hints && hints->start_scale > 0) scale = hints->start_scale;
   if (scale <= 0) {
     const double per_slab = target / double(std::max<size_t>(1, layered->slabs.size()));
     const double area = meanSectionArea(*sections);
@@ -1054,6 +1058,7 @@ StatusOr<LayeredLevel> simplifyLayered(const TetMesh& input, const LayeredSimpli
         other_options.plane_choice.objective =
             o.plane_choice.objective == PlaneObjective::kWorstSlab ? PlaneObjective::kSlabSum
                                                                    : PlaneObjective::kWorstSlab;
+        hints.start_scale = level->report.scale;
         auto other = simplifyOnPlanes(input, other_options, &hints);
         if (options.trace && other)
           options.trace("planes of the other objective: " + std::to_string(other->report.tets) +
@@ -1097,6 +1102,7 @@ StatusOr<LayeredLevel> simplifyLayered(const TetMesh& input, const LayeredSimpli
         if (!(again->estimate_mm < 0.99 * level->report.hausdorff_mm)) break;
         tried.push_back(again->kept_planes);
         ++rebuilds;
+        hints.start_scale = level->report.scale;
         auto rebuilt = simplifyOnPlanes(input, o, &hints);
         if (options.trace)
           options.trace("planes chosen again with measured slab errors (estimate " +
