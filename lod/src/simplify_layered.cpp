@@ -521,9 +521,7 @@ std::vector<double> slabDistances(const TetMesh& input, const TetMesh& level,
   for (int side = 0; side < 2; ++side) {
     SurfaceClosestPoint other(side == 0 ? b : a);
     if (other.empty()) continue;
-    const std::vector<double> samples = surfaceSamplePoints(side == 0 ? a : b, spacing);
-    for (size_t i = 0; i + 2 < samples.size(); i += 3) {
-      const double* p = &samples[i];
+    visitSurfaceSamples(side == 0 ? a : b, spacing, [&](const double* p) {
       const size_t k = size_t(std::upper_bound(z.begin(), z.end(), p[2]) - z.begin());
       // Slab k - 1 holds z in [z[k - 1], z[k]); clamp to the first and last slab.
       const size_t slab = std::min(out.size() - 1, k == 0 ? 0 : k - 1);
@@ -533,7 +531,7 @@ std::vector<double> slabDistances(const TetMesh& input, const TetMesh& level,
         out[slab - 1] = std::max(out[slab - 1], d);
       if (slab + 1 < out.size() && std::abs(p[2] - z[slab + 1]) <= on_plane)
         out[slab + 1] = std::max(out[slab + 1], d);
-    }
+    });
   }
   return out;
 }

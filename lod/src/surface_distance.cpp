@@ -590,6 +590,14 @@ double SurfaceClosestPoint::distance(const double p[3], double closest[3], uint3
   return std::sqrt(impl_->grid.query(p, impl_->scratch, closest, triangle));
 }
 
+void visitSurfaceSamples(const TriangleMesh& surface, double spacing,
+                         const std::function<void(const double*)>& visit) {
+  const Surface s = makeSurface(surface);
+  if (!(spacing > 0)) spacing = kInf;
+  const size_t elements = s.vertexCount() + s.edgeCount() + s.triangleCount();
+  for (size_t i = 0; i < elements; ++i) forEachSample(s, spacing, i, visit);
+}
+
 std::vector<double> surfaceSamplePoints(const TriangleMesh& surface, double spacing) {
   const Surface s = makeSurface(surface);
   if (!(spacing > 0)) spacing = kInf;

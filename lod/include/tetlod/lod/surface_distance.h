@@ -12,6 +12,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <vector>
 
@@ -63,6 +64,11 @@ SurfaceDistance boundaryDistance(const TetMesh& a, const TetMesh& b,
 /// barycentric grid of ceil(longest edge / spacing) steps (triangle order). Triangles with an
 /// out-of-range index or a non-finite coordinate are ignored (here and in surfaceDistance).
 std::vector<double> surfaceSamplePoints(const TriangleMesh& surface, double spacing);
+
+/// The same samples, in the same order, handed to `visit` one at a time (x, y, z) instead of
+/// stored: memory independent of their number.
+void visitSurfaceSamples(const TriangleMesh& surface, double spacing,
+                         const std::function<void(const double*)>& visit);
 
 /// Exact closest points on a fixed triangle surface through a uniform grid, reused across
 /// queries (the query side of surfaceDistance). Keeps its own copy of the triangles. Queries
