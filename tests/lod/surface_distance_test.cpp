@@ -350,6 +350,12 @@ TEST_CASE("surface_distance: samples respect the spacing and the sample budget")
   CHECK(worst <= 0.1);
   // Only the vertices at a non-positive spacing.
   CHECK(surfaceSamplePoints(tri, 0).size() == 9);
+  // The visitor hands out the same samples in the same order.
+  for (const TriangleMesh& m : {tri, boundarySurface(tetlod::test::unitCubeMesh(2))}) {
+    std::vector<double> visited;
+    visitSurfaceSamples(m, 0.1, [&](const double* p) { visited.insert(visited.end(), p, p + 3); });
+    CHECK(visited == surfaceSamplePoints(m, 0.1));
+  }
 
   // The budget: the spacing grows until both sides fit.
   const TriangleMesh cube = boundarySurface(tetlod::test::unitCubeMesh(1));
