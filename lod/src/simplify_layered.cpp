@@ -1072,7 +1072,12 @@ StatusOr<LayeredLevel> simplifyLayered(const TetMesh& input, const LayeredSimpli
       size_t rebuilds = 0;
       bool refined = false;
       SlabErrorTable& table = *hints.table;
-      const double spacing = 0.0025 * level->report.distance.diagonal;
+      // 0.25 % of the diagonal, coarser when that would exceed ~2^17 samples a side.
+      const SurfaceDistance& measure = level->report.distance;
+      const double spacing = std::max(
+          0.0025 * measure.diagonal,
+          measure.spacing * std::sqrt(double(std::max(measure.samples_a, measure.samples_b)) /
+                                      131072.0));
       // Each level built teaches the table its slabs' distances, the kept one or not.
       const LayeredLevel* last = &*level;
       std::vector<size_t> last_planes = level_planes;

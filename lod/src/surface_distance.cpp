@@ -25,8 +25,10 @@
 #include <array>
 #include <atomic>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <thread>
+#include <tuple>
 #include <utility>
 
 #include "tetlod/lod/mesh_check.h"
@@ -372,6 +374,13 @@ class TriangleGrid {
   /// `hint`, when not UINT32_MAX, is a (grid) triangle index tried first: a near one (the answer
   /// of a neighbouring query) makes the cell and box tests prune most of the search; the
   /// distance returned does not depend on it. `found` receives the grid index of the answer.
+  /// Squared distance from p to the grid's triangle `t` (grid index, as `found` gives it).
+  double distanceTo(const double p[3], uint32_t t) const {
+    double q[3];
+    closestOnTriangle(p, &tri_[9 * size_t(t)], q);
+    return dist2(p, q);
+  }
+
   double query(const double p[3], Scratch& scratch, double closest[3], uint32_t* triangle,
                uint32_t hint = UINT32_MAX, uint32_t* found = nullptr) const {
     if (empty()) return kInf;
@@ -485,7 +494,12 @@ struct SideResult {
   std::array<double, 3> at{0, 0, 0};  ///< the sample farthest from the other surface
 };
 
-SideResult measureSide(const Surface& from, const TriangleGrid& to, double spacing) {
+/// Distances of the samples of `from` at `spacing` to `to`, per element. With `prune`, the
+/// maximum only (no mean): the vertices are evaluated, then every edge and then every triangle
+/// whose bound (see below) could raise the largest distance met so far by more than 1e-9 of
+/// the diagonal; the others are skipped.
+SideResult measureSide(const Surface& from, const TriangleGrid& to, double spacing,
+                       bool prune = false) {
   const size_t nv = from.vertexCount(), ne = from.edgeCount(), nt = from.triangleCount();
   const size_t elements = nv + ne + nt;
   std::vector<double> sum(elements, 0.0), max(elements, 0.0);
@@ -497,38 +511,173 @@ SideResult measureSide(const Surface& from, const TriangleGrid& to, double spaci
   if (total_samples > 20000)
     threads = std::clamp(std::thread::hardware_concurrency(), 1u, 8u);
   constexpr size_t kChunk = 256;
-  std::atomic<size_t> next_chunk{0};
-  auto work = [&]() {
-    Scratch scratch;
-    for (;;) {
-      const size_t begin = next_chunk.fetch_add(kChunk);
-      if (begin >= elements) break;
-      const size_t end = std::min(elements, begin + kChunk);
-      for (size_t i = begin; i < end; ++i) {
-        double s = 0, m = 0;
-        size_t n = 0;
-        std::array<double, 3> at{0, 0, 0};
-        uint32_t hint = UINT32_MAX;  // per element, so that threads do not change the result
-        forEachSample(from, spacing, i, [&](const double* p) {
-          const double d = std::sqrt(to.query(p, scratch, nullptr, nullptr, hint, &hint));
-          s += d;
-          if (d > m || n == 0) at = {p[0], p[1], p[2]};
-          m = std::max(m, d);
-          ++n;
-        });
-        sum[i] = s;
-        max[i] = m;
-        max_at[i] = at;
-        count[i] = n;
+  // Elements [begin, end) not skipped by `keep` (deterministic: each element alone).
+  auto run = [&](size_t begin_all, size_t end_all, const std::function<bool(size_t)>& keep) {
+    std::atomic<size_t> next_chunk{begin_all};
+    auto work = [&]() {
+      Scratch scratch;
+      for (;;) {
+        const size_t begin = next_chunk.fetch_add(kChunk);
+        if (begin >= end_all) break;
+        const size_t end = std::min(end_all, begin + kChunk);
+        for (size_t i = begin; i < end; ++i) {
+          if (!keep(i)) continue;
+          double s = 0, m = 0;
+          size_t n = 0;
+          std::array<double, 3> at{0, 0, 0};
+          uint32_t hint = UINT32_MAX;  // per element, so that threads do not change the result
+          forEachSample(from, spacing, i, [&](const double* p) {
+            const double d = std::sqrt(to.query(p, scratch, nullptr, nullptr, hint, &hint));
+            s += d;
+            if (d > m || n == 0) at = {p[0], p[1], p[2]};
+            m = std::max(m, d);
+            ++n;
+          });
+          sum[i] = s;
+          max[i] = m;
+          max_at[i] = at;
+          count[i] = n;
+        }
       }
+    };
+    const unsigned k_threads = end_all - begin_all > kChunk ? threads : 1u;
+    if (k_threads <= 1) {
+      work();
+    } else {
+      std::vector<std::thread> pool;
+      for (unsigned k = 0; k < k_threads; ++k) pool.emplace_back(work);
+      for (std::thread& t : pool) t.join();
     }
   };
-  if (threads <= 1) {
-    work();
+  if (!prune) {
+    run(0, elements, [](size_t) { return true; });
   } else {
-    std::vector<std::thread> pool;
-    for (unsigned k = 0; k < threads; ++k) pool.emplace_back(work);
-    for (std::thread& t : pool) t.join();
+    // Vertices first, with the triangle of `to` closest to each.
+    std::vector<uint32_t> nearest(nv, 0);
+    {
+      Scratch scratch;
+      for (size_t v = 0; v < nv; ++v) {
+        const double* p = from.vertex(uint32_t(v));
+        uint32_t found = 0;
+        const double d = std::sqrt(to.query(p, scratch, nullptr, nullptr, UINT32_MAX, &found));
+        sum[v] = d;
+        max[v] = d;
+        max_at[v] = {p[0], p[1], p[2]};
+        count[v] = 1;
+        nearest[v] = found;
+      }
+    }
+    // The distance to one triangle of `to` is convex, so on a segment or a triangle of `from` it
+    // is at most its largest value at the corners: the bound is the smallest such over the
+    // corners' nearest triangles (and never above the Lipschitz bound, corner distance plus the
+    // farthest corner). An element whose bound is within `slack` of the largest distance met
+    // (vertices, then edges) cannot raise it by more than that and is skipped.
+    const double slack = 1e-9 * from.diagonal();
+    auto convexBound = [&](const uint32_t* corners, int n) {
+      double bound = INFINITY;
+      for (int k = 0; k < n; ++k) {
+        double worst = 0;
+        for (int j = 0; j < n; ++j)
+          worst = std::max(worst, to.distanceTo(from.vertex(corners[j]), nearest[corners[k]]));
+        bound = std::min(bound, std::sqrt(worst));
+      }
+      for (int k = 0; k < n; ++k) {
+        double far = 0;
+        for (int j = 0; j < n; ++j)
+          far = std::max(far, dist2(from.vertex(corners[k]), from.vertex(corners[j])));
+        bound = std::min(bound, max[corners[k]] + std::sqrt(far));
+      }
+      return bound;
+    };
+    double threshold = 0;
+    for (size_t v = 0; v < nv; ++v) threshold = std::max(threshold, max[v]);
+    run(nv, nv + ne, [&](size_t i) {
+      return convexBound(&from.edges[2 * (i - nv)], 2) > threshold + slack;
+    });
+    for (size_t e = nv; e < nv + ne; ++e) threshold = std::max(threshold, max[e]);
+    // Triangles: their interior grid in blocks of kBlock x kBlock steps; a block is skipped
+    // when the bound over the parallelogram of its four corner points (convex, so the same
+    // bounds hold there) cannot raise the threshold, otherwise its samples are evaluated.
+    constexpr size_t kBlock = 6;
+    std::atomic<size_t> next_triangle{0};
+    auto triangles = [&]() {
+      Scratch scratch;
+      for (;;) {
+        const size_t begin = next_triangle.fetch_add(16);
+        if (begin >= nt) break;
+        for (size_t t = begin; t < std::min(nt, begin + 16); ++t) {
+          const size_t i = nv + ne + t;
+          const uint32_t* corners = &from.tris[3 * t];
+          if (!(convexBound(corners, 3) > threshold + slack)) continue;
+          const double* a = from.vertex(corners[0]);
+          const double* b = from.vertex(corners[1]);
+          const double* c = from.vertex(corners[2]);
+          const size_t n = size_t(steps(from.longestEdge(t), spacing));
+          auto point = [&](size_t j, size_t k, double p[3]) {
+            const double u = double(j) / double(n), w = double(k) / double(n);
+            for (int x = 0; x < 3; ++x) p[x] = a[x] + u * (b[x] - a[x]) + w * (c[x] - a[x]);
+          };
+          double m = 0;
+          size_t n_eval = 0, best_j = 0, best_k = 0;
+          std::array<double, 3> at{0, 0, 0};
+          uint32_t hint = UINT32_MAX;
+          for (size_t j0 = 1; j0 + 1 < n; j0 += kBlock) {
+            for (size_t k0 = 1; j0 + k0 + 1 <= n; k0 += kBlock) {
+              const size_t j1 = std::min(j0 + kBlock - 1, n - 2);
+              const size_t k1 = std::min(k0 + kBlock - 1, n - 1 - j0);
+              bool evaluate = true;
+              if (j1 > j0 || k1 > k0) {
+                double q[4][3];
+                point(j0, k0, q[0]);
+                point(j1, k0, q[1]);
+                point(j0, k1, q[2]);
+                point(j1, k1, q[3]);
+                uint32_t near[4];
+                double d[4];
+                for (int x = 0; x < 4; ++x)
+                  d[x] = std::sqrt(to.query(q[x], scratch, nullptr, nullptr, hint, &near[x]));
+                double bound = INFINITY;
+                for (int x = 0; x < 4; ++x) {
+                  double worst = 0, far = 0;
+                  for (int y = 0; y < 4; ++y) {
+                    worst = std::max(worst, to.distanceTo(q[y], near[x]));
+                    far = std::max(far, dist2(q[x], q[y]));
+                  }
+                  bound = std::min({bound, std::sqrt(worst), d[x] + std::sqrt(far)});
+                }
+                evaluate = bound > threshold + slack;
+              }
+              if (!evaluate) continue;
+              for (size_t j = j0; j <= j1; ++j)
+                for (size_t k = k0; k <= k1 && j + k + 1 <= n; ++k) {
+                  double p[3];
+                  point(j, k, p);
+                  const double dd = std::sqrt(to.query(p, scratch, nullptr, nullptr, hint, &hint));
+                  // The first sample in the full order (j, then k) among the largest.
+                  if (n_eval == 0 || dd > m ||
+                      (dd == m && std::tie(j, k) < std::tie(best_j, best_k))) {
+                    m = dd;
+                    best_j = j;
+                    best_k = k;
+                    at = {p[0], p[1], p[2]};
+                  }
+                  ++n_eval;
+                }
+            }
+          }
+          max[i] = m;
+          max_at[i] = at;
+          count[i] = n_eval;
+        }
+      }
+    };
+    if (threads <= 1 || nt < 64) {
+      triangles();
+    } else {
+      std::vector<std::thread> pool;
+      for (unsigned k = 0; k < threads; ++k) pool.emplace_back(triangles);
+      for (std::thread& th : pool) th.join();
+    }
   }
 
   SideResult r;
@@ -536,6 +685,11 @@ SideResult measureSide(const Surface& from, const TriangleGrid& to, double spaci
     if (count[i] > 0 && (max[i] > r.max || r.samples == 0)) r.at = max_at[i];
     r.max = std::max(r.max, max[i]);
     r.samples += count[i];
+  }
+  if (prune) {
+    r.samples = size_t(total_samples);
+    r.mean = std::numeric_limits<double>::quiet_NaN();
+    return r;
   }
   // Area-weighted mean of the per-triangle means; plain mean if the area is zero. Within a
   // triangle of n grid steps the samples carry the weights of the trapezoid rule on its
@@ -637,8 +791,24 @@ SurfaceDistance surfaceDistance(const TriangleMesh& a, const TriangleMesh& b,
   r.spacing = spacing;
 
   const TriangleGrid grid_a(sa), grid_b(sb);
-  const SideResult ab = measureSide(sa, grid_b, spacing);
-  const SideResult ba = measureSide(sb, grid_a, spacing);
+  // A side of more samples than mean_samples: its maximum from the pruned evaluation, its mean
+  // from a coarser sampling of at most that many.
+  const double mean_limit = double(std::max<size_t>(options.mean_samples, 1));
+  auto side = [&](const Surface& from, const TriangleGrid& to) {
+    if (!std::isfinite(spacing) || sampleCount(from, spacing) <= mean_limit)
+      return measureSide(from, to, spacing);
+    SideResult r = measureSide(from, to, spacing, true);
+    double coarse = spacing;
+    for (int iteration = 0; iteration < 400 && std::isfinite(coarse); ++iteration) {
+      const double c = sampleCount(from, coarse);
+      if (c <= mean_limit || c <= double(from.vertexCount())) break;
+      coarse *= std::max(1.02, std::sqrt(c / mean_limit));
+    }
+    r.mean = measureSide(from, to, coarse).mean;
+    return r;
+  };
+  const SideResult ab = side(sa, grid_b);
+  const SideResult ba = side(sb, grid_a);
   r.a_to_b = ab.max;
   r.b_to_a = ba.max;
   r.hausdorff = std::max(ab.max, ba.max);

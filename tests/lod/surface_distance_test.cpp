@@ -453,3 +453,35 @@ TEST_CASE("surface_distance: 10^6 samples against 10^5 triangles", "[.perf]") {
                   << " triangles each: " << seconds << " s; hausdorff " << d.hausdorff);
   CHECK(d.hausdorff == Approx(0.5).margin(0.05));
 }
+
+TEST_CASE("surface_distance: the pruned maximum is the full evaluation's, value and place") {
+  // The liver against a simplified-looking surface: its own boundary with every vertex moved
+  // by a deterministic pseudo-random offset up to 2 mm, so that distances vary everywhere.
+  const auto* liver = tetlod::test::liverVoxelMesh({12, 12, 5});
+  if (liver == nullptr) return;
+  const TriangleMesh a = boundarySurface(liver->mesh);
+  TriangleMesh b = a;
+  for (size_t v = 0; v < b.vertexCount(); ++v)
+    for (int k = 0; k < 3; ++k)
+      b.positions[3 * v + size_t(k)] += float(2.0 * std::sin(double(7 * v + 3 * size_t(k)) * 1.7));
+  SurfaceDistanceOptions full;
+  full.max_samples = 400000;
+  full.mean_samples = SIZE_MAX;  // every sample evaluated
+  SurfaceDistanceOptions pruned = full;
+  pruned.mean_samples = 20000;  // both sides above it: pruned maximum, coarse mean
+  const SurfaceDistance f = surfaceDistance(a, b, full);
+  const SurfaceDistance p = surfaceDistance(a, b, pruned);
+  REQUIRE(f.samples_a > 20000);
+  REQUIRE(f.samples_b > 20000);
+  CHECK(p.a_to_b == f.a_to_b);
+  CHECK(p.b_to_a == f.b_to_a);
+  CHECK(p.hausdorff == f.hausdorff);
+  CHECK(p.a_to_b_at == f.a_to_b_at);
+  CHECK(p.b_to_a_at == f.b_to_a_at);
+  CHECK(p.samples_a == f.samples_a);
+  CHECK(p.samples_b == f.samples_b);
+  CHECK(p.spacing == f.spacing);
+  // The coarse mean (20 times fewer samples here) is near the full one.
+  CHECK(p.mean_a_to_b == Approx(f.mean_a_to_b).epsilon(0.15));
+  CHECK(p.mean_b_to_a == Approx(f.mean_b_to_a).epsilon(0.15));
+}

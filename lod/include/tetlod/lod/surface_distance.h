@@ -27,6 +27,12 @@ struct SurfaceDistanceOptions {
   double sample_spacing = -1.0;
   /// Upper bound on the samples per surface; the spacing grows to respect it.
   size_t max_samples = size_t(1) << 23;
+  /// A surface of more samples than this: the maximum is found without evaluating the samples
+  /// of the edges and triangles that cannot raise it (the distance to one triangle is convex,
+  /// so its largest value on an element is at a corner; the result is within 1e-9 of the
+  /// diagonal of evaluating all), and the mean comes from a coarser sampling of at most this
+  /// many samples.
+  size_t mean_samples = size_t(1) << 16;
 };
 
 /// Distances between two surfaces (mm).
@@ -34,7 +40,7 @@ struct SurfaceDistance {
   double a_to_b = 0;      ///< max over samples of A of the distance to B
   double b_to_a = 0;      ///< max over samples of B of the distance to A
   double hausdorff = 0;   ///< max(a_to_b, b_to_a)
-  double mean_a_to_b = 0; ///< area-weighted mean over A's samples
+  double mean_a_to_b = 0; ///< area-weighted mean over A's samples (see mean_samples)
   double mean_b_to_a = 0;
   /// Where each one-sided maximum is reached: the sample of A farthest from B, of B from A.
   std::array<double, 3> a_to_b_at{0, 0, 0};
