@@ -55,7 +55,7 @@ struct LayeredSimplifyOptions {
   /// farther from the input than the estimate of its worst slab, every chosen slab's entry is
   /// raised to the distance measured inside it, the planes are chosen again, and the level is
   /// rebuilt when the choice changed; at most this many rebuilds, the closest level kept.
-  int plane_refinements = 1;
+  int plane_refinements = 2;
   /// Give back to a slab the triangles of a shared plane it lost to carving where the other
   /// slab covers them (pinch_repair.h, fillPlaneNotches).
   bool fill_plane_notches = true;
