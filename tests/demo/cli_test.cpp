@@ -199,6 +199,10 @@ TEST_CASE("cli: simplify and table a layered volume") {
   CHECK(std::abs(level.at("tets").get<double>() - target) <= 0.05 * target);
   CHECK(level.at("valid").get<bool>());
   CHECK(level.at("adaptive_planes").get<bool>());
+  // Rebuilds on planes chosen again from measured slab errors: at most the default two.
+  CHECK(level.at("plane_rebuilds").get<int>() <= 2);
+  CHECK((level.at("planes_refined").get<bool>() ? level.at("plane_rebuilds").get<int>() >= 1
+                                                : true));
   CHECK(runCli("check " + q(out)).exit_code == 0);
 
   // The paper's planes: every second one (M = 2 at 75 %).
