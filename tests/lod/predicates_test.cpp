@@ -85,6 +85,16 @@ float nudge(float x, int ulps) {
   return x;
 }
 
+// orient3d and its exact stage alone against the integer reference; returns the sign.
+int checkBothStages(const std::array<P3, 4>& o) {
+  const int expected = referenceOrient3d(o[0], o[1], o[2], o[3]);
+  REQUIRE(tested3d(o[0], o[1], o[2], o[3]) == expected);
+  const double p[4][3] = {{o[0][0], o[0][1], o[0][2]}, {o[1][0], o[1][1], o[1][2]},
+                          {o[2][0], o[2][1], o[2][2]}, {o[3][0], o[3][1], o[3][2]}};
+  REQUIRE(tetlod::lod::orient3dUnfiltered(p[0], p[1], p[2], p[3]) == expected);
+  return expected;
+}
+
 }  // namespace
 
 TEST_CASE("predicates: orient3d sign convention is TetMesh's positive orientation") {
@@ -262,14 +272,7 @@ TEST_CASE("predicates: three points on one plane z = const, the fourth off it, i
     const P3 d{any(), any(), h};
     const std::array<std::array<P3, 4>, 4> orders{{{d, a, b, c}, {a, d, b, c}, {a, b, d, c},
                                                     {a, b, c, d}}};
-    for (const auto& o : orders) {
-      const int expected = referenceOrient3d(o[0], o[1], o[2], o[3]);
-      REQUIRE(tested3d(o[0], o[1], o[2], o[3]) == expected);
-      const double p[4][3] = {{o[0][0], o[0][1], o[0][2]}, {o[1][0], o[1][1], o[1][2]},
-                              {o[2][0], o[2][1], o[2][2]}, {o[3][0], o[3][1], o[3][2]}};
-      REQUIRE(tetlod::lod::orient3dUnfiltered(p[0], p[1], p[2], p[3]) == expected);
-      (expected == 0 ? zeros : signs) += 1;
-    }
+    for (const auto& o : orders) (checkBothStages(o) == 0 ? zeros : signs) += 1;
   }
   CHECK(zeros > 1000);
   CHECK(signs > 1000);
@@ -290,19 +293,13 @@ TEST_CASE("predicates: two points on each of two planes z = const, in every pair
     if (parallel) {
       // d - c parallel to b - a (exact on the grid), or one ulp off it.
       const int s = small(rng) / 8;
-      for (int k = 0; k < 2; ++k) d[size_t(k)] = c[size_t(k)] + float(s) * (b[size_t(k)] - a[size_t(k)]);
+      for (int k = 0; k < 2; ++k)
+        d[size_t(k)] = c[size_t(k)] + float(s) * (b[size_t(k)] - a[size_t(k)]);
       if (i % 4 == 0 && d[1] != 0) d[1] = nudge(d[1], -1);
     }
     const std::array<std::array<P3, 4>, 6> orders{{{a, b, c, d}, {a, c, b, d}, {a, c, d, b},
                                                     {c, a, d, b}, {c, d, a, b}, {d, a, b, c}}};
-    for (const auto& o : orders) {
-      const int expected = referenceOrient3d(o[0], o[1], o[2], o[3]);
-      REQUIRE(tested3d(o[0], o[1], o[2], o[3]) == expected);
-      const double p[4][3] = {{o[0][0], o[0][1], o[0][2]}, {o[1][0], o[1][1], o[1][2]},
-                              {o[2][0], o[2][1], o[2][2]}, {o[3][0], o[3][1], o[3][2]}};
-      REQUIRE(tetlod::lod::orient3dUnfiltered(p[0], p[1], p[2], p[3]) == expected);
-      (expected == 0 ? zeros : signs) += 1;
-    }
+    for (const auto& o : orders) (checkBothStages(o) == 0 ? zeros : signs) += 1;
   }
   CHECK(zeros > 1000);
   CHECK(signs > 1000);
