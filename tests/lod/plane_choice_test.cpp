@@ -202,6 +202,7 @@ TEST_CASE("plane_choice: the chosen planes give a closer level than every M-th p
   options.rate = 0.9;  // M = 3: planes 0 3 6 9 12 on the paper's grouping
   options.tolerance_refinements = 0;  // the planes are under test, not the contour tolerance
   options.plane_refinements = 0;      // the first choice (its refinement is tested below)
+  options.fill_plane_notches = false;  // the planes are under test (fills: pinch_repair_test)
   auto adaptive = simplifyLayered(m.mesh, options);
   REQUIRE(adaptive.isOk());
   options.adaptive_planes = false;

@@ -140,6 +140,7 @@ TEST_CASE("simplify_layered: the liver at 90 % is valid, on budget, layered on i
   // Under the sanitizers the paper's planes: their search takes fewer attempts on this input
   // (the chosen planes run under the sanitizers in plane_choice_test).
   options.adaptive_planes = false;
+  options.fill_plane_notches = false;  // its search runs in the optimised build
 #endif
   auto a = lod::simplifyLayered(liver->mesh, options);
   INFO(a.status().toString());
