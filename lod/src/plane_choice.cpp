@@ -346,15 +346,21 @@ StatusOr<PlaneChoice> chooseKeptPlanes(const SlabErrorTable& table, size_t slabs
   return choice;
 }
 
-StatusOr<PlaneChoice> chooseKeptPlanes(const TetMesh& mesh, const LayeredModel& model,
-                                       size_t slabs, const std::vector<size_t>& uniform,
-                                       const PlaneChoiceOptions& options) {
+StatusOr<SlabErrorTable> choiceTable(const TetMesh& mesh, const LayeredModel& model,
+                                     const std::vector<size_t>& uniform,
+                                     const PlaneChoiceOptions& options) {
   const size_t layers = model.planes.size() > 0 ? model.planes.size() - 1 : 0;
   size_t span = options.max_span == 0 ? layers : std::min(options.max_span, layers);
   // The uniform planes must be in the table.
   for (size_t i = 0; i + 1 < uniform.size(); ++i)
     if (uniform[i + 1] > uniform[i]) span = std::max(span, uniform[i + 1] - uniform[i]);
-  auto table = slabErrorTable(mesh, model, std::max<size_t>(1, span), options);
+  return slabErrorTable(mesh, model, std::max<size_t>(1, span), options);
+}
+
+StatusOr<PlaneChoice> chooseKeptPlanes(const TetMesh& mesh, const LayeredModel& model,
+                                       size_t slabs, const std::vector<size_t>& uniform,
+                                       const PlaneChoiceOptions& options) {
+  auto table = choiceTable(mesh, model, uniform, options);
   if (!table) return table.status();
   return chooseKeptPlanes(*table, slabs, uniform, options.objective);
 }

@@ -599,12 +599,7 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
     PlaneHints local;
     PlaneHints& h = hints ? *hints : local;
     if (!h.table) {
-      const size_t layers = model->layerCount();
-      size_t span = choice_options.max_span == 0 ? layers : std::min(choice_options.max_span, layers);
-      const std::vector<size_t>& uniform = grouping->kept_planes;
-      for (size_t i = 0; i + 1 < uniform.size(); ++i)
-        if (uniform[i + 1] > uniform[i]) span = std::max(span, uniform[i + 1] - uniform[i]);
-      auto table = slabErrorTable(input, *model, std::max<size_t>(1, span), choice_options);
+      auto table = choiceTable(input, *model, grouping->kept_planes, choice_options);
       if (!table) return table.status();
       h.table = std::move(*table);
       h.plane_z = model->planes;

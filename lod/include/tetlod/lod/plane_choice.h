@@ -69,6 +69,12 @@ struct SlabErrorTable {
 StatusOr<SlabErrorTable> slabErrorTable(const TetMesh& mesh, const LayeredModel& model,
                                         size_t span, const PlaneChoiceOptions& options = {});
 
+/// The table chooseKeptPlanes(mesh, ...) chooses from: slabs of up to options.max_span layers
+/// (0: any), and at least the spans of `uniform`'s slabs.
+StatusOr<SlabErrorTable> choiceTable(const TetMesh& mesh, const LayeredModel& model,
+                                     const std::vector<size_t>& uniform,
+                                     const PlaneChoiceOptions& options = {});
+
 /// The kept planes for `slabs` slabs (1 <= slabs <= L_T) that minimise the largest estimated slab
 /// error, then their sum (or the other way round: options.objective); `uniform` (the paper's planes, the same count) is returned when it is
 /// as good. Deterministic. kInvalidArgument for a slab count out of range, a `uniform` that is
