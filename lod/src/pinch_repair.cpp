@@ -190,10 +190,11 @@ double planarArea(const SlabMesh& s, const Face& f) {
 size_t fillNotchesOf(SlabMesh& s, const SlabMesh& o, float z, PinchRepairStats* stats) {
   size_t fills = 0;
   const std::vector<Face> other = capFaces(o, z);
+  // No fill adds a vertex, so the plane's vertices stay; the cap grows by each filled triangle.
+  const auto mine = planeVertices(s, z);
+  std::vector<Face> have = capFaces(s, z);
   for (bool progress = true; progress;) {
     progress = false;
-    const auto mine = planeVertices(s, z);
-    const std::vector<Face> have = capFaces(s, z);
     for (const Face& f : other) {
       std::array<uint32_t, 3> w{};
       bool all = true;
@@ -220,8 +221,8 @@ size_t fillNotchesOf(SlabMesh& s, const SlabMesh& o, float z, PinchRepairStats* 
           }
         }
       if (added) {
-        progress = true;
-        break;  // the cap and the walls changed: look again
+        progress = true;  // the walls changed: the triangles refused so far get another pass
+        have.insert(std::upper_bound(have.begin(), have.end(), g), g);
       }
     }
   }
