@@ -243,6 +243,25 @@ double sampleCount(const Surface& s, double spacing) {
   return count;
 }
 
+/// How far `s`'s sample count at `spacing` exceeds `limit` (count / limit), or 1 when it fits
+/// or is only its vertices.
+double excessOver(const Surface& s, double spacing, double limit) {
+  const double c = sampleCount(s, spacing);
+  return c <= limit || c <= double(s.vertexCount()) ? 1.0 : c / limit;
+}
+
+/// `spacing` grown by the square root of the excess (the count falls like 1 / spacing^2, and by
+/// at least 2 % a step) until excess(spacing) <= 1.
+template <class Excess>
+double growSpacing(double spacing, Excess&& excess) {
+  for (int iteration = 0; iteration < 400 && std::isfinite(spacing); ++iteration) {
+    const double e = excess(spacing);
+    if (e <= 1.0) break;
+    spacing *= std::max(1.02, std::sqrt(e));
+  }
+  return spacing;
+}
+
 /// Calls visit(point) for every sample of element `i` of `s` in the order of surfaceSamplePoints:
 /// elements [0, V) are vertices, [V, V + E) edges, then triangles.
 template <class Visit>
@@ -370,10 +389,6 @@ class TriangleGrid {
   bool empty() const { return tri_.empty(); }
   size_t triangleCount() const { return tri_.size() / 9; }
 
-  /// Squared distance from p to the surface; the closest point and its (input) triangle.
-  /// `hint`, when not UINT32_MAX, is a (grid) triangle index tried first: a near one (the answer
-  /// of a neighbouring query) makes the cell and box tests prune most of the search; the
-  /// distance returned does not depend on it. `found` receives the grid index of the answer.
   /// Squared distance from p to the grid's triangle `t` (grid index, as `found` gives it).
   double distanceTo(const double p[3], uint32_t t) const {
     double q[3];
@@ -381,6 +396,10 @@ class TriangleGrid {
     return dist2(p, q);
   }
 
+  /// Squared distance from p to the surface; the closest point and its (input) triangle.
+  /// `hint`, when not UINT32_MAX, is a (grid) triangle index tried first: a near one (the answer
+  /// of a neighbouring query) makes the cell and box tests prune most of the search; the
+  /// distance returned does not depend on it. `found` receives the grid index of the answer.
   double query(const double p[3], Scratch& scratch, double closest[3], uint32_t* triangle,
                uint32_t hint = UINT32_MAX, uint32_t* found = nullptr) const {
     if (empty()) return kInf;
@@ -511,33 +530,17 @@ SideResult measureSide(const Surface& from, const TriangleGrid& to, double spaci
   if (total_samples > 20000)
     threads = std::clamp(std::thread::hardware_concurrency(), 1u, 8u);
   constexpr size_t kChunk = 256;
-  // Elements [begin, end) not skipped by `keep` (deterministic: each element alone).
-  auto run = [&](size_t begin_all, size_t end_all, const std::function<bool(size_t)>& keep) {
+  // eval(i, scratch) for the elements [begin, end), in chunks over the threads (deterministic:
+  // each element alone, its results stored at its index).
+  auto run = [&](size_t begin_all, size_t end_all,
+                 const std::function<void(size_t, Scratch&)>& eval) {
     std::atomic<size_t> next_chunk{begin_all};
     auto work = [&]() {
       Scratch scratch;
       for (;;) {
         const size_t begin = next_chunk.fetch_add(kChunk);
         if (begin >= end_all) break;
-        const size_t end = std::min(end_all, begin + kChunk);
-        for (size_t i = begin; i < end; ++i) {
-          if (!keep(i)) continue;
-          double s = 0, m = 0;
-          size_t n = 0;
-          std::array<double, 3> at{0, 0, 0};
-          uint32_t hint = UINT32_MAX;  // per element, so that threads do not change the result
-          forEachSample(from, spacing, i, [&](const double* p) {
-            const double d = std::sqrt(to.query(p, scratch, nullptr, nullptr, hint, &hint));
-            s += d;
-            if (d > m || n == 0) at = {p[0], p[1], p[2]};
-            m = std::max(m, d);
-            ++n;
-          });
-          sum[i] = s;
-          max[i] = m;
-          max_at[i] = at;
-          count[i] = n;
-        }
+        for (size_t i = begin; i < std::min(end_all, begin + kChunk); ++i) eval(i, scratch);
       }
     };
     const unsigned k_threads = end_all - begin_all > kChunk ? threads : 1u;
@@ -549,8 +552,26 @@ SideResult measureSide(const Surface& from, const TriangleGrid& to, double spaci
       for (std::thread& t : pool) t.join();
     }
   };
+  // Every sample of element i.
+  auto sampled = [&](size_t i, Scratch& scratch) {
+    double s = 0, m = 0;
+    size_t n = 0;
+    std::array<double, 3> at{0, 0, 0};
+    uint32_t hint = UINT32_MAX;  // per element, so that threads do not change the result
+    forEachSample(from, spacing, i, [&](const double* p) {
+      const double d = std::sqrt(to.query(p, scratch, nullptr, nullptr, hint, &hint));
+      s += d;
+      if (d > m || n == 0) at = {p[0], p[1], p[2]};
+      m = std::max(m, d);
+      ++n;
+    });
+    sum[i] = s;
+    max[i] = m;
+    max_at[i] = at;
+    count[i] = n;
+  };
   if (!prune) {
-    run(0, elements, [](size_t) { return true; });
+    run(0, elements, sampled);
   } else {
     // Vertices first, with the triangle of `to` closest to each.
     std::vector<uint32_t> nearest(nv, 0);
@@ -591,93 +612,78 @@ SideResult measureSide(const Surface& from, const TriangleGrid& to, double spaci
     };
     double threshold = 0;
     for (size_t v = 0; v < nv; ++v) threshold = std::max(threshold, max[v]);
-    run(nv, nv + ne, [&](size_t i) {
-      return convexBound(&from.edges[2 * (i - nv)], 2) > threshold + slack;
+    run(nv, nv + ne, [&](size_t i, Scratch& scratch) {
+      if (convexBound(&from.edges[2 * (i - nv)], 2) > threshold + slack) sampled(i, scratch);
     });
     for (size_t e = nv; e < nv + ne; ++e) threshold = std::max(threshold, max[e]);
     // Triangles: their interior grid in blocks of kBlock x kBlock steps; a block is skipped
     // when the bound over the parallelogram of its four corner points (convex, so the same
     // bounds hold there) cannot raise the threshold, otherwise its samples are evaluated.
     constexpr size_t kBlock = 6;
-    std::atomic<size_t> next_triangle{0};
-    auto triangles = [&]() {
-      Scratch scratch;
-      for (;;) {
-        const size_t begin = next_triangle.fetch_add(16);
-        if (begin >= nt) break;
-        for (size_t t = begin; t < std::min(nt, begin + 16); ++t) {
-          const size_t i = nv + ne + t;
-          const uint32_t* corners = &from.tris[3 * t];
-          if (!(convexBound(corners, 3) > threshold + slack)) continue;
-          const double* a = from.vertex(corners[0]);
-          const double* b = from.vertex(corners[1]);
-          const double* c = from.vertex(corners[2]);
-          const size_t n = size_t(steps(from.longestEdge(t), spacing));
-          auto point = [&](size_t j, size_t k, double p[3]) {
-            const double u = double(j) / double(n), w = double(k) / double(n);
-            for (int x = 0; x < 3; ++x) p[x] = a[x] + u * (b[x] - a[x]) + w * (c[x] - a[x]);
-          };
-          double m = 0;
-          size_t n_eval = 0, best_j = 0, best_k = 0;
-          std::array<double, 3> at{0, 0, 0};
-          uint32_t hint = UINT32_MAX;
-          for (size_t j0 = 1; j0 + 1 < n; j0 += kBlock) {
-            for (size_t k0 = 1; j0 + k0 + 1 <= n; k0 += kBlock) {
-              const size_t j1 = std::min(j0 + kBlock - 1, n - 2);
-              const size_t k1 = std::min(k0 + kBlock - 1, n - 1 - j0);
-              bool evaluate = true;
-              if (j1 > j0 || k1 > k0) {
-                double q[4][3];
-                point(j0, k0, q[0]);
-                point(j1, k0, q[1]);
-                point(j0, k1, q[2]);
-                point(j1, k1, q[3]);
-                uint32_t near[4];
-                double d[4];
-                for (int x = 0; x < 4; ++x)
-                  d[x] = std::sqrt(to.query(q[x], scratch, nullptr, nullptr, hint, &near[x]));
-                double bound = INFINITY;
-                for (int x = 0; x < 4; ++x) {
-                  double worst = 0, far = 0;
-                  for (int y = 0; y < 4; ++y) {
-                    worst = std::max(worst, to.distanceTo(q[y], near[x]));
-                    far = std::max(far, dist2(q[x], q[y]));
-                  }
-                  bound = std::min({bound, std::sqrt(worst), d[x] + std::sqrt(far)});
-                }
-                evaluate = bound > threshold + slack;
+    run(nv + ne, elements, [&](size_t i, Scratch& scratch) {
+      const size_t t = i - nv - ne;
+      const uint32_t* corners = &from.tris[3 * t];
+      if (!(convexBound(corners, 3) > threshold + slack)) return;
+      const double* a = from.vertex(corners[0]);
+      const double* b = from.vertex(corners[1]);
+      const double* c = from.vertex(corners[2]);
+      const size_t n = size_t(steps(from.longestEdge(t), spacing));
+      auto point = [&](size_t j, size_t k, double p[3]) {
+        const double u = double(j) / double(n), w = double(k) / double(n);
+        for (int x = 0; x < 3; ++x) p[x] = a[x] + u * (b[x] - a[x]) + w * (c[x] - a[x]);
+      };
+      double m = 0;
+      size_t n_eval = 0, best_j = 0, best_k = 0;
+      std::array<double, 3> at{0, 0, 0};
+      uint32_t hint = UINT32_MAX;
+      for (size_t j0 = 1; j0 + 1 < n; j0 += kBlock) {
+        for (size_t k0 = 1; j0 + k0 + 1 <= n; k0 += kBlock) {
+          const size_t j1 = std::min(j0 + kBlock - 1, n - 2);
+          const size_t k1 = std::min(k0 + kBlock - 1, n - 1 - j0);
+          bool evaluate = true;
+          if (j1 > j0 || k1 > k0) {
+            double q[4][3];
+            point(j0, k0, q[0]);
+            point(j1, k0, q[1]);
+            point(j0, k1, q[2]);
+            point(j1, k1, q[3]);
+            uint32_t near[4];
+            double d[4];
+            for (int x = 0; x < 4; ++x)
+              d[x] = std::sqrt(to.query(q[x], scratch, nullptr, nullptr, hint, &near[x]));
+            double bound = INFINITY;
+            for (int x = 0; x < 4; ++x) {
+              double worst = 0, far = 0;
+              for (int y = 0; y < 4; ++y) {
+                worst = std::max(worst, to.distanceTo(q[y], near[x]));
+                far = std::max(far, dist2(q[x], q[y]));
               }
-              if (!evaluate) continue;
-              for (size_t j = j0; j <= j1; ++j)
-                for (size_t k = k0; k <= k1 && j + k + 1 <= n; ++k) {
-                  double p[3];
-                  point(j, k, p);
-                  const double dd = std::sqrt(to.query(p, scratch, nullptr, nullptr, hint, &hint));
-                  // The first sample in the full order (j, then k) among the largest.
-                  if (n_eval == 0 || dd > m ||
-                      (dd == m && std::tie(j, k) < std::tie(best_j, best_k))) {
-                    m = dd;
-                    best_j = j;
-                    best_k = k;
-                    at = {p[0], p[1], p[2]};
-                  }
-                  ++n_eval;
-                }
+              bound = std::min({bound, std::sqrt(worst), d[x] + std::sqrt(far)});
             }
+            evaluate = bound > threshold + slack;
           }
-          max[i] = m;
-          max_at[i] = at;
-          count[i] = n_eval;
+          if (!evaluate) continue;
+          for (size_t j = j0; j <= j1; ++j)
+            for (size_t k = k0; k <= k1 && j + k + 1 <= n; ++k) {
+              double p[3];
+              point(j, k, p);
+              const double dd = std::sqrt(to.query(p, scratch, nullptr, nullptr, hint, &hint));
+              // The first sample in the full order (j, then k) among the largest.
+              if (n_eval == 0 || dd > m ||
+                  (dd == m && std::tie(j, k) < std::tie(best_j, best_k))) {
+                m = dd;
+                best_j = j;
+                best_k = k;
+                at = {p[0], p[1], p[2]};
+              }
+              ++n_eval;
+            }
         }
       }
-    };
-    if (threads <= 1 || nt < 64) {
-      triangles();
-    } else {
-      std::vector<std::thread> pool;
-      for (unsigned k = 0; k < threads; ++k) pool.emplace_back(triangles);
-      for (std::thread& th : pool) th.join();
-    }
+      max[i] = m;
+      max_at[i] = at;
+      count[i] = n_eval;
+    });
   }
 
   SideResult r;
@@ -780,14 +786,9 @@ SurfaceDistance surfaceDistance(const TriangleMesh& a, const TriangleMesh& b,
                        : 1e-3 * std::max(sa.diagonal(), sb.diagonal());
   if (!(spacing > 0) || !std::isfinite(spacing)) spacing = kInf;
   const double limit = double(std::max<size_t>(options.max_samples, 1));
-  for (int iteration = 0; iteration < 400 && std::isfinite(spacing); ++iteration) {
-    const double ca = sampleCount(sa, spacing), cb = sampleCount(sb, spacing);
-    const bool a_ok = ca <= limit || ca <= double(sa.vertexCount());
-    const bool b_ok = cb <= limit || cb <= double(sb.vertexCount());
-    if (a_ok && b_ok) break;
-    const double excess = std::max(a_ok ? 1.0 : ca / limit, b_ok ? 1.0 : cb / limit);
-    spacing *= std::max(1.02, std::sqrt(excess));
-  }
+  spacing = growSpacing(spacing, [&](double h) {
+    return std::max(excessOver(sa, h, limit), excessOver(sb, h, limit));
+  });
   r.spacing = spacing;
 
   const TriangleGrid grid_a(sa), grid_b(sb);
@@ -798,12 +799,8 @@ SurfaceDistance surfaceDistance(const TriangleMesh& a, const TriangleMesh& b,
     if (!std::isfinite(spacing) || sampleCount(from, spacing) <= mean_limit)
       return measureSide(from, to, spacing);
     SideResult r = measureSide(from, to, spacing, true);
-    double coarse = spacing;
-    for (int iteration = 0; iteration < 400 && std::isfinite(coarse); ++iteration) {
-      const double c = sampleCount(from, coarse);
-      if (c <= mean_limit || c <= double(from.vertexCount())) break;
-      coarse *= std::max(1.02, std::sqrt(c / mean_limit));
-    }
+    const double coarse =
+        growSpacing(spacing, [&](double h) { return excessOver(from, h, mean_limit); });
     r.mean = measureSide(from, to, coarse).mean;
     return r;
   };
