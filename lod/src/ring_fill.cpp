@@ -75,9 +75,9 @@ class Geometry {
   }
 
   // orient3d for points on two horizontal planes, with the exact zeros of axis-parallel
-  // configurations (common on voxel data, and expensive for the exact stage) found first:
-  // three points on one plane and the fourth on the other give (z4 - z) orient2d of the three;
-  // two and two give (zB - zA) cross(A1 - A0, B0 - B1), zero when both pairs share an x or a y.
+  // configurations (common on voxel data) answered first: three points on one plane collinear
+  // along x or y, or two pairs (one per plane) that both share an x or a y. orient3d reduces the
+  // rest to 2D itself (predicates.h).
   static int orientation(const double* a, const double* b, const double* c, const double* d) {
     const double* p[4] = {a, b, c, d};
     int same = 0;  // bit k: p[k] on p[0]'s plane
@@ -85,21 +85,15 @@ class Geometry {
     const int count = __builtin_popcount(unsigned(same));
     if (count == 4) return 0;
     if (count == 3 || count == 1) {
-      int odd = 0;
-      for (int k = 0; k < 4; ++k) {
-        if (((same >> k) & 1) != (count == 3 ? 1 : 0)) odd = k;
-      }
-      int sign = 1;
-      if (odd != 3) {
-        std::swap(p[odd], p[3]);
-        sign = -1;
-      }
-      const double* u = p[0];
-      const double* v = p[1];
-      const double* w = p[2];
-      if ((u[0] == v[0] && u[0] == w[0]) || (u[1] == v[1] && u[1] == w[1])) return 0;
-      const int o = orient2d(u, v, w);
-      return p[3][2] > u[2] ? sign * o : -sign * o;
+      // The three on one plane: all but the odd one.
+      const double* tri[3];
+      int n = 0;
+      for (int k = 0; k < 4; ++k)
+        if (((same >> k) & 1) == (count == 3 ? 1 : 0)) tri[n++] = p[k];
+      if ((tri[0][0] == tri[1][0] && tri[0][0] == tri[2][0]) ||
+          (tri[0][1] == tri[1][1] && tri[0][1] == tri[2][1]))
+        return 0;
+      return orient3d(a, b, c, d);
     }
     // Two and two: p[0] and p[i] on one plane.
     int i = 1;
