@@ -1513,12 +1513,7 @@ StatusOr<SlabMesh> fillSlab(const SlabMesh& slab, const CoreGrid& grid,
       }
     }
   }
-  SlabMesh out;
-  out.slab_index = slab.slab_index;
-  out.bottom_plane = slab.bottom_plane;
-  out.top_plane = slab.top_plane;
-  out.z_bottom = slab.z_bottom;
-  out.z_top = slab.z_top;
+  SlabMesh out = emptyLike(slab);
   std::vector<uint32_t> remap(ws.top.size(), kNone);
   for (uint32_t v : all) remap[v] = 0;
   const size_t nv = slab.vertexCount();

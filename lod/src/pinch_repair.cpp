@@ -78,8 +78,12 @@ bool slabValid(const SlabMesh& s) {
   return r.valid() && r.layers.layered && r.layers.planes.size() == 2;
 }
 
-// Tries to fill the notch (v, x, y) of `s` (plane z); true when tets were added.
-bool fillNotch(SlabMesh& s, float z, uint32_t v, uint32_t x, uint32_t y, size_t* added) {
+// Tries to fill the notch (v, x, y) of `s` (plane z); true when tets were added. With
+// `validate`, a fill is kept only when the slab still passes the checker; without, only the
+// local tests (positive tets, each on the far side of the faces it takes over) are made and
+// the caller checks the slab.
+bool fillNotch(SlabMesh& s, float z, uint32_t v, uint32_t x, uint32_t y, size_t* added,
+               bool validate = true) {
   const std::map<Face, uint32_t> star = boundaryStar(s, v);
   if (star.count(sorted({v, x, y}))) return false;
   // Walks s's lateral boundary around v from edge v-x; the polygon x, p_1 .. p_k, y.
@@ -146,7 +150,7 @@ bool fillNotch(SlabMesh& s, float z, uint32_t v, uint32_t x, uint32_t y, size_t*
       if (!good) continue;
       const size_t before = s.tets.size();
       for (const auto& t : fan) s.tets.insert(s.tets.end(), t.begin(), t.end());
-      if (slabValid(s)) {
+      if (!validate || slabValid(s)) {
         *added += fan.size();
         return true;
       }
@@ -187,7 +191,8 @@ double planarArea(const SlabMesh& s, const Face& f) {
 }
 
 // Fills, in `s`, the triangles of `o`'s cap on z that `s` lacks; returns the fills made.
-size_t fillNotchesOf(SlabMesh& s, const SlabMesh& o, float z, PinchRepairStats* stats) {
+size_t fillNotchesOf(SlabMesh& s, const SlabMesh& o, float z, PinchRepairStats* stats,
+                     bool validate) {
   size_t fills = 0;
   const std::vector<Face> other = capFaces(o, z);
   // No fill adds a vertex, so the plane's vertices stay; the cap grows by each filled triangle.
@@ -212,7 +217,8 @@ size_t fillNotchesOf(SlabMesh& s, const SlabMesh& o, float z, PinchRepairStats* 
       if (std::binary_search(have.begin(), have.end(), g)) continue;
       size_t added = 0;
       for (int k = 0; k < 3 && !added; ++k)
-        if (fillNotch(s, z, w[size_t(k)], w[size_t(k + 1) % 3], w[size_t(k + 2) % 3], &added)) {
+        if (fillNotch(s, z, w[size_t(k)], w[size_t(k + 1) % 3], w[size_t(k + 2) % 3], &added,
+                      validate)) {
           ++fills;
           if (stats) {
             ++stats->notches_filled;
@@ -229,44 +235,59 @@ size_t fillNotchesOf(SlabMesh& s, const SlabMesh& o, float z, PinchRepairStats* 
   return fills;
 }
 
+// The problems of the level made of slabs [first, last] that fills can cause: non-manifold
+// boundary edges and vertices, and intersecting boundary faces.
+size_t levelProblems(const std::vector<SlabMesh>& slabs, size_t first, size_t last,
+                     int32_t label) {
+  CheckOptions check;
+  check.quality = false;
+  const std::vector<SlabMesh> part(slabs.begin() + long(first), slabs.begin() + long(last) + 1);
+  const MeshReport r = checkTetMesh(assembleLevel(part, label), check);
+  return r.non_manifold_vertices.count + r.non_manifold_edges.count + r.intersecting_faces.count;
+}
+
 }  // namespace
 
 void fillPlaneNotches(std::vector<SlabMesh>& slabs, int32_t label, PinchRepairStats* stats) {
-  CheckOptions quick;
-  quick.quality = false;
-  quick.self_intersections = false;
-  size_t pinched_before = SIZE_MAX;
   for (size_t i = 0; i + 1 < slabs.size(); ++i) {
     SlabMesh& lower = slabs[i];
     SlabMesh& upper = slabs[i + 1];
     if (lower.tetCount() == 0 || upper.tetCount() == 0 || lower.top_plane != upper.bottom_plane)
       continue;
+    // The fills change the two slabs only; the level around them is the slabs next to them too
+    // (a filled tet's edge on the far plane meets the next slab's cap).
+    const size_t first = i > 0 ? i - 1 : 0, last = std::min(slabs.size() - 1, i + 2);
     const SlabMesh lower_was = lower, upper_was = upper;
-    PinchRepairStats local;
-    size_t fills = fillNotchesOf(upper, lower, lower.z_top, &local);
-    fills += fillNotchesOf(lower, upper, lower.z_top, &local);
-    if (fills == 0) continue;
-    // Kept only when the level has no more non-manifold places than before.
-    if (pinched_before == SIZE_MAX) {
-      std::vector<SlabMesh> was = slabs;
-      was[i] = lower_was;
-      was[i + 1] = upper_was;
-      const MeshReport r = checkTetMesh(assembleLevel(was, label), quick);
-      pinched_before = r.non_manifold_vertices.count + r.non_manifold_edges.count;
-    }
-    const MeshReport r = checkTetMesh(assembleLevel(slabs, label), quick);
-    const size_t pinched = r.non_manifold_vertices.count + r.non_manifold_edges.count;
-    if (pinched > pinched_before) {
+    std::optional<size_t> problems_before;
+    // All fills at once, then one check; when that fails, fill by fill with the slab checked
+    // after each (slow: the checker runs once per fill).
+    for (const bool validate : {false, true}) {
+      PinchRepairStats local;
+      size_t fills = fillNotchesOf(upper, lower, lower.z_top, &local, validate);
+      fills += fillNotchesOf(lower, upper, lower.z_top, &local, validate);
+      if (fills == 0) break;
+      bool ok = validate || (slabValid(lower) && slabValid(upper));
+      if (ok) {
+        // Kept only when the level has no more problems there than before.
+        if (!problems_before) {
+          std::vector<SlabMesh> was(slabs.begin() + long(first), slabs.begin() + long(last) + 1);
+          was[i - first] = lower_was;
+          was[i + 1 - first] = upper_was;
+          problems_before = levelProblems(was, 0, was.size() - 1, label);
+        }
+        ok = levelProblems(slabs, first, last, label) <= *problems_before;
+      }
+      if (ok) {
+        if (stats) {
+          stats->notches_filled += local.notches_filled;
+          stats->notch_tets += local.notch_tets;
+          stats->notch_area_mm2 += local.notch_area_mm2;
+        }
+        break;
+      }
       lower = lower_was;
       upper = upper_was;
-      if (stats) ++stats->notch_fills_undone;
-      continue;
-    }
-    pinched_before = pinched;
-    if (stats) {
-      stats->notches_filled += local.notches_filled;
-      stats->notch_tets += local.notch_tets;
-      stats->notch_area_mm2 += local.notch_area_mm2;
+      if (validate && stats) ++stats->notch_fills_undone;
     }
   }
 }

@@ -38,8 +38,10 @@ struct PinchRepairStats {
 /// Gives back to each slab the triangles of a shared plane that the other slab covers and this
 /// one lost (a star carved next to a stuck intermediate vertex leaves a pit in the slab under
 /// the other's cap): every such triangle whose three corners the slab still has is filled as a
-/// notch (above), repeatedly while a fill succeeds. A plane whose fills would make the
-/// assembled level non-manifold there keeps its slabs as they were.
+/// notch (above), repeatedly while a fill succeeds. A plane's fills are made at once and the
+/// two slabs checked once (only when that fails, fill by fill with a check after each). A plane
+/// whose fills would add non-manifold edges or vertices or intersecting boundary faces to the
+/// level around it (its two slabs and their neighbours) keeps its slabs as they were.
 void fillPlaneNotches(std::vector<SlabMesh>& slabs, int32_t label, PinchRepairStats* stats);
 
 /// Fills notches at the non-manifold boundary vertices of assembleLevel(slabs) that lie on a

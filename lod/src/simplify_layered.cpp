@@ -554,6 +554,8 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
   if (options.tolerance_refinements < 0 || options.refinement_steps < 1)
     return Status(StatusCode::kInvalidArgument,
                   "tolerance refinements must be >= 0 and refinement steps >= 1");
+  if (options.max_repeated_failures < 1)
+    return Status(StatusCode::kInvalidArgument, "max repeated failures must be >= 1");
   if (!(options.feature_scale_ratio > 0.0 && std::isfinite(options.feature_scale_ratio)))
     return Status(StatusCode::kInvalidArgument, "feature scale ratio must be positive");
   if (!std::isfinite(options.fixed_scale))
@@ -699,6 +701,8 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
     double s_lo = 0, s_hi = 0;  // s_lo: too many tets; s_hi: too few
     int& steps = out.steps;
     int& failures = out.failures;
+    std::string last_failure;
+    int repeats = 0;
     while (steps < max_steps) {
       ++steps;
       size_t failed_plane = SIZE_MAX;
@@ -753,6 +757,7 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
                       std::to_string(checked->boundary_components) + " boundary shells, the input " +
                       std::to_string(input_report.components) + " and " +
                       std::to_string(input_report.boundary_components);
+            if (options.on_invalid_level) options.on_invalid_level(attempt->mesh, *checked);
           } else if (!checked->valid()) {
             const auto problems = checked->problems();
             failure = "the level is not valid: " +
@@ -799,6 +804,15 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
         ++failures;
         if (out.first_failure.empty())
           out.first_failure = "core spacing " + fmt("%.6g", scale) + " mm: " + failure;
+        // The same failure at several scales in a row does not depend on the scale (a part
+        // lost in the layering, one defect of a plane): stepping aside again cannot help.
+        // (An empty level is the exception: a finer scale keeps more.)
+        repeats = failure == last_failure && !empty_level ? repeats + 1 : 0;
+        last_failure = failure;
+        if (repeats + 1 >= options.max_repeated_failures) break;
+      } else {
+        repeats = 0;
+        last_failure.clear();
       }
       if (!failure.empty() && !empty_level) {
         // Step aside a little, alternating up and down.

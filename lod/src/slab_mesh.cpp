@@ -66,6 +66,16 @@ StatusOr<SlabMesh> extractSlab(const TetMesh& mesh, const LayeredModel& model,
   return out;
 }
 
+SlabMesh emptyLike(const SlabMesh& slab) {
+  SlabMesh out;
+  out.slab_index = slab.slab_index;
+  out.bottom_plane = slab.bottom_plane;
+  out.top_plane = slab.top_plane;
+  out.z_bottom = slab.z_bottom;
+  out.z_top = slab.z_top;
+  return out;
+}
+
 TetMesh toTetMesh(const SlabMesh& slab) {
   TetMesh mesh;
   mesh.positions = slab.positions;

@@ -1492,12 +1492,7 @@ uint32_t TetCollapser::fill(uint32_t v) {
 void TetCollapser::writeBack(SlabMesh& slab) {
   const size_t n = vertexCount();
   std::vector<uint32_t> remap(n, UINT32_MAX);
-  SlabMesh out;
-  out.slab_index = slab.slab_index;
-  out.bottom_plane = slab.bottom_plane;
-  out.top_plane = slab.top_plane;
-  out.z_bottom = slab.z_bottom;
-  out.z_top = slab.z_top;
+  SlabMesh out = emptyLike(slab);
   for (size_t v = 0; v < n; ++v) {
     if (star(uint32_t(v)).empty()) continue;
     remap[v] = out.addVertex(slab.position(v), slab.vertex_plane[v], slab.input_vertex[v],

@@ -85,6 +85,9 @@ struct LayeredSimplifyOptions {
   unsigned threads = 0;
   /// Most budget search steps.
   int max_search_steps = 40;
+  /// A search gives up after this many attempts in a row failing with the same message (the
+  /// failure does not depend on the scale).
+  int max_repeated_failures = 4;
   /// Surface simplification (sharp edges).
   SurfaceSimplificationOptions surface;
   /// Core and hole filling.
@@ -106,8 +109,8 @@ struct LayeredSimplifyOptions {
   bool check_steps = false;
   /// Called with one line per budget-search attempt (scale, outcome); empty: silent.
   std::function<void(const std::string&)> trace;
-  /// Called with every attempt's level that failed checkTetMesh (for debugging: it can be
-  /// written out and looked at); empty: not called.
+  /// Called with every attempt's level that failed checkTetMesh or lost or split a part of the
+  /// input (for debugging: it can be written out and looked at); empty: not called.
   std::function<void(const TetMesh&, const MeshReport&)> on_invalid_level;
 };
 

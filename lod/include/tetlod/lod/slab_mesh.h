@@ -81,6 +81,10 @@ struct SlabMesh {
 StatusOr<SlabMesh> extractSlab(const TetMesh& mesh, const LayeredModel& model,
                                const LayerSlab& slab, size_t slab_index = 0);
 
+/// A slab with the index, planes and z of `slab`, and no vertices or tets
+/// (for steps that rebuild a slab).
+SlabMesh emptyLike(const SlabMesh& slab);
+
 /// A copy of the slab's vertices and tets as a TetMesh (labels empty), for checkTetMesh and the
 /// core classification.
 TetMesh toTetMesh(const SlabMesh& slab);
