@@ -146,21 +146,68 @@ LayerSlab layersBetween(const LayeredModel& model, size_t first, size_t end) {
   return slab;
 }
 
+// One slab's layering: its input layers extracted and their intermediate vertices removed.
+struct LayeredOne {
+  Status status;  ///< removeIntermediateVertices's
+  SurfaceSimplificationStats stats;
+  SlabMesh slab;  ///< valid when status is ok
+};
+
+// The layerings of one input by their input layers. A layering depends only on the layers (and
+// the surface options, fixed for one simplifyLayered call), and the plane variants, the other
+// objective's planes and the refined choices of one call ask for the same slabs again and
+// again; stuck slabs, split and moved, are the most expensive of them.
+class LayeringCache {
+ public:
+  StatusOr<LayeredOne> get(const TetMesh& input, const LayeredModel& model, const LayerSlab& slab,
+                           const SurfaceSimplificationOptions& options) {
+    const auto key = std::make_pair(slab.first_layer, slab.layer_count);
+    if (auto it = done_.find(key); it != done_.end()) {
+      LayeredOne hit = it->second;
+      hit.stats.seconds = 0;  // not spent again
+      return hit;
+    }
+    auto extracted = extractSlab(input, model, slab, 0);
+    if (!extracted) return extracted.status();
+    LayeredOne one;
+    one.status = removeIntermediateVertices(*extracted, options, &one.stats);
+    one.slab = std::move(*extracted);
+    return done_.emplace(key, std::move(one)).first->second;
+  }
+
+  /// The outcome of a level built on slabs with these kept planes, its budget search started
+  /// at `start_scale`; null when there is none. The level depends on nothing else, so a plane
+  /// variant whose slabs come out as an earlier one's gets that level again.
+  const StatusOr<LayeredLevel>* level(const std::vector<size_t>& planes, double start_scale) const {
+    auto it = levels_.find({planes, start_scale});
+    return it == levels_.end() ? nullptr : &it->second;
+  }
+  void keepLevel(const std::vector<size_t>& planes, double start_scale,
+                 const StatusOr<LayeredLevel>& level) {
+    levels_.emplace(std::make_pair(planes, start_scale), level);
+  }
+
+ private:
+  std::map<std::pair<size_t, size_t>, LayeredOne> done_;
+  std::map<std::pair<std::vector<size_t>, double>, StatusOr<LayeredLevel>> levels_;
+};
+
 // Stage 1: extract each slab and remove its intermediate vertices; a slab that cannot be
 // layered between its planes is split in two (lower half first) and both halves retried.
 StatusOr<LayeredSlabs> layerSlabs(const TetMesh& input, const LayeredModel& model,
                                   const LayerGrouping& grouping,
-                                  const LayeredSimplifyOptions& options) {
+                                  const LayeredSimplifyOptions& options, LayeringCache& cache) {
   LayeredSlabs out;
   std::vector<LayerSlab> todo(grouping.slab_list.rbegin(), grouping.slab_list.rend());
   while (!todo.empty()) {
     LayerSlab slab = todo.back();
     todo.pop_back();
     if (slab.input_tets == 0) continue;
-    auto extracted = extractSlab(input, model, slab, out.slabs.size());
-    if (!extracted) return extracted.status();
-    SurfaceSimplificationStats stats;
-    Status status = removeIntermediateVertices(*extracted, options.surface, &stats);
+    auto layered = cache.get(input, model, slab, options.surface);
+    if (!layered) return layered.status();
+    std::optional<SlabMesh> extracted = std::move(layered->slab);
+    SurfaceSimplificationStats stats = layered->stats;
+    Status status = layered->status;
     // A slab that cannot be layered may first try another top plane (the slab above, not built
     // yet, takes the difference), which keeps the number of slabs.
     const bool next_above =
@@ -178,11 +225,9 @@ StatusOr<LayeredSlabs> layerSlabs(const TetMesh& input, const LayeredModel& mode
         if (moved < long(a) + 1 || moved >= long(next_top) || moved == long(b)) continue;
         if (moved == long(a) + 1 && moved != long(stats.stuck_plane)) continue;
         const LayerSlab shifted = layersBetween(model, a, size_t(moved));
-        auto other = extractSlab(input, model, shifted, out.slabs.size());
+        auto other = cache.get(input, model, shifted, options.surface);
         if (!other) return other.status();
-        SurfaceSimplificationStats other_stats;
-        Status other_status = removeIntermediateVertices(*other, options.surface, &other_stats);
-        if (other_status.code() == StatusCode::kUnreachable) continue;
+        if (other->status.code() == StatusCode::kUnreachable) continue;
         if (options.trace)
           options.trace("moved the top plane of layers " + std::to_string(a) + " .. " +
                         std::to_string(b) + " to " + std::to_string(moved) + ": " +
@@ -190,9 +235,9 @@ StatusOr<LayeredSlabs> layerSlabs(const TetMesh& input, const LayeredModel& mode
         ++out.shifts;
         todo.back() = layersBetween(model, size_t(moved), next_top);
         slab = shifted;
-        extracted = std::move(other);
-        stats = other_stats;
-        status = other_status;
+        extracted = std::move(other->slab);
+        stats = other->stats;
+        status = other->status;
         break;
       }
     }
@@ -239,7 +284,8 @@ StatusOr<LayeredSlabs> layerSlabs(const TetMesh& input, const LayeredModel& mode
 // longer kept. kNotFound when the plane is not between two slabs; the layering's status when the
 // merged slab cannot be layered.
 Status dropKeptPlane(const TetMesh& input, const LayeredModel& model, size_t plane,
-                     const LayeredSimplifyOptions& options, LayeredSlabs& layered) {
+                     const LayeredSimplifyOptions& options, LayeringCache& cache,
+                     LayeredSlabs& layered) {
   size_t i = 0;
   while (i + 1 < layered.slabs.size() &&
          !(layered.slabs[i].top_plane == plane && layered.slabs[i + 1].bottom_plane == plane))
@@ -251,13 +297,12 @@ Status dropKeptPlane(const TetMesh& input, const LayeredModel& model, size_t pla
   merged.first_layer = layered.slabs[i].bottom_plane;
   merged.layer_count = layered.slabs[i + 1].top_plane - layered.slabs[i].bottom_plane;
   merged.input_tets = layered.slab_tets[i] + layered.slab_tets[i + 1];
-  auto extracted = extractSlab(input, model, merged, i);
+  auto extracted = cache.get(input, model, merged, options.surface);
   if (!extracted) return extracted.status();
-  SurfaceSimplificationStats stats;
-  TETLOD_RETURN_IF_ERROR(removeIntermediateVertices(*extracted, options.surface, &stats));
-  TETLOD_RETURN_IF_ERROR(checkSlab(*extracted, options, "removeIntermediateVertices"));
-  addStats(layered.stats, stats);
-  layered.slabs[i] = std::move(*extracted);
+  TETLOD_RETURN_IF_ERROR(extracted->status);
+  TETLOD_RETURN_IF_ERROR(checkSlab(extracted->slab, options, "removeIntermediateVertices"));
+  addStats(layered.stats, extracted->stats);
+  layered.slabs[i] = std::move(extracted->slab);
   layered.slabs.erase(layered.slabs.begin() + std::ptrdiff_t(i) + 1);
   layered.slab_tets[i] = merged.input_tets;
   layered.slab_tets.erase(layered.slab_tets.begin() + std::ptrdiff_t(i) + 1);
@@ -503,6 +548,8 @@ struct PlaneHints {
   /// The core spacing the budget search starts from (0: from the sections' mean area); a
   /// level built again on other planes starts from the last level's spacing.
   double start_scale = 0;
+  /// out: the kept planes of the slabs the level was built on (after splits and moves).
+  std::vector<size_t> layered_planes;
 };
 
 /// The largest distance (mm) between the boundaries of `input` and `level` seen inside each
@@ -538,7 +585,7 @@ std::vector<double> slabDistances(const TetMesh& input, const TetMesh& level,
 
 StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
                                         const LayeredSimplifyOptions& options,
-                                        PlaneHints* hints = nullptr) {
+                                        LayeringCache& cache, PlaneHints* hints = nullptr) {
   const double t_start = nowSeconds();
   if (!(options.rate >= 0.0 && options.rate < 1.0))
     return Status(StatusCode::kInvalidArgument,
@@ -635,9 +682,15 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
   }
   report.input_volume = input_report.tet_volume;
 
-  auto layered_or = layerSlabs(input, *model, *grouping, options);
+  auto layered_or = layerSlabs(input, *model, *grouping, options, cache);
   if (!layered_or) return layered_or.status();
   LayeredSlabs* layered = &*layered_or;
+  const double start_scale = hints ? hints->start_scale : 0;
+  if (hints) hints->layered_planes = layered->kept_planes;
+  if (const StatusOr<LayeredLevel>* done = cache.level(layered->kept_planes, start_scale)) {
+    if (options.trace) options.trace("the same slabs as an earlier build: its level again");
+    return *done;
+  }
   size_t layered_tets = 0;
   for (const SlabMesh& slab : layered->slabs) layered_tets += slab.tetCount();
   if (layered_tets == 0)
@@ -673,7 +726,7 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
             (input_report.bbox_max[a] - input_report.bbox_min[a]);
   diag = std::sqrt(diag);
   double scale = options.fixed_scale;
-  if (scale <= 0 && hints && hints->start_scale > 0) scale = hints->start_scale;
+  if (scale <= 0 && start_scale > 0) scale = start_scale;
   if (scale <= 0) {
     const double per_slab = target / double(std::max<size_t>(1, layered->slabs.size()));
     const double area = meanSectionArea(*sections);
@@ -716,7 +769,7 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
         // The fallback: drop that kept plane (rebuild its two slabs as one) and try again at
         // the same scale. A dropped plane stays dropped for the rest of the search.
         LayeredSlabs merged = slabs;
-        Status dropped = dropKeptPlane(input, *model, failed_plane, options, merged);
+        Status dropped = dropKeptPlane(input, *model, failed_plane, options, cache, merged);
         if (options.trace)
           options.trace("try " + std::to_string(steps) + ": core spacing " +
                         fmt("%.6g", scale) + " mm: " + attempt.status().message() +
@@ -1048,6 +1101,14 @@ StatusOr<LayeredLevel> simplifyLayered(const TetMesh& input, const LayeredSimpli
   // is built and the one closest to the input (Hausdorff distance) among those meeting the
   // budget is kept.
   std::string missed;
+  LayeringCache cache;  // every variant's slabs, by their input layers, and levels
+  auto build = [&](const LayeredSimplifyOptions& o, PlaneHints& hints) {
+    const double start_scale = hints.start_scale;
+    hints.layered_planes.clear();
+    StatusOr<LayeredLevel> level = simplifyOnPlanes(input, o, cache, &hints);
+    if (!hints.layered_planes.empty()) cache.keepLevel(hints.layered_planes, start_scale, level);
+    return level;
+  };
   std::optional<LayeredLevel> best;
   size_t best_variant = 0;
   for (size_t i = 0; i < variants.size(); ++i) {
@@ -1055,7 +1116,7 @@ StatusOr<LayeredLevel> simplifyLayered(const TetMesh& input, const LayeredSimpli
     o.adaptive_planes = variants[i].adaptive;
     o.max_plane_shift = variants[i].shift;
     PlaneHints hints;
-    auto level = simplifyOnPlanes(input, o, &hints);
+    auto level = build(o, hints);
     if (level && i == 0) {
       if (!level->report.adaptive_planes) return level;
       std::vector<size_t> level_planes = hints.chosen_planes;
@@ -1066,7 +1127,7 @@ StatusOr<LayeredLevel> simplifyLayered(const TetMesh& input, const LayeredSimpli
             o.plane_choice.objective == PlaneObjective::kWorstSlab ? PlaneObjective::kSlabSum
                                                                    : PlaneObjective::kWorstSlab;
         hints.start_scale = level->report.scale;
-        auto other = simplifyOnPlanes(input, other_options, &hints);
+        auto other = build(other_options, hints);
         if (options.trace && other)
           options.trace("planes of the other objective: " + std::to_string(other->report.tets) +
                         " tets, Hausdorff " + fmt("%.4g", other->report.hausdorff_mm) + " mm");
@@ -1115,7 +1176,7 @@ StatusOr<LayeredLevel> simplifyLayered(const TetMesh& input, const LayeredSimpli
         tried.push_back(again->kept_planes);
         ++rebuilds;
         hints.start_scale = level->report.scale;
-        auto rebuilt = simplifyOnPlanes(input, o, &hints);
+        auto rebuilt = build(o, hints);
         if (options.trace)
           options.trace("planes chosen again with measured slab errors (estimate " +
                         fmt("%.4g", again->estimate_mm) + " mm): " +

@@ -37,8 +37,8 @@ std::string number(double x) {
 }
 
 std::string slabName(const SlabMesh& slab) {
-  return "slab " + std::to_string(slab.slab_index) + " (planes " +
-         std::to_string(slab.bottom_plane) + " .. " + std::to_string(slab.top_plane) + ")";
+  return "the slab of planes " + std::to_string(slab.bottom_plane) + " .. " +
+         std::to_string(slab.top_plane);
 }
 
 std::string vertexName(const SlabMesh& slab, uint32_t v) {
