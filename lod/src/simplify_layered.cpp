@@ -756,6 +756,7 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
     int& failures = out.failures;
     std::string last_failure;
     int repeats = 0;
+    double floor_scale = 0, floor_count = 0;  // the coarsest valid level above the budget
     while (steps < max_steps) {
       ++steps;
       size_t failed_plane = SIZE_MAX;
@@ -839,10 +840,26 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
             out.accepted = true;
             break;
           }
-          if (count > hi_ok)
+          if (count > hi_ok) {
+            // A much coarser core that leaves the count where it was: the count is at its floor
+            // for these slabs and this tolerance (the contours and rings hold the tets, not the
+            // core), and coarser cores cannot reach the budget.
+            if (floor_scale > 0 && scale >= 1.5 * floor_scale && count >= 0.99 * floor_count) {
+              if (options.trace)
+                options.trace("try " + std::to_string(steps) + ": core spacing " +
+                              fmt("%.6g", scale) + " mm: " + std::to_string(attempt_tets) +
+                              " tets, as at " + fmt("%.6g", floor_scale) +
+                              " mm: the count's floor");
+              break;
+            }
+            if (floor_scale == 0 || scale > floor_scale) {
+              floor_scale = scale;
+              floor_count = count;
+            }
             s_lo = scale;
-          else
+          } else {
             s_hi = scale;
+          }
         }
       }
       if (options.trace) {
