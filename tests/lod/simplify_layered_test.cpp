@@ -216,6 +216,17 @@ TEST_CASE("simplify_layered: a part too small for the rate makes it unreachable,
   CHECK(level.status().code() == StatusCode::kUnreachable);
   CHECK(level.status().message().find("needs") != std::string::npos);
   CHECK(level.status().message().find("part") != std::string::npos);
+  // The same failure at every scale ends each search after max_repeated_failures attempts: the
+  // first search and the three tolerance searches after it build at most 4 levels each.
+  const std::string& message = level.status().message();
+  const size_t at = message.find("each of the ");
+  REQUIRE(at != std::string::npos);
+  CHECK(std::stoi(message.substr(at + 12)) <= 4 * 4);
+
+  lod::LayeredSimplifyOptions no_failures{0.9};
+  no_failures.max_repeated_failures = 0;
+  CHECK(lod::simplifyLayered(voxels->mesh, no_failures).status().code() ==
+        StatusCode::kInvalidArgument);
 }
 
 TEST_CASE("simplify_layered: a rate at which every part vanishes is unreachable, with the reason") {
