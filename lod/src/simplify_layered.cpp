@@ -757,6 +757,7 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
     std::string last_failure;
     int repeats = 0;
     double floor_scale = 0, floor_count = 0;  // the coarsest valid level above the budget
+    double ceiling_scale = 0, ceiling_count = 0;  // the finest valid level below it
     while (steps < max_steps) {
       ++steps;
       size_t failed_plane = SIZE_MAX;
@@ -858,6 +859,22 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
             }
             s_lo = scale;
           } else {
+            // Likewise a much finer core that adds no tets (no core cell fits the parts): finer
+            // ones only cost more. (Two steps of the search, as a core may start to fit.)
+            // The reference is the coarsest level of the plateau (the count within 1 %).
+            if (ceiling_scale > 0 && scale < ceiling_scale && count <= 1.01 * ceiling_count) {
+              if (scale <= ceiling_scale / 2.5) {
+                if (options.trace)
+                  options.trace("try " + std::to_string(steps) + ": core spacing " +
+                                fmt("%.6g", scale) + " mm: " + std::to_string(attempt_tets) +
+                                " tets, as at " + fmt("%.6g", ceiling_scale) +
+                                " mm: a finer core adds no tets");
+                break;
+              }
+            } else if (ceiling_scale == 0 || scale < ceiling_scale) {
+              ceiling_scale = scale;
+              ceiling_count = count;
+            }
             s_hi = scale;
           }
         }
