@@ -150,7 +150,7 @@ LayerSlab layersBetween(const LayeredModel& model, size_t first, size_t end) {
 struct LayeredOne {
   Status status;  ///< removeIntermediateVertices's
   SurfaceSimplificationStats stats;
-  SlabMesh slab;  ///< valid when status is ok
+  SlabMesh slab;  ///< the layered slab when status is ok, else empty
 };
 
 // The layerings of one input by their input layers. A layering depends only on the layers (and
@@ -171,7 +171,9 @@ class LayeringCache {
     if (!extracted) return extracted.status();
     LayeredOne one;
     one.status = removeIntermediateVertices(*extracted, options, &one.stats);
-    one.slab = std::move(*extracted);
+    // Kept only when layered: a slab that failed is split or moved, never used (and is the
+    // extraction's full input tets).
+    if (one.status.isOk()) one.slab = std::move(*extracted);
     return done_.emplace(key, std::move(one)).first->second;
   }
 
