@@ -843,16 +843,19 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
             out.accepted = true;
             break;
           }
+          // A search ended by the count's plateau (below): where and why.
+          auto traceStop = [&](double reference, const char* why) {
+            if (options.trace)
+              options.trace("try " + std::to_string(steps) + ": core spacing " +
+                            fmt("%.6g", scale) + " mm: " + std::to_string(attempt_tets) +
+                            " tets, as at " + fmt("%.6g", reference) + " mm: " + why);
+          };
           if (count > hi_ok) {
             // A much coarser core that leaves the count where it was: the count is at its floor
             // for these slabs and this tolerance (the contours and rings hold the tets, not the
             // core), and coarser cores cannot reach the budget.
             if (floor_scale > 0 && scale >= 1.5 * floor_scale && count >= 0.99 * floor_count) {
-              if (options.trace)
-                options.trace("try " + std::to_string(steps) + ": core spacing " +
-                              fmt("%.6g", scale) + " mm: " + std::to_string(attempt_tets) +
-                              " tets, as at " + fmt("%.6g", floor_scale) +
-                              " mm: the count's floor");
+              traceStop(floor_scale, "the count's floor");
               break;
             }
             if (floor_scale == 0 || scale > floor_scale) {
@@ -866,11 +869,7 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
             // The reference is the coarsest level of the plateau (the count within 1 %).
             if (ceiling_scale > 0 && scale < ceiling_scale && count <= 1.01 * ceiling_count) {
               if (scale <= ceiling_scale / 2.5) {
-                if (options.trace)
-                  options.trace("try " + std::to_string(steps) + ": core spacing " +
-                                fmt("%.6g", scale) + " mm: " + std::to_string(attempt_tets) +
-                                " tets, as at " + fmt("%.6g", ceiling_scale) +
-                                " mm: a finer core adds no tets");
+                traceStop(ceiling_scale, "a finer core adds no tets");
                 break;
               }
             } else if (ceiling_scale == 0 || scale < ceiling_scale) {
