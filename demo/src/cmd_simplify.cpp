@@ -27,6 +27,7 @@ struct SimplifyArgs {
   std::optional<double> scale;
   std::optional<double> tolerance_ratio;
   std::string planes = "chosen";
+  std::optional<size_t> extra_slabs;
   bool verbose = false;
   std::string dump_invalid;
 };
@@ -36,6 +37,7 @@ struct TableArgs {
   std::string rates = "0.5,0.75,0.9,0.95,0.99";
   std::string json;
   std::string planes = "chosen";
+  std::optional<size_t> extra_slabs;
   MeshInputArgs mesh;
 };
 
@@ -46,6 +48,10 @@ bool parsePlanes(const std::string& value, lod::LayeredSimplifyOptions* options)
   else return false;
   return true;
 }
+
+constexpr const char* kExtraSlabsHelp =
+    "also build the level on 1 .. N slabs more than the paper's (chosen planes only) and keep "
+    "the closest within the budget (default 3; 0: the paper's count only)";
 
 constexpr const char* kPlanesHelp =
     "kept planes: chosen (default: the paper's count, placed where the estimated boundary error "
@@ -81,6 +87,7 @@ int runSimplify(const SimplifyArgs& args) {
     return reportError(cmd, "unknown --planes '" + args.planes + "' (chosen or every-m)");
   if (args.scale) options.fixed_scale = *args.scale;
   if (args.tolerance_ratio) options.tolerance_ratio = *args.tolerance_ratio;
+  if (args.extra_slabs) options.extra_slabs = *args.extra_slabs;
   if (args.verbose)
     options.trace = [](const std::string& line) { std::fprintf(stderr, "  %s\n", line.c_str()); };
   bool dumped = false;
@@ -148,6 +155,7 @@ int runTable(const TableArgs& args) {
     lod::LayeredSimplifyOptions options;
     options.rate = rates[i];
     options.adaptive_planes = planes.adaptive_planes;
+    if (args.extra_slabs) options.extra_slabs = *args.extra_slabs;
     auto level = lod::simplifyLayered(*input, options);
     if (!level) {
       std::printf("%-9.4g %s\n", rates[i], level.status().message().c_str());
@@ -197,6 +205,7 @@ Command addSimplifyCommand(CLI::App& parent) {
   app->add_option("--scale", args->scale,
                   "fixed core grid spacing in mm instead of the budget search");
   app->add_option("--planes", args->planes, kPlanesHelp);
+  app->add_option("--extra-slabs", args->extra_slabs, kExtraSlabsHelp);
   app->add_option("--tolerance-ratio", args->tolerance_ratio,
                   "contour thinning tolerance as a fraction of the core spacing (default 0.5)");
   app->add_flag("-v,--verbose", args->verbose, "print every budget-search attempt on stderr");
@@ -216,6 +225,7 @@ Command addTableCommand(CLI::App& parent) {
   app->add_option("--rates", args->rates, "rates to build, comma separated");
   app->add_option("--json", args->json, "also write every level report as a JSON array");
   app->add_option("--planes", args->planes, kPlanesHelp);
+  app->add_option("--extra-slabs", args->extra_slabs, kExtraSlabsHelp);
   addMeshInputOptions(app, &args->mesh);
   return {app, [args] { return runTable(*args); }};
 }

@@ -97,4 +97,20 @@ StatusOr<LayerGrouping> regroupLayers(const LayerGrouping& grouping,
   return g;
 }
 
+StatusOr<LayerGrouping> spreadLayers(const LayerGrouping& grouping, size_t slabs,
+                                     const std::vector<size_t>& tets_per_layer) {
+  const size_t lt = grouping.input_layers;
+  if (slabs < 1 || slabs > lt || tets_per_layer.size() != lt)
+    return Status(StatusCode::kInvalidArgument,
+                  "spread layers: " + std::to_string(slabs) + " slabs of " + std::to_string(lt) +
+                      " layers (" + std::to_string(tets_per_layer.size()) + " layer counts)");
+  LayerGrouping g = grouping;
+  g.slabs = slabs;
+  g.tets_per_slab = g.target_tets / double(slabs);
+  std::vector<size_t> planes(slabs + 1);
+  // Round half up of i * L_T / slabs in integers; increasing because slabs <= L_T.
+  for (size_t i = 0; i <= slabs; ++i) planes[i] = (2 * i * lt + slabs) / (2 * slabs);
+  return regroupLayers(g, planes, tets_per_layer);
+}
+
 }  // namespace tetlod::lod

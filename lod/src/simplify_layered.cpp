@@ -545,8 +545,10 @@ struct PlaneHints {
   std::optional<SlabErrorTable> table;
   std::vector<double> plane_z;        ///< z of every input plane
   std::vector<size_t> chosen_planes;  ///< out: the last choice's kept planes
-  size_t slabs = 0;                   ///< the paper's slab count at the rate
-  std::vector<size_t> uniform;        ///< every M-th plane
+  size_t slabs = 0;                   ///< out: the slab count of the choice (L_S + extra_slabs)
+  std::vector<size_t> uniform;        ///< out: every M-th plane (evenly spread with extra slabs)
+  /// Slabs beyond the paper's L_S (LayeredSimplifyOptions::extra_slabs; adaptive planes only).
+  size_t extra_slabs = 0;
   /// The core spacing the budget search starts from (0: from the sections' mean area); a
   /// level built again on other planes starts from the last level's spacing.
   double start_scale = 0;
@@ -643,6 +645,13 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
   if (!model) return model.status();
   auto grouping = groupLayers(options.rate, model->tets_per_layer);
   if (!grouping) return grouping.status();
+  const size_t paper_slabs = grouping->slabs;
+  const size_t extra_slabs = hints && options.adaptive_planes ? hints->extra_slabs : 0;
+  if (extra_slabs > 0) {
+    auto spread = spreadLayers(*grouping, grouping->slabs + extra_slabs, model->tets_per_layer);
+    if (!spread) return spread.status();
+    *grouping = std::move(*spread);
+  }
   std::optional<PlaneChoice> choice;
   if (options.adaptive_planes && grouping->slabs > 1 && grouping->slabs < grouping->input_layers) {
     PlaneChoiceOptions choice_options = options.plane_choice;
@@ -674,7 +683,8 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
   report.input_tets = input.tetCount();
   report.input_layers = model->layerCount();
   report.layers_per_slab = grouping->layers_per_slab;
-  report.paper_layers = grouping->slabs;
+  report.paper_layers = paper_slabs;
+  report.extra_slabs = extra_slabs;
   report.target_tets = grouping->target_tets;
   report.adaptive_planes = choice.has_value();
   report.plane_objective = options.plane_choice.objective;
@@ -700,9 +710,11 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
                   "rate " + fmt("%g", options.rate) + " needs " +
                       fmt("%.0f", grouping->target_tets) + " tets of the input's " +
                       std::to_string(input.tetCount()) + ", but on " +
-                      std::to_string(grouping->slabs) + " slabs of " +
-                      std::to_string(grouping->layers_per_slab) +
-                      " layers every part of the input touches one kept plane of its slab only "
+                      std::to_string(grouping->slabs) + " slabs" +
+                      (extra_slabs > 0 ? std::string()
+                                       : " of " + std::to_string(grouping->layers_per_slab) +
+                                             " layers") +
+                      " every part of the input touches one kept plane of its slab only "
                       "and is dropped");
   report.slab_splits = layered->splits;
   report.plane_shifts = layered->shifts;
@@ -1108,7 +1120,13 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
 
 }  // namespace
 
-StatusOr<LayeredLevel> simplifyLayered(const TetMesh& input, const LayeredSimplifyOptions& options) {
+namespace {
+
+// The level on L_S + extra slabs (simplifyLayered): the variants of the planes in order, the
+// plane choice refined from measurements. `shared` carries the slab error table (raised by the
+// measurements) from one call to the next.
+StatusOr<LayeredLevel> levelOnSlabCount(const TetMesh& input, const LayeredSimplifyOptions& options,
+                                        size_t extra, LayeringCache& cache, PlaneHints& shared) {
   const double t_start = nowSeconds();
   // The first level within the budget of: the chosen planes (or every M-th plane), stuck slabs
   // split; then, when the budget is missed, the same with stuck slabs first trying a moved top
@@ -1123,11 +1141,11 @@ StatusOr<LayeredLevel> simplifyLayered(const TetMesh& input, const LayeredSimpli
   const int shift = std::max(0, options.max_plane_shift);
   const char* base = options.adaptive_planes ? "the chosen planes" : "every M-th plane";
   variants.push_back({options.adaptive_planes, 0, base});
-  if (shift > 0)
+  if (shift > 0 && (options.adaptive_planes || extra == 0))
     variants.push_back({options.adaptive_planes, shift,
                         options.adaptive_planes ? "the chosen planes, moved where a slab could not be layered"
                                                 : "every M-th plane, moved where a slab could not be layered"});
-  if (options.adaptive_planes) {
+  if (options.adaptive_planes && extra == 0) {
     variants.push_back({false, 0, "every M-th plane"});
     if (shift > 0)
       variants.push_back({false, shift, "every M-th plane, moved where a slab could not be layered"});
@@ -1136,12 +1154,15 @@ StatusOr<LayeredLevel> simplifyLayered(const TetMesh& input, const LayeredSimpli
   // is built and the one closest to the input (Hausdorff distance) among those meeting the
   // budget is kept.
   std::string missed;
-  LayeringCache cache;  // every variant's slabs, by their input layers, and levels
   auto build = [&](const LayeredSimplifyOptions& o, PlaneHints& hints) {
     const double start_scale = hints.start_scale;
     hints.layered_planes.clear();
     StatusOr<LayeredLevel> level = simplifyOnPlanes(input, o, cache, &hints);
     if (!hints.layered_planes.empty()) cache.keepLevel(hints.layered_planes, start_scale, level);
+    if (hints.table) {
+      shared.table = hints.table;
+      shared.plane_z = hints.plane_z;
+    }
     return level;
   };
   std::optional<LayeredLevel> best;
@@ -1151,12 +1172,15 @@ StatusOr<LayeredLevel> simplifyLayered(const TetMesh& input, const LayeredSimpli
     o.adaptive_planes = variants[i].adaptive;
     o.max_plane_shift = variants[i].shift;
     PlaneHints hints;
+    hints.table = shared.table;
+    hints.plane_z = shared.plane_z;
+    hints.extra_slabs = extra;
     auto level = build(o, hints);
     if (level && i == 0) {
       if (!level->report.adaptive_planes) return level;
       std::vector<size_t> level_planes = hints.chosen_planes;
       // Few slabs: the planes of the other objective too, and the closer level.
-      if (level->report.paper_layers <= options.both_objectives_max_slabs) {
+      if (hints.slabs <= options.both_objectives_max_slabs) {
         LayeredSimplifyOptions other_options = o;
         other_options.plane_choice.objective =
             o.plane_choice.objective == PlaneObjective::kWorstSlab ? PlaneObjective::kSlabSum
@@ -1233,6 +1257,7 @@ StatusOr<LayeredLevel> simplifyLayered(const TetMesh& input, const LayeredSimpli
         }
         last_planes = hints.chosen_planes;
       }
+      shared.table = hints.table;
       level->report.plane_rebuilds = rebuilds;
       level->report.planes_refined = refined;
       level->report.seconds = nowSeconds() - t_start;
@@ -1265,6 +1290,46 @@ StatusOr<LayeredLevel> simplifyLayered(const TetMesh& input, const LayeredSimpli
   return std::move(*best);
 }
 
+}  // namespace
+
+StatusOr<LayeredLevel> simplifyLayered(const TetMesh& input, const LayeredSimplifyOptions& options) {
+  const double t_start = nowSeconds();
+  LayeringCache cache;  // every variant's slabs, by their input layers, and levels
+  PlaneHints shared;
+  auto first = levelOnSlabCount(input, options, 0, cache, shared);
+  if (!first && first.status().code() != StatusCode::kUnreachable) return first;
+  if (!options.adaptive_planes || options.extra_slabs == 0) return first;
+  // More slabs than the paper's, on planes chosen the same way: the closest level within the
+  // budget is kept.
+  auto model = analyzeLayeredModel(input);
+  if (!model) return first;
+  auto grouping = groupLayers(options.rate, model->tets_per_layer);
+  if (!grouping) return first;
+  const size_t most = std::min(options.extra_slabs, grouping->input_layers - grouping->slabs);
+  std::optional<LayeredLevel> best;
+  if (first) best = std::move(*first);
+  size_t tried = 0;
+  for (size_t extra = 1; extra <= most; ++extra) {
+    ++tried;
+    auto level = levelOnSlabCount(input, options, extra, cache, shared);
+    if (options.trace)
+      options.trace("on " + std::to_string(grouping->slabs + extra) + " slabs (L_S + " +
+                    std::to_string(extra) + "): " +
+                    (level ? std::to_string(level->report.tets) + " tets, Hausdorff " +
+                                 fmt("%.4g", level->report.hausdorff_mm) + " mm"
+                           : level.status().message()));
+    if (!level) {
+      if (level.status().code() != StatusCode::kUnreachable) return level.status();
+      continue;
+    }
+    if (!best || level->report.hausdorff_mm < best->report.hausdorff_mm) best = std::move(*level);
+  }
+  if (!best) return first;
+  best->report.extra_slabs_tried = tried;
+  best->report.seconds = nowSeconds() - t_start;
+  return std::move(*best);
+}
+
 std::string formatLevelReport(const LevelReport& r) {
   std::string out;
   char buf[512];
@@ -1280,14 +1345,23 @@ std::string formatLevelReport(const LevelReport& r) {
     if (r.adaptive_planes)
       std::snprintf(buf, sizeof buf,
                     "Planes      %s (chosen for the smallest %s: estimated worst slab %.3g mm, "
-                    "every M-th plane %.3g mm)\n",
+                    "%s %.3g mm)\n",
                     planes.c_str(),
                     r.plane_objective == PlaneObjective::kSlabSum ? "sum of slab errors"
                                                                   : "worst slab error",
-                    r.plane_estimate_mm, r.uniform_plane_estimate_mm);
+                    r.plane_estimate_mm,
+                    r.extra_slabs > 0 ? "planes spread evenly" : "every M-th plane",
+                    r.uniform_plane_estimate_mm);
     else
       std::snprintf(buf, sizeof buf, "Planes      %s\n", planes.c_str());
     out += buf;
+    if (r.extra_slabs_tried > 0) {
+      std::snprintf(buf, sizeof buf,
+                    "            %zu + %zu slabs (the closest of L_S = %zu .. L_S + %zu within the "
+                    "budget)\n",
+                    r.paper_layers, r.extra_slabs, r.paper_layers, r.extra_slabs_tried);
+      out += buf;
+    }
     if (r.plane_rebuilds > 0) {
       std::snprintf(buf, sizeof buf,
                     "            chosen again with the slab errors measured on the levels built: "

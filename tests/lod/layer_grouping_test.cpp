@@ -243,3 +243,40 @@ TEST_CASE("layer_grouping: regrouping on other kept planes") {
   CHECK(regroupLayers(*g, planes, std::vector<size_t>(22, 1)).status().code() ==
         StatusCode::kInvalidArgument);
 }
+
+TEST_CASE("layer_grouping: spreading the layers over more slabs") {
+  std::vector<size_t> tets_per_layer(23);
+  for (size_t i = 0; i < 23; ++i) tets_per_layer[i] = 100 + 7 * i;
+  auto g = groupLayers(0.99, tets_per_layer);
+  REQUIRE(g.isOk());
+  REQUIRE(g->slabs == 3);
+  auto r = spreadLayers(*g, 5, tets_per_layer);
+  REQUIRE(r.isOk());
+  // 23 / 5 = 4.6: round(0, 4.6, 9.2, 13.8, 18.4, 23).
+  CHECK(r->kept_planes == std::vector<size_t>{0, 5, 9, 14, 18, 23});
+  CHECK(r->slabs == 5);
+  CHECK(r->layers_per_slab == g->layers_per_slab);
+  CHECK(r->target_tets == g->target_tets);
+  CHECK(r->tets_per_slab == Approx(g->target_tets / 5));
+  REQUIRE(r->slab_list.size() == 5);
+  size_t tets = 0;
+  for (const LayerSlab& slab : r->slab_list) tets += slab.input_tets;
+  CHECK(tets == g->input_tets);
+  // Every count from 1 to L_T spreads into strictly increasing planes 0 .. L_T.
+  for (size_t slabs = 1; slabs <= 23; ++slabs) {
+    auto s = spreadLayers(*g, slabs, tets_per_layer);
+    REQUIRE(s.isOk());
+    REQUIRE(s->kept_planes.size() == slabs + 1);
+    CHECK(s->kept_planes.front() == 0);
+    CHECK(s->kept_planes.back() == 23);
+    for (size_t i = 0; i < slabs; ++i) {
+      const size_t span = s->kept_planes[i + 1] - s->kept_planes[i];
+      CHECK(span >= 23 / slabs);
+      CHECK(span <= (23 + slabs - 1) / slabs);
+    }
+  }
+  CHECK(spreadLayers(*g, 24, tets_per_layer).status().code() == StatusCode::kInvalidArgument);
+  CHECK(spreadLayers(*g, 0, tets_per_layer).status().code() == StatusCode::kInvalidArgument);
+  CHECK(spreadLayers(*g, 4, std::vector<size_t>(22, 1)).status().code() ==
+        StatusCode::kInvalidArgument);
+}

@@ -203,6 +203,7 @@ TEST_CASE("plane_choice: the chosen planes give a closer level than every M-th p
   options.tolerance_refinements = 0;  // the planes are under test, not the contour tolerance
   options.plane_refinements = 0;      // the first choice (its refinement is tested below)
   options.fill_plane_notches = false;  // the planes are under test (fills: pinch_repair_test)
+  options.extra_slabs = 0;             // the paper's count of planes
   auto adaptive = simplifyLayered(m.mesh, options);
   REQUIRE(adaptive.isOk());
   options.adaptive_planes = false;
@@ -231,6 +232,7 @@ TEST_CASE("plane_choice: planes chosen again with measured slab errors give a cl
   options.rate = 0.9;
   options.tolerance_refinements = 0;
   options.plane_refinements = 0;
+  options.extra_slabs = 0;  // the paper's count of planes (extra slabs: simplify_layered_test)
   auto first = simplifyLayered(thalamus->mesh, options);
   REQUIRE(first.isOk());
   options.plane_refinements = 2;

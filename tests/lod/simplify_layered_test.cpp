@@ -210,7 +210,9 @@ TEST_CASE("simplify_layered: a part too small for the rate makes it unreachable,
   auto voxels = lod::meshVoxels(mask, {});
   REQUIRE(voxels.isOk());
   REQUIRE(lod::checkTetMesh(voxels->mesh).components == 2);
-  auto level = lod::simplifyLayered(voxels->mesh, lod::LayeredSimplifyOptions{0.9});
+  lod::LayeredSimplifyOptions paper{0.9};
+  paper.extra_slabs = 0;  // on more slabs the voxel can keep a slab of its own (test below)
+  auto level = lod::simplifyLayered(voxels->mesh, paper);
   REQUIRE_FALSE(level.isOk());
   INFO(level.status().toString());
   CHECK(level.status().code() == StatusCode::kUnreachable);
@@ -223,7 +225,7 @@ TEST_CASE("simplify_layered: a part too small for the rate makes it unreachable,
   REQUIRE(at != std::string::npos);
   CHECK(std::stoi(message.substr(at + 12)) <= 4 * 4);
 
-  lod::LayeredSimplifyOptions no_failures{0.9};
+  lod::LayeredSimplifyOptions no_failures = paper;
   no_failures.max_repeated_failures = 0;
   CHECK(lod::simplifyLayered(voxels->mesh, no_failures).status().code() ==
         StatusCode::kInvalidArgument);
@@ -237,9 +239,39 @@ TEST_CASE("simplify_layered: a rate at which every part vanishes is unreachable,
   auto voxels = lod::meshVoxels(mask, {});
   REQUIRE(voxels.isOk());
   REQUIRE(voxels->mesh.tetCount() == 1896);
-  auto level = lod::simplifyLayered(voxels->mesh, lod::LayeredSimplifyOptions{0.99});
+  lod::LayeredSimplifyOptions paper{0.99};
+  paper.extra_slabs = 0;  // the paper's single slab
+  auto level = lod::simplifyLayered(voxels->mesh, paper);
   REQUIRE_FALSE(level.isOk());
   INFO(level.status().toString());
   CHECK(level.status().code() == StatusCode::kUnreachable);
   CHECK(level.status().message().find("needs") != std::string::npos);
+}
+
+TEST_CASE("simplify_layered: extra slabs keep a part the paper's slabs lose") {
+  // The block and single voxel of the test above: at 90 % the paper's 3 slabs of 3 layers lose
+  // the voxel in layer 4, but with more slabs it can lie in a slab of its own.
+  lod::VoxelMask mask = test::emptyMask({10, 6, 9});
+  for (int64_t z = 0; z < 9; ++z)
+    for (int64_t y = 0; y < 6; ++y)
+      for (int64_t x = 0; x < 6; ++x) mask.inside[mask.index(x, y, z)] = 1;
+  mask.inside[mask.index(8, 2, 4)] = 1;
+  auto voxels = lod::meshVoxels(mask, {});
+  REQUIRE(voxels.isOk());
+  lod::LayeredSimplifyOptions options{0.9};
+  options.extra_slabs = 3;
+  auto level = lod::simplifyLayered(voxels->mesh, options);
+  INFO((level ? lod::formatLevelReport(level->report) : level.status().toString()));
+  REQUIRE(level.isOk());
+  const lod::LevelReport& r = level->report;
+  CHECK(r.paper_layers == 3);
+  CHECK(r.extra_slabs >= 1);
+  CHECK(r.extra_slabs_tried == 3);
+  CHECK(r.layers >= r.paper_layers + r.extra_slabs);
+  test::requireValidTetMesh(level->mesh);
+  CHECK(lod::checkTetMesh(level->mesh).components == 2);
+  const double target = 0.1 * double(voxels->mesh.tetCount());
+  CHECK(std::abs(double(level->mesh.tetCount()) - target) <= 0.05 * target);
+  CHECK(lod::formatLevelReport(r).find("3 + " + std::to_string(r.extra_slabs) + " slabs") !=
+        std::string::npos);
 }

@@ -58,4 +58,11 @@ StatusOr<LayerGrouping> regroupLayers(const LayerGrouping& grouping,
                                       const std::vector<size_t>& kept_planes,
                                       const std::vector<size_t>& tets_per_layer);
 
+/// `grouping` on `slabs` slabs instead of L_S (the same rate, M and budget): the kept planes
+/// spread evenly, plane i = round(i * L_T / slabs), so slab sizes differ by at most one layer.
+/// Beyond the paper: more planes than L_S + 1 (LayeredSimplifyOptions::extra_slabs).
+/// kInvalidArgument unless 1 <= slabs <= L_T and tets_per_layer has L_T entries.
+StatusOr<LayerGrouping> spreadLayers(const LayerGrouping& grouping, size_t slabs,
+                                     const std::vector<size_t>& tets_per_layer);
+
 }  // namespace tetlod::lod

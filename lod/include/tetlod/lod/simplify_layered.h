@@ -56,6 +56,12 @@ struct LayeredSimplifyOptions {
   /// raised to the distance measured inside it, the planes are chosen again, and the level is
   /// rebuilt when the choice changed; at most this many rebuilds, the closest level kept.
   int plane_refinements = 2;
+  /// Beyond the paper: the level is built on L_S + 1 .. L_S + extra_slabs slabs too (planes
+  /// spread evenly, then chosen as for L_S; adaptive_planes only), and the one closest to the
+  /// input within the budget is kept. More planes with fewer vertices on each: a lobe or a nub
+  /// that starts and ends between the paper's planes gets a plane of its own. Each count is a
+  /// search of its own (about as long as the paper's count's).
+  size_t extra_slabs = 3;
   /// Give back to a slab the triangles of a shared plane it lost to carving where the other
   /// slab covers them (pinch_repair.h, fillPlaneNotches).
   bool fill_plane_notches = true;
@@ -128,7 +134,11 @@ struct LevelReport {
   size_t input_layers = 0;     ///< L_T
   size_t layers_per_slab = 0;  ///< M (eq. 1-2)
   size_t paper_layers = 0;     ///< L_S = ceil(L_T / M)
-  size_t layers = 0;           ///< layers of the level (L_S plus slab splits)
+  size_t layers = 0;           ///< layers of the level (L_S, extra slabs and slab splits)
+  /// Slabs the kept planes were chosen for beyond L_S (extra_slabs), and how many such counts
+  /// were tried.
+  size_t extra_slabs = 0;
+  size_t extra_slabs_tried = 0;
   std::vector<size_t> kept_planes;  ///< input plane indices of the level's planes
   /// Whether the kept planes were chosen by chooseKeptPlanes (else every M-th plane), and the
   /// estimated worst slab error of its choice and of the uniform one (mm; plane_choice.h).
