@@ -16,7 +16,7 @@
 // for VTK (it is much slower).
 //
 // Usage: bench_layered_simplifier [--liver PATH] [--peer-max-tets N] [--no-peer]
-//        [--cases 12x12x5,4x4x5] [--rates 0.9,0.99]
+//        [--cases 12x12x5,4x4x5] [--rates 0.9,0.99] [--extra-slabs N]
 #include <malloc.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -45,6 +45,8 @@ using namespace tetlod;
 constexpr int kRateCount = 5;  // at most this many rates per run
 // The rates run (--rates), by default those of the paper's Table 1.
 std::vector<double> g_rates = {0.5, 0.75, 0.9, 0.95, 0.99};
+// Slabs tried beyond the paper's (--extra-slabs; LayeredSimplifyOptions::extra_slabs).
+size_t g_extra_slabs = lod::LayeredSimplifyOptions{}.extra_slabs;
 
 struct RateResult {
   int ok = 0;
@@ -121,6 +123,7 @@ CaseResult runCase(const std::string& path, std::array<int, 3> f) {
     lod::LayeredSimplifyOptions options;
     options.rate = g_rates[size_t(i)];
     options.threads = 1;  // the per-core throughput
+    options.extra_slabs = g_extra_slabs;
     auto level = lod::simplifyLayered(*mesh, options);
     const double peak = procStatusMiB("VmHWM");
     if (!level) {
@@ -311,13 +314,25 @@ int main(int argc, char** argv) {
                      list.c_str(), kRateCount);
         return 2;
       }
+    } else if (a == "--extra-slabs" && i + 1 < argc) {
+      char* end = nullptr;
+      const char* value = argv[++i];
+      const unsigned long long n = std::strtoull(value, &end, 10);
+      if (*value == '\0' || *end != '\0' || *value == '-' || n > 64) {
+        std::fprintf(stderr, "--extra-slabs: '%s' is not a count from 0 to 64\n", value);
+        return 2;
+      }
+      g_extra_slabs = size_t(n);
     } else {
       std::fprintf(stderr, "usage: bench_layered_simplifier [--liver PATH] [--peer-max-tets N] "
-                           "[--no-peer] [--cases 12x12x5,4x4x5] [--rates 0.9,0.99]\n");
+                           "[--no-peer] [--cases 12x12x5,4x4x5] [--rates 0.9,0.99] "
+                           "[--extra-slabs N]\n");
       return 2;
     }
   }
-  std::printf("layered simplifier on %s, label 255, largest component, 1 thread\n\n", path.c_str());
+  std::printf("layered simplifier on %s, label 255, largest component, 1 thread, up to %zu slabs "
+              "beyond the paper's\n\n",
+              path.c_str(), g_extra_slabs);
   std::printf("| input | N0 | layers | rate | target | tets | reached | layers out | valid | "
               "Hausdorff | volume | min dihedral | total (s) | build (s) | surface (s) | "
               "N0/total (M/s) | N0/(surface+build) (M/s) | peak - base (MiB) | input (MiB) | "

@@ -1306,6 +1306,7 @@ StatusOr<LayeredLevel> simplifyLayered(const TetMesh& input, const LayeredSimpli
   auto grouping = groupLayers(options.rate, model->tets_per_layer);
   if (!grouping) return first;
   const size_t most = std::min(options.extra_slabs, grouping->input_layers - grouping->slabs);
+  if (most == 0) return first;
   std::optional<LayeredLevel> best;
   if (first) best = std::move(*first);
   size_t tried = 0;
@@ -1324,7 +1325,12 @@ StatusOr<LayeredLevel> simplifyLayered(const TetMesh& input, const LayeredSimpli
     }
     if (!best || level->report.hausdorff_mm < best->report.hausdorff_mm) best = std::move(*level);
   }
-  if (!best) return first;
+  if (!best)
+    return Status(StatusCode::kUnreachable,
+                  first.status().message() + "; and on " +
+                      std::to_string(grouping->slabs + 1) +
+                      (most > 1 ? " .. " + std::to_string(grouping->slabs + most) : std::string()) +
+                       " slabs (extra slabs) no level was reached either");
   best->report.extra_slabs_tried = tried;
   best->report.seconds = nowSeconds() - t_start;
   return std::move(*best);

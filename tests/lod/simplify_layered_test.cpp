@@ -246,6 +246,14 @@ TEST_CASE("simplify_layered: a rate at which every part vanishes is unreachable,
   INFO(level.status().toString());
   CHECK(level.status().code() == StatusCode::kUnreachable);
   CHECK(level.status().message().find("needs") != std::string::npos);
+  // More slabs do not reach 19 tets either, and the message says they were tried.
+  auto more = lod::simplifyLayered(voxels->mesh, lod::LayeredSimplifyOptions{0.99});
+  REQUIRE_FALSE(more.isOk());
+  INFO(more.status().toString());
+  CHECK(more.status().code() == StatusCode::kUnreachable);
+  CHECK(more.status().message().find(level.status().message()) == 0);
+  CHECK(more.status().message().find("(extra slabs) no level was reached either") !=
+        std::string::npos);
 }
 
 TEST_CASE("simplify_layered: extra slabs keep a part the paper's slabs lose") {
