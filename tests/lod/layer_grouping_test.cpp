@@ -206,9 +206,19 @@ TEST_CASE("layer_grouping: invalid rates and no layers are kInvalidArgument nami
   CHECK(groupLayers(-0.0, counts).isOk());
 }
 
-TEST_CASE("layer_grouping: regrouping on other kept planes") {
+namespace {
+
+// 23 layers of 100, 107, 114, ... tets.
+std::vector<size_t> rampLayers() {
   std::vector<size_t> tets_per_layer(23);
   for (size_t i = 0; i < 23; ++i) tets_per_layer[i] = 100 + 7 * i;
+  return tets_per_layer;
+}
+
+}  // namespace
+
+TEST_CASE("layer_grouping: regrouping on other kept planes") {
+  const std::vector<size_t> tets_per_layer = rampLayers();
   auto g = groupLayers(0.9, tets_per_layer);
   REQUIRE(g.isOk());
   REQUIRE(g->slabs == 8);
@@ -245,8 +255,7 @@ TEST_CASE("layer_grouping: regrouping on other kept planes") {
 }
 
 TEST_CASE("layer_grouping: spreading the layers over more slabs") {
-  std::vector<size_t> tets_per_layer(23);
-  for (size_t i = 0; i < 23; ++i) tets_per_layer[i] = 100 + 7 * i;
+  const std::vector<size_t> tets_per_layer = rampLayers();
   auto g = groupLayers(0.99, tets_per_layer);
   REQUIRE(g.isOk());
   REQUIRE(g->slabs == 3);

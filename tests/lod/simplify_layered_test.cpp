@@ -49,6 +49,18 @@ void requireGoodLevel(const lod::TetMesh& input, const lod::LayeredLevel& level,
   for (int32_t l : level.mesh.tet_labels) CHECK(l == label);
 }
 
+// A 6 x 6 x 9 block and, beside it, one voxel in layer 4.
+lod::TetMesh blockAndVoxel() {
+  lod::VoxelMask mask = test::emptyMask({10, 6, 9});
+  for (int64_t z = 0; z < 9; ++z)
+    for (int64_t y = 0; y < 6; ++y)
+      for (int64_t x = 0; x < 6; ++x) mask.inside[mask.index(x, y, z)] = 1;
+  mask.inside[mask.index(8, 2, 4)] = 1;
+  auto voxels = lod::meshVoxels(mask, {});
+  REQUIRE(voxels.isOk());
+  return std::move(voxels->mesh);
+}
+
 }  // namespace
 
 TEST_CASE("simplify_layered: the liver at every rate of Table 1", "[.][issue3]") {
@@ -200,19 +212,13 @@ TEST_CASE("simplify_layered: bad input gets one clear error") {
 }
 
 TEST_CASE("simplify_layered: a part too small for the rate makes it unreachable, with the reason") {
-  // A 6 x 6 x 9 block and, beside it, one voxel in layer 4: at 90 % (3 layers per slab) that
-  // voxel touches one kept plane of its slab only, so every level would lose it.
-  lod::VoxelMask mask = test::emptyMask({10, 6, 9});
-  for (int64_t z = 0; z < 9; ++z)
-    for (int64_t y = 0; y < 6; ++y)
-      for (int64_t x = 0; x < 6; ++x) mask.inside[mask.index(x, y, z)] = 1;
-  mask.inside[mask.index(8, 2, 4)] = 1;
-  auto voxels = lod::meshVoxels(mask, {});
-  REQUIRE(voxels.isOk());
-  REQUIRE(lod::checkTetMesh(voxels->mesh).components == 2);
+  // The block and voxel of blockAndVoxel: at 90 % (3 layers per slab) the voxel touches one
+  // kept plane of its slab only, so every level would lose it.
+  const lod::TetMesh mesh = blockAndVoxel();
+  REQUIRE(lod::checkTetMesh(mesh).components == 2);
   lod::LayeredSimplifyOptions paper{0.9};
   paper.extra_slabs = 0;  // on more slabs the voxel can keep a slab of its own (test below)
-  auto level = lod::simplifyLayered(voxels->mesh, paper);
+  auto level = lod::simplifyLayered(mesh, paper);
   REQUIRE_FALSE(level.isOk());
   INFO(level.status().toString());
   CHECK(level.status().code() == StatusCode::kUnreachable);
@@ -227,7 +233,7 @@ TEST_CASE("simplify_layered: a part too small for the rate makes it unreachable,
 
   lod::LayeredSimplifyOptions no_failures = paper;
   no_failures.max_repeated_failures = 0;
-  CHECK(lod::simplifyLayered(voxels->mesh, no_failures).status().code() ==
+  CHECK(lod::simplifyLayered(mesh, no_failures).status().code() ==
         StatusCode::kInvalidArgument);
 }
 
@@ -257,18 +263,12 @@ TEST_CASE("simplify_layered: a rate at which every part vanishes is unreachable,
 }
 
 TEST_CASE("simplify_layered: extra slabs keep a part the paper's slabs lose") {
-  // The block and single voxel of the test above: at 90 % the paper's 3 slabs of 3 layers lose
-  // the voxel in layer 4, but with more slabs it can lie in a slab of its own.
-  lod::VoxelMask mask = test::emptyMask({10, 6, 9});
-  for (int64_t z = 0; z < 9; ++z)
-    for (int64_t y = 0; y < 6; ++y)
-      for (int64_t x = 0; x < 6; ++x) mask.inside[mask.index(x, y, z)] = 1;
-  mask.inside[mask.index(8, 2, 4)] = 1;
-  auto voxels = lod::meshVoxels(mask, {});
-  REQUIRE(voxels.isOk());
+  // The block and voxel of blockAndVoxel: at 90 % the paper's 3 slabs of 3 layers lose the
+  // voxel in layer 4, but with more slabs it can lie in a slab of its own.
+  const lod::TetMesh mesh = blockAndVoxel();
   lod::LayeredSimplifyOptions options{0.9};
   options.extra_slabs = 3;
-  auto level = lod::simplifyLayered(voxels->mesh, options);
+  auto level = lod::simplifyLayered(mesh, options);
   INFO((level ? lod::formatLevelReport(level->report) : level.status().toString()));
   REQUIRE(level.isOk());
   const lod::LevelReport& r = level->report;
@@ -276,10 +276,7 @@ TEST_CASE("simplify_layered: extra slabs keep a part the paper's slabs lose") {
   CHECK(r.extra_slabs >= 1);
   CHECK(r.extra_slabs_tried == 3);
   CHECK(r.layers >= r.paper_layers + r.extra_slabs);
-  test::requireValidTetMesh(level->mesh);
-  CHECK(lod::checkTetMesh(level->mesh).components == 2);
-  const double target = 0.1 * double(voxels->mesh.tetCount());
-  CHECK(std::abs(double(level->mesh.tetCount()) - target) <= 0.05 * target);
+  requireGoodLevel(mesh, *level, 0.9);  // valid, on budget, both parts, on input planes
   CHECK(lod::formatLevelReport(r).find("3 + " + std::to_string(r.extra_slabs) + " slabs") !=
         std::string::npos);
 }
