@@ -82,7 +82,10 @@ class Geometry {
     const double* p[4] = {a, b, c, d};
     int same = 0;  // bit k: p[k] on p[0]'s plane
     for (int k = 0; k < 4; ++k) same |= (p[k][2] == a[2] ? 1 : 0) << k;
-    const int count = __builtin_popcount(unsigned(same));
+    // Bits set in a 4-bit mask (a table: without -mpopcnt the builtin is a library call, and
+    // this is the ring sweep's innermost test).
+    constexpr int kBits[16] = {0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4};
+    const int count = kBits[same];
     if (count == 4) return 0;
     if (count == 3 || count == 1) {
       // The three on one plane: all but the odd one.
