@@ -188,8 +188,9 @@ TEST_CASE("cli: simplify and table a layered volume") {
   const std::string out = test::scratchPath("block75.vtu");
   const std::string report = test::scratchPath("block75.json");
 
-  Run s = runCli("simplify " + q(vol) + " --label 3 --rate 0.75 -o " + q(out) + " --report " +
-                 q(report));
+  // One count beyond the paper's 3 slabs (the default tries 3; each is a search of its own).
+  Run s = runCli("simplify " + q(vol) + " --label 3 --rate 0.75 --extra-slabs 1 -o " + q(out) +
+                 " --report " + q(report));
   INFO(s.out << s.err);
   REQUIRE(s.exit_code == 0);
   CHECK(s.out.find("Planes") != std::string::npos);
@@ -199,6 +200,9 @@ TEST_CASE("cli: simplify and table a layered volume") {
   CHECK(std::abs(level.at("tets").get<double>() - target) <= 0.05 * target);
   CHECK(level.at("valid").get<bool>());
   CHECK(level.at("adaptive_planes").get<bool>());
+  CHECK(level.at("paper_layers").get<int>() == 3);
+  CHECK(level.at("extra_slabs_tried").get<int>() == 1);
+  CHECK(level.at("extra_slabs").get<int>() <= 1);
   // Rebuilds on planes chosen again from measured slab errors: at most the default two.
   CHECK(level.at("plane_rebuilds").get<int>() <= 2);
   CHECK((level.at("planes_refined").get<bool>() ? level.at("plane_rebuilds").get<int>() >= 1
@@ -220,6 +224,12 @@ TEST_CASE("cli: simplify and table a layered volume") {
   CHECK(bad.exit_code == 2);
   CHECK(bad.err.find("--planes") != std::string::npos);
   CHECK(lineCount(bad.err) == 1);
+  CHECK_FALSE(test::fileExists(none));
+  Run bad_extra =
+      runCli("simplify " + q(vol) + " --label 3 --rate 0.75 --extra-slabs many -o " + q(none));
+  CHECK(bad_extra.exit_code == 2);
+  CHECK(bad_extra.err.find("--extra-slabs") != std::string::npos);
+  CHECK(lineCount(bad_extra.err) == 1);
   CHECK_FALSE(test::fileExists(none));
 
   Run t = runCli("table " + q(vol) + " --label 3 --rates 0.5");
