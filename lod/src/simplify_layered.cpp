@@ -1141,10 +1141,11 @@ StatusOr<LayeredLevel> levelOnSlabCount(const TetMesh& input, const LayeredSimpl
   const int shift = std::max(0, options.max_plane_shift);
   const char* base = options.adaptive_planes ? "the chosen planes" : "every M-th plane";
   variants.push_back({options.adaptive_planes, 0, base});
-  if (shift > 0 && (options.adaptive_planes || extra == 0))
+  if (shift > 0)
     variants.push_back({options.adaptive_planes, shift,
                         options.adaptive_planes ? "the chosen planes, moved where a slab could not be layered"
                                                 : "every M-th plane, moved where a slab could not be layered"});
+  // Extra slabs (adaptive planes only) have no every-M-th variants: M-th planes are L_S's.
   if (options.adaptive_planes && extra == 0) {
     variants.push_back({false, 0, "every M-th plane"});
     if (shift > 0)
