@@ -28,6 +28,7 @@ struct SimplifyArgs {
   std::optional<double> tolerance_ratio;
   std::string planes = "chosen";
   std::optional<size_t> extra_slabs;
+  bool no_fitting = false;
   bool verbose = false;
   std::string dump_invalid;
 };
@@ -38,6 +39,7 @@ struct TableArgs {
   std::string json;
   std::string planes = "chosen";
   std::optional<size_t> extra_slabs;
+  bool no_fitting = false;
   MeshInputArgs mesh;
 };
 
@@ -49,6 +51,9 @@ bool parsePlanes(const std::string& value, lod::LayeredSimplifyOptions* options)
   return true;
 }
 
+constexpr const char* kNoFittingHelp =
+    "keep the level's boundary vertices where the method put them (no in-plane fitting towards "
+    "the input's boundary)";
 constexpr const char* kExtraSlabsHelp =
     "also build the level on 1 .. N slabs more than the paper's (chosen planes only) and keep "
     "the closest within the budget (default 3; 0: the paper's count only)";
@@ -88,6 +93,7 @@ int runSimplify(const SimplifyArgs& args) {
   if (args.scale) options.fixed_scale = *args.scale;
   if (args.tolerance_ratio) options.tolerance_ratio = *args.tolerance_ratio;
   if (args.extra_slabs) options.extra_slabs = *args.extra_slabs;
+  if (args.no_fitting) options.fit_boundary = false;
   if (args.verbose)
     options.trace = [](const std::string& line) { std::fprintf(stderr, "  %s\n", line.c_str()); };
   bool dumped = false;
@@ -156,6 +162,7 @@ int runTable(const TableArgs& args) {
     options.rate = rates[i];
     options.adaptive_planes = planes.adaptive_planes;
     if (args.extra_slabs) options.extra_slabs = *args.extra_slabs;
+    if (args.no_fitting) options.fit_boundary = false;
     auto level = lod::simplifyLayered(*input, options);
     if (!level) {
       std::printf("%-9.4g %s\n", rates[i], level.status().message().c_str());
@@ -206,6 +213,7 @@ Command addSimplifyCommand(CLI::App& parent) {
                   "fixed core grid spacing in mm instead of the budget search");
   app->add_option("--planes", args->planes, kPlanesHelp);
   app->add_option("--extra-slabs", args->extra_slabs, kExtraSlabsHelp);
+  app->add_flag("--no-fitting", args->no_fitting, kNoFittingHelp);
   app->add_option("--tolerance-ratio", args->tolerance_ratio,
                   "contour thinning tolerance as a fraction of the core spacing (default 0.5)");
   app->add_flag("-v,--verbose", args->verbose, "print every budget-search attempt on stderr");
@@ -226,6 +234,7 @@ Command addTableCommand(CLI::App& parent) {
   app->add_option("--json", args->json, "also write every level report as a JSON array");
   app->add_option("--planes", args->planes, kPlanesHelp);
   app->add_option("--extra-slabs", args->extra_slabs, kExtraSlabsHelp);
+  app->add_flag("--no-fitting", args->no_fitting, kNoFittingHelp);
   addMeshInputOptions(app, &args->mesh);
   return {app, [args] { return runTable(*args); }};
 }

@@ -153,6 +153,16 @@ std::string levelReportToJson(const lod::LevelReport& r, int indent) {
                      {"sample_spacing_mm", number(r.distance.spacing)}};
   doc["quality"] = {{"dihedral_min_deg", number(r.dihedral_min)},
                     {"dihedral_median_deg", number(r.dihedral_median)}};
+  doc["boundary_fitting"] = {{"fitted", r.boundary_fitted},
+                             {"movable_vertices", r.fitting.movable_vertices},
+                             {"vertices_moved", r.fitting.vertices_moved},
+                             {"moves", r.fitting.moves},
+                             {"sweeps", r.fitting.sweeps},
+                             {"rejected_inverted", r.fitting.rejected_inverted},
+                             {"rejected_quality", r.fitting.rejected_quality},
+                             {"rejected_intersection", r.fitting.rejected_intersection},
+                             {"hausdorff_before_mm", number(r.hausdorff_before_fit_mm)},
+                             {"seconds", number(r.fit_seconds)}};
   doc["method"] = {{"core_spacing_mm", number(r.scale)},
                    {"thinning_tolerance_mm", number(r.tolerance)},
                    {"search_steps", r.search_steps},

@@ -1293,7 +1293,62 @@ StatusOr<LayeredLevel> levelOnSlabCount(const TetMesh& input, const LayeredSimpl
 
 }  // namespace
 
-StatusOr<LayeredLevel> simplifyLayered(const TetMesh& input, const LayeredSimplifyOptions& options) {
+namespace {
+
+// The boundary fitting of the returned level (fit_boundary): kept when the fitted level passes
+// the checker and measures closer to the input.
+void fitBoundary(const TetMesh& input, LayeredLevel& level, const LayeredSimplifyOptions& options) {
+  LevelReport& report = level.report;
+  if (!options.fit_boundary || !(report.hausdorff_mm > 0)) return;
+  const double t0 = nowSeconds();
+  TetMesh fitted = level.mesh;
+  BoundaryFittingStats stats;
+  const Status status = fitLevelBoundary(input, fitted, options.fitting, &stats);
+  report.fitting = stats;
+  report.hausdorff_before_fit_mm = report.hausdorff_mm;
+  auto done = [&](const std::string& outcome) {
+    report.fit_seconds = nowSeconds() - t0;
+    if (options.trace) options.trace("boundary fitting: " + outcome);
+  };
+  if (!status.ok()) {
+    report.fallbacks.push_back({"boundary fitting not applied: " + status.message(), 1});
+    return done(status.message());
+  }
+  if (stats.moves == 0) return done("no vertex moved");
+  const MeshReport check = checkTetMesh(fitted);
+  if (!check.valid()) {
+    report.fallbacks.push_back(
+        {"boundary fitting undone: the fitted level failed the checker (" + check.problems().front() + ")",
+         1});
+    return done("the fitted level failed the checker");
+  }
+  SurfaceDistanceOptions distance;
+  distance.sample_spacing = options.distance_spacing;
+  const SurfaceDistance measured = boundaryDistance(input, fitted, distance);
+  if (!(measured.hausdorff < report.hausdorff_mm)) {
+    report.fallbacks.push_back({"boundary fitting undone: the fitted level was not closer (" +
+                                    fmt("%.4g", measured.hausdorff) + " mm)",
+                                1});
+    return done("not closer (" + fmt("%.4g", measured.hausdorff) + " mm)");
+  }
+  report.boundary_fitted = true;
+  report.hausdorff_percent *= measured.hausdorff / report.hausdorff_mm;
+  report.distance = measured;
+  report.hausdorff_mm = measured.hausdorff;
+  report.volume = check.tet_volume;
+  report.volume_error =
+      report.input_volume > 0 ? (report.volume - report.input_volume) / report.input_volume : 0;
+  report.dihedral_min = check.dihedral_min;
+  report.dihedral_median = check.dihedral_median;
+  level.mesh = std::move(fitted);
+  done(std::to_string(stats.vertices_moved) + " vertices moved, Hausdorff " +
+       fmt("%.4g", report.hausdorff_before_fit_mm) + " -> " + fmt("%.4g", report.hausdorff_mm) +
+       " mm");
+}
+
+// Every level of simplifyLayered before its boundary fitting.
+StatusOr<LayeredLevel> simplifyUnfitted(const TetMesh& input,
+                                        const LayeredSimplifyOptions& options) {
   const double t_start = nowSeconds();
   LayeringCache cache;  // every variant's slabs, by their input layers, and levels
   PlaneHints shared;
@@ -1335,6 +1390,17 @@ StatusOr<LayeredLevel> simplifyLayered(const TetMesh& input, const LayeredSimpli
   best->report.extra_slabs_tried = tried;
   best->report.seconds = nowSeconds() - t_start;
   return std::move(*best);
+}
+
+}  // namespace
+
+StatusOr<LayeredLevel> simplifyLayered(const TetMesh& input, const LayeredSimplifyOptions& options) {
+  const double t_start = nowSeconds();
+  auto level = simplifyUnfitted(input, options);
+  if (!level) return level;
+  fitBoundary(input, *level, options);
+  level->report.seconds = nowSeconds() - t_start;
+  return level;
 }
 
 std::string formatLevelReport(const LevelReport& r) {
@@ -1423,6 +1489,16 @@ std::string formatLevelReport(const LevelReport& r) {
                 "removals inside the slabs; min dihedral %.2f -> %.2f deg\n",
                 r.quality_plane_flips, r.quality_flips23, r.quality_flips32,
                 r.quality_edge_removals, r.quality_min_before, r.dihedral_min);
+  out += buf;
+  if (r.boundary_fitted)
+    std::snprintf(buf, sizeof buf,
+                  "Fitting     %zu of %zu boundary vertices moved in their planes (%zu moves, %d "
+                  "sweeps, %.3f s): Hausdorff %.4g -> %.4g mm\n",
+                  r.fitting.vertices_moved, r.fitting.movable_vertices, r.fitting.moves,
+                  r.fitting.sweeps, r.fit_seconds, r.hausdorff_before_fit_mm, r.hausdorff_mm);
+  else
+    std::snprintf(buf, sizeof buf, "Fitting     none (%s)\n",
+                  r.fit_seconds > 0 ? "not kept, see the fallbacks" : "off or nothing to fit");
   out += buf;
   std::snprintf(buf, sizeof buf, "Time        %.3f s (final build %.3f s)\n", r.seconds,
                 r.build_seconds);

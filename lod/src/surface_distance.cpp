@@ -32,6 +32,7 @@
 #include <utility>
 
 #include "tetlod/lod/mesh_check.h"
+#include "triangle_closest.h"
 
 namespace tetlod::lod {
 
@@ -842,5 +843,11 @@ SurfaceDistance boundaryDistance(const TetMesh& a, const TetMesh& b,
                                  const SurfaceDistanceOptions& options) {
   return surfaceDistance(boundarySurface(a), boundarySurface(b), options);
 }
+
+namespace detail {
+void closestPointOnTriangle(const double p[3], const double* tri, double out[3]) {
+  closestOnTriangle(p, tri, out);
+}
+}  // namespace detail
 
 }  // namespace tetlod::lod

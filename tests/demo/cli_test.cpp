@@ -208,6 +208,14 @@ TEST_CASE("cli: simplify and table a layered volume") {
   CHECK((level.at("planes_refined").get<bool>() ? level.at("plane_rebuilds").get<int>() >= 1
                                                 : true));
   CHECK(runCli("check " + q(out)).exit_code == 0);
+  // The boundary fitting: reported, and when kept it brought the level closer.
+  const auto& fitting = doc.at("boundary_fitting");
+  const double fitted_mm = doc.at("fidelity").at("hausdorff_mm").get<double>();
+  if (fitting.at("fitted").get<bool>()) {
+    CHECK(fitting.at("vertices_moved").get<int>() > 0);
+    CHECK(fitted_mm < fitting.at("hausdorff_before_mm").get<double>());
+    CHECK(s.out.find("Fitting") != std::string::npos);
+  }
 
   // The paper's planes: every second one (M = 2 at 75 %).
   // (At a fixed core spacing: one build, no budget search.)
@@ -216,6 +224,15 @@ TEST_CASE("cli: simplify and table a layered volume") {
   REQUIRE(every.exit_code == 0);
   doc = parseFile(report);
   CHECK_FALSE(doc.at("level").at("adaptive_planes").get<bool>());
+  // The same without the fitting: nothing moved, and no closer than with it.
+  const double every_mm = doc.at("fidelity").at("hausdorff_mm").get<double>();
+  Run unfitted = runCli("simplify " + q(vol) + " --label 3 --rate 0.75 --planes every-m --scale 2 " +
+                        "--no-fitting -o " + q(out) + " --report " + q(report));
+  REQUIRE(unfitted.exit_code == 0);
+  auto unfitted_doc = parseFile(report);
+  CHECK_FALSE(unfitted_doc.at("boundary_fitting").at("fitted").get<bool>());
+  CHECK(unfitted_doc.at("boundary_fitting").at("moves").get<int>() == 0);
+  CHECK(unfitted_doc.at("fidelity").at("hausdorff_mm").get<double>() >= every_mm);
   for (size_t p : doc.at("level").at("kept_planes").get<std::vector<size_t>>())
     CHECK((p % 2 == 0 || p == 6));
 

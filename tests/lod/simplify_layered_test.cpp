@@ -153,6 +153,7 @@ TEST_CASE("simplify_layered: the liver at 90 % is valid, on budget, layered on i
   // (the chosen planes run under the sanitizers in plane_choice_test).
   options.adaptive_planes = false;
   options.fill_plane_notches = false;  // its search runs in the optimised build
+  options.fit_boundary = false;        // tested under the sanitizers in boundary_fitting_test
 #endif
   auto a = lod::simplifyLayered(liver->mesh, options);
   INFO(a.status().toString());
@@ -163,10 +164,15 @@ TEST_CASE("simplify_layered: the liver at 90 % is valid, on budget, layered on i
   // (The two are computed by different formulas: equal within rounding when nothing improved.)
   CHECK(a->report.dihedral_min >= a->report.quality_min_before * (1 - 1e-2));
 #if defined(__SANITIZE_ADDRESS__)
+  CHECK_FALSE(a->report.boundary_fitted);
   // Under the sanitizers one level is enough (a search takes minutes there); the optimised
   // build's run of this test checks determinism.
   return;
 #endif
+  // The boundary fitting brought it closer (checked and measured again: requireGoodLevel).
+  CHECK(a->report.boundary_fitted);
+  CHECK(a->report.fitting.vertices_moved > 0);
+  CHECK(a->report.hausdorff_mm < a->report.hausdorff_before_fit_mm);
   // The same level again, on one thread (the per-slab steps run in parallel by default).
   options.threads = 1;
   auto b = lod::simplifyLayered(liver->mesh, options);

@@ -25,6 +25,7 @@
 #include <utility>
 #include <vector>
 
+#include "tetlod/lod/boundary_fitting.h"
 #include "tetlod/lod/contour_thinning.h"
 #include "tetlod/lod/hole_filling.h"
 #include "tetlod/lod/mesh_check.h"
@@ -62,6 +63,11 @@ struct LayeredSimplifyOptions {
   /// that starts and ends between the paper's planes gets a plane of its own. Each count is a
   /// search of its own (about as long as the paper's count's).
   size_t extra_slabs = 3;
+  /// Beyond the paper: the returned level's boundary vertices are moved in their planes towards
+  /// the input's boundary (boundary_fitting.h). The fitted level is checked (checkTetMesh) and
+  /// measured again, and kept only when it is valid and closer to the input.
+  bool fit_boundary = true;
+  BoundaryFittingOptions fitting;
   /// Give back to a slab the triangles of a shared plane it lost to carving where the other
   /// slab covers them (pinch_repair.h, fillPlaneNotches).
   bool fill_plane_notches = true;
@@ -178,6 +184,12 @@ struct LevelReport {
   size_t quality_flips23 = 0, quality_flips32 = 0;
   size_t quality_edge_removals = 0;  ///< edges with 4 or more tets around them removed
   double quality_min_before = 0;  ///< smallest dihedral angle before the pass (degrees)
+  /// The boundary fitting (fit_boundary): whether the fitted level was kept, its statistics, the
+  /// Hausdorff distance before it (mm) and its time (s).
+  bool boundary_fitted = false;
+  BoundaryFittingStats fitting;
+  double hausdorff_before_fit_mm = 0;
+  double fit_seconds = 0;
   size_t slab_splits = 0;
   size_t plane_shifts = 0;  ///< slabs layered after their top plane was moved (max_plane_shift)
   /// Kept planes dropped because the two slabs on them could not be made to conform there
