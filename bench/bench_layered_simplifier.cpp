@@ -16,7 +16,9 @@
 // for VTK (it is much slower).
 //
 // Usage: bench_layered_simplifier [--liver PATH] [--peer-max-tets N] [--no-peer]
-//        [--cases 12x12x5,4x4x5] [--rates 0.9,0.99] [--extra-slabs N]
+//        [--cases 12x12x5,4x4x5] [--rates 0.9,0.99] [--extra-slabs N] [--scale MM]
+// --scale MM: one build per rate at that core spacing (no budget search): the tet count is then
+// not held to the budget; for the memory growth from 237 k to 2.4 M input tets in one run.
 #include <malloc.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -47,6 +49,9 @@ constexpr int kRateCount = 5;  // at most this many rates per run
 std::vector<double> g_rates = {0.5, 0.75, 0.9, 0.95, 0.99};
 // Slabs tried beyond the paper's (--extra-slabs; LayeredSimplifyOptions::extra_slabs).
 size_t g_extra_slabs = lod::LayeredSimplifyOptions{}.extra_slabs;
+// A fixed core spacing in mm (--scale): one build per rate instead of the budget search, for
+// the memory growth with the input's size (the search repeats builds; it adds time, not input).
+double g_scale = -1.0;
 
 struct RateResult {
   int ok = 0;
@@ -124,6 +129,7 @@ CaseResult runCase(const std::string& path, std::array<int, 3> f) {
     options.rate = g_rates[size_t(i)];
     options.threads = 1;  // the per-core throughput
     options.extra_slabs = g_extra_slabs;
+    options.fixed_scale = g_scale;
     auto level = lod::simplifyLayered(*mesh, options);
     const double peak = procStatusMiB("VmHWM");
     if (!level) {
@@ -323,16 +329,28 @@ int main(int argc, char** argv) {
         return 2;
       }
       g_extra_slabs = size_t(n);
+    } else if (a == "--scale" && i + 1 < argc) {
+      char* end = nullptr;
+      const char* value = argv[++i];
+      const double scale = std::strtod(value, &end);
+      if (*value == '\0' || *end != '\0' || !(scale > 0) || !std::isfinite(scale)) {
+        std::fprintf(stderr, "--scale: '%s' is not a positive length in mm\n", value);
+        return 2;
+      }
+      g_scale = scale;
     } else {
       std::fprintf(stderr, "usage: bench_layered_simplifier [--liver PATH] [--peer-max-tets N] "
                            "[--no-peer] [--cases 12x12x5,4x4x5] [--rates 0.9,0.99] "
-                           "[--extra-slabs N]\n");
+                           "[--extra-slabs N] [--scale MM]\n");
       return 2;
     }
   }
   std::printf("layered simplifier on %s, label 255, largest component, 1 thread, up to %zu slabs "
-              "beyond the paper's\n\n",
+              "beyond the paper's",
               path.c_str(), g_extra_slabs);
+  if (g_scale > 0)
+    std::printf(", one build per rate at a fixed core spacing of %g mm (no budget search)", g_scale);
+  std::printf("\n\n");
   std::printf("| input | N0 | layers | rate | target | tets | reached | layers out | valid | "
               "Hausdorff | volume | min dihedral | total (s) | build (s) | surface (s) | "
               "N0/total (M/s) | N0/(surface+build) (M/s) | peak - base (MiB) | input (MiB) | "

@@ -29,6 +29,7 @@ struct SimplifyArgs {
   std::string planes = "chosen";
   std::optional<size_t> extra_slabs;
   bool no_fitting = false;
+  bool no_smoothing = false;
   bool verbose = false;
   std::string dump_invalid;
 };
@@ -40,6 +41,7 @@ struct TableArgs {
   std::string planes = "chosen";
   std::optional<size_t> extra_slabs;
   bool no_fitting = false;
+  bool no_smoothing = false;
   MeshInputArgs mesh;
 };
 
@@ -54,6 +56,8 @@ bool parsePlanes(const std::string& value, lod::LayeredSimplifyOptions* options)
 constexpr const char* kNoFittingHelp =
     "keep the level's boundary vertices where the method put them (no in-plane fitting towards "
     "the input's boundary)";
+constexpr const char* kNoSmoothingHelp =
+    "leave the slivers as built (no in-plane moves of their vertices off the boundary)";
 constexpr const char* kExtraSlabsHelp =
     "also build the level on 1 .. N slabs more than the paper's (chosen planes only) and keep "
     "the closest within the budget (default 3; 0: the paper's count only)";
@@ -94,6 +98,7 @@ int runSimplify(const SimplifyArgs& args) {
   if (args.tolerance_ratio) options.tolerance_ratio = *args.tolerance_ratio;
   if (args.extra_slabs) options.extra_slabs = *args.extra_slabs;
   if (args.no_fitting) options.fit_boundary = false;
+  if (args.no_smoothing) options.smooth_slivers = false;
   if (args.verbose)
     options.trace = [](const std::string& line) { std::fprintf(stderr, "  %s\n", line.c_str()); };
   bool dumped = false;
@@ -163,6 +168,7 @@ int runTable(const TableArgs& args) {
     options.adaptive_planes = planes.adaptive_planes;
     if (args.extra_slabs) options.extra_slabs = *args.extra_slabs;
     if (args.no_fitting) options.fit_boundary = false;
+    if (args.no_smoothing) options.smooth_slivers = false;
     auto level = lod::simplifyLayered(*input, options);
     if (!level) {
       std::printf("%-9.4g %s\n", rates[i], level.status().message().c_str());
@@ -214,6 +220,7 @@ Command addSimplifyCommand(CLI::App& parent) {
   app->add_option("--planes", args->planes, kPlanesHelp);
   app->add_option("--extra-slabs", args->extra_slabs, kExtraSlabsHelp);
   app->add_flag("--no-fitting", args->no_fitting, kNoFittingHelp);
+  app->add_flag("--no-smoothing", args->no_smoothing, kNoSmoothingHelp);
   app->add_option("--tolerance-ratio", args->tolerance_ratio,
                   "contour thinning tolerance as a fraction of the core spacing (default 0.5)");
   app->add_flag("-v,--verbose", args->verbose, "print every budget-search attempt on stderr");
@@ -235,6 +242,7 @@ Command addTableCommand(CLI::App& parent) {
   app->add_option("--planes", args->planes, kPlanesHelp);
   app->add_option("--extra-slabs", args->extra_slabs, kExtraSlabsHelp);
   app->add_flag("--no-fitting", args->no_fitting, kNoFittingHelp);
+  app->add_flag("--no-smoothing", args->no_smoothing, kNoSmoothingHelp);
   addMeshInputOptions(app, &args->mesh);
   return {app, [args] { return runTable(*args); }};
 }

@@ -163,6 +163,14 @@ std::string levelReportToJson(const lod::LevelReport& r, int indent) {
                              {"rejected_intersection", r.fitting.rejected_intersection},
                              {"hausdorff_before_mm", number(r.hausdorff_before_fit_mm)},
                              {"seconds", number(r.fit_seconds)}};
+  doc["sliver_smoothing"] = {{"smoothed", r.slivers_smoothed},
+                             {"target_deg", number(r.slivers.target_deg)},
+                             {"slivers_before", r.slivers.slivers_before},
+                             {"slivers_after", r.slivers.slivers_after},
+                             {"moves", r.slivers.moves},
+                             {"vertices_moved", r.slivers.vertices_moved},
+                             {"min_before_deg", number(r.slivers.min_before_deg)},
+                             {"min_after_deg", number(r.slivers.min_after_deg)}};
   doc["method"] = {{"core_spacing_mm", number(r.scale)},
                    {"thinning_tolerance_mm", number(r.tolerance)},
                    {"search_steps", r.search_steps},

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "compressed_lists.h"
 #include "slab_quality.h"
 #include "tet_collapse.h"
 #include "tetlod/lod/mesh_check.h"
@@ -29,22 +30,6 @@ inline double dist(const double a[3], const double b[3]) {
   return std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) +
                    (a[2] - b[2]) * (a[2] - b[2]));
 }
-
-/// Compressed lists: the items of key k are items[start[k] .. start[k + 1]).
-struct Csr {
-  std::vector<uint32_t> start, items;
-  template <class Pairs>
-  void build(size_t keys, const Pairs& pairs) {  // pairs of (key, item)
-    start.assign(keys + 1, 0);
-    for (const auto& [k, i] : pairs) ++start[k + 1];
-    for (size_t k = 0; k < keys; ++k) start[k + 1] += start[k];
-    items.resize(pairs.size());
-    std::vector<uint32_t> next(start.begin(), start.end() - 1);
-    for (const auto& [k, i] : pairs) items[next[k]++] = i;
-  }
-  const uint32_t* begin(size_t k) const { return items.data() + start[k]; }
-  const uint32_t* end(size_t k) const { return items.data() + start[k + 1]; }
-};
 
 /// A uniform grid of the level's boundary triangles, updated when a vertex moves.
 class FaceGrid {
@@ -132,7 +117,7 @@ struct Fitter {
   std::vector<double> pos;  // the level's vertices (float values as doubles)
   std::vector<uint32_t> tets;
   std::vector<Tri> faces;  // the level's boundary triangles, outward
-  Csr vertex_tets, vertex_faces;
+  detail::Csr vertex_tets, vertex_faces;
   std::vector<uint8_t> movable;
   SurfaceClosestPoint input_surface;
   double spacing = 0;

@@ -1299,7 +1299,8 @@ namespace {
 // the checker and measures closer to the input.
 void fitBoundary(const TetMesh& input, LayeredLevel& level, const LayeredSimplifyOptions& options) {
   LevelReport& report = level.report;
-  if (!options.fit_boundary || !(report.hausdorff_mm > 0)) return;
+  // A level within 0.01 % of the diagonal (the boundary kept, up to rounding) has nothing to gain.
+  if (!options.fit_boundary || !(report.hausdorff_percent > 0.01)) return;
   const double t0 = nowSeconds();
   TetMesh fitted = level.mesh;
   BoundaryFittingStats stats;
@@ -1344,6 +1345,42 @@ void fitBoundary(const TetMesh& input, LayeredLevel& level, const LayeredSimplif
   done(std::to_string(stats.vertices_moved) + " vertices moved, Hausdorff " +
        fmt("%.4g", report.hausdorff_before_fit_mm) + " -> " + fmt("%.4g", report.hausdorff_mm) +
        " mm");
+}
+
+// The sliver smoothing of the returned level (smooth_slivers): kept when the level passes the
+// checker. The boundary does not change, so the distances stay as measured.
+void smoothSlivers(LayeredLevel& level, const LayeredSimplifyOptions& options) {
+  LevelReport& report = level.report;
+  if (!options.smooth_slivers) return;
+  TetMesh smoothed = level.mesh;
+  SliverSmoothingStats stats;
+  const Status status = smoothLevelSlivers(smoothed, options.slivers, &stats);
+  report.slivers = stats;
+  if (!status.ok()) {
+    report.fallbacks.push_back({"sliver smoothing not applied: " + status.message(), 1});
+    return;
+  }
+  if (stats.moves == 0) return;
+  const MeshReport check = checkTetMesh(smoothed);
+  if (!check.valid()) {
+    report.fallbacks.push_back(
+        {"sliver smoothing undone: the smoothed level failed the checker (" +
+             check.problems().front() + ")",
+         1});
+    return;
+  }
+  report.slivers_smoothed = true;
+  report.volume = check.tet_volume;
+  report.volume_error =
+      report.input_volume > 0 ? (report.volume - report.input_volume) / report.input_volume : 0;
+  report.dihedral_min = check.dihedral_min;
+  report.dihedral_median = check.dihedral_median;
+  level.mesh = std::move(smoothed);
+  if (options.trace)
+    options.trace("sliver smoothing: " + std::to_string(stats.slivers_before) + " -> " +
+                  std::to_string(stats.slivers_after) + " tets below " +
+                  fmt("%g", options.slivers.target_deg) + " deg, min " +
+                  fmt("%.3g", stats.min_before_deg) + " -> " + fmt("%.3g", stats.min_after_deg));
 }
 
 // Every level of simplifyLayered before its boundary fitting.
@@ -1399,6 +1436,7 @@ StatusOr<LayeredLevel> simplifyLayered(const TetMesh& input, const LayeredSimpli
   auto level = simplifyUnfitted(input, options);
   if (!level) return level;
   fitBoundary(input, *level, options);
+  smoothSlivers(*level, options);
   level->report.seconds = nowSeconds() - t_start;
   return level;
 }
@@ -1499,6 +1537,17 @@ std::string formatLevelReport(const LevelReport& r) {
   else
     std::snprintf(buf, sizeof buf, "Fitting     none (%s)\n",
                   r.fit_seconds > 0 ? "not kept, see the fallbacks" : "off or nothing to fit");
+  out += buf;
+  if (r.slivers_smoothed)
+    std::snprintf(buf, sizeof buf,
+                  "Slivers     %zu -> %zu tets with a dihedral angle below %g deg (%zu moves of "
+                  "%zu vertices off the boundary, in their planes); min %.2f -> %.2f deg\n",
+                  r.slivers.slivers_before, r.slivers.slivers_after, r.slivers.target_deg,
+                  r.slivers.moves, r.slivers.vertices_moved, r.slivers.min_before_deg,
+                  r.slivers.min_after_deg);
+  else
+    std::snprintf(buf, sizeof buf, "Slivers     %zu tets below %g deg, none smoothed\n",
+                  r.slivers.slivers_before, r.slivers.target_deg);
   out += buf;
   std::snprintf(buf, sizeof buf, "Time        %.3f s (final build %.3f s)\n", r.seconds,
                 r.build_seconds);

@@ -227,11 +227,16 @@ TEST_CASE("cli: simplify and table a layered volume") {
   // The same without the fitting: nothing moved, and no closer than with it.
   const double every_mm = doc.at("fidelity").at("hausdorff_mm").get<double>();
   Run unfitted = runCli("simplify " + q(vol) + " --label 3 --rate 0.75 --planes every-m --scale 2 " +
-                        "--no-fitting -o " + q(out) + " --report " + q(report));
+                        "--no-fitting --no-smoothing -o " + q(out) + " --report " + q(report));
   REQUIRE(unfitted.exit_code == 0);
   auto unfitted_doc = parseFile(report);
   CHECK_FALSE(unfitted_doc.at("boundary_fitting").at("fitted").get<bool>());
   CHECK(unfitted_doc.at("boundary_fitting").at("moves").get<int>() == 0);
+  CHECK_FALSE(unfitted_doc.at("sliver_smoothing").at("smoothed").get<bool>());
+  CHECK(unfitted_doc.at("sliver_smoothing").at("moves").get<int>() == 0);
+  // The fitting lowers no angle below 10 degrees (or below what it was), the smoothing none.
+  CHECK(doc.at("quality").at("dihedral_min_deg").get<double>() >=
+        std::min(10.0, unfitted_doc.at("quality").at("dihedral_min_deg").get<double>()) - 1e-9);
   CHECK(unfitted_doc.at("fidelity").at("hausdorff_mm").get<double>() >= every_mm);
   for (size_t p : doc.at("level").at("kept_planes").get<std::vector<size_t>>())
     CHECK((p % 2 == 0 || p == 6));

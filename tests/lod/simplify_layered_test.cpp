@@ -169,6 +169,9 @@ TEST_CASE("simplify_layered: the liver at 90 % is valid, on budget, layered on i
   // build's run of this test checks determinism.
   return;
 #endif
+  // The sliver smoothing never lowers the smallest angle.
+  CHECK(a->report.slivers.min_after_deg >= a->report.slivers.min_before_deg);
+  CHECK(a->report.slivers.slivers_after <= a->report.slivers.slivers_before);
   // The boundary fitting brought it closer (checked and measured again: requireGoodLevel).
   CHECK(a->report.boundary_fitted);
   CHECK(a->report.fitting.vertices_moved > 0);

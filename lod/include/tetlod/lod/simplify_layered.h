@@ -32,6 +32,7 @@
 #include "tetlod/lod/plane_choice.h"
 #include "tetlod/lod/plane_coarsening.h"
 #include "tetlod/lod/plane_conformity.h"
+#include "tetlod/lod/sliver_smoothing.h"
 #include "tetlod/lod/status.h"
 #include "tetlod/lod/surface_distance.h"
 #include "tetlod/lod/surface_simplification.h"
@@ -65,9 +66,15 @@ struct LayeredSimplifyOptions {
   size_t extra_slabs = 3;
   /// Beyond the paper: the returned level's boundary vertices are moved in their planes towards
   /// the input's boundary (boundary_fitting.h). The fitted level is checked (checkTetMesh) and
-  /// measured again, and kept only when it is valid and closer to the input.
+  /// measured again, and kept only when it is valid and closer to the input. A level within
+  /// 0.01 % of the diagonal of the input is not fitted.
   bool fit_boundary = true;
   BoundaryFittingOptions fitting;
+  /// Beyond the paper: after the fitting, the vertices of tets below slivers.target_deg that do
+  /// not shape the boundary move in their planes to open them (sliver_smoothing.h); the level is
+  /// checked again and kept as before when the check fails.
+  bool smooth_slivers = true;
+  SliverSmoothingOptions slivers;
   /// Give back to a slab the triangles of a shared plane it lost to carving where the other
   /// slab covers them (pinch_repair.h, fillPlaneNotches).
   bool fill_plane_notches = true;
@@ -190,6 +197,9 @@ struct LevelReport {
   BoundaryFittingStats fitting;
   double hausdorff_before_fit_mm = 0;
   double fit_seconds = 0;
+  /// The sliver smoothing (smooth_slivers): whether it was kept, and its statistics.
+  bool slivers_smoothed = false;
+  SliverSmoothingStats slivers;
   size_t slab_splits = 0;
   size_t plane_shifts = 0;  ///< slabs layered after their top plane was moved (max_plane_shift)
   /// Kept planes dropped because the two slabs on them could not be made to conform there
