@@ -1295,6 +1295,15 @@ StatusOr<LayeredLevel> levelOnSlabCount(const TetMesh& input, const LayeredSimpl
 
 namespace {
 
+// The volume and angles of a level whose vertices moved, from its check.
+void takeMetrics(const MeshReport& check, LevelReport& report) {
+  report.volume = check.tet_volume;
+  report.volume_error =
+      report.input_volume > 0 ? (report.volume - report.input_volume) / report.input_volume : 0;
+  report.dihedral_min = check.dihedral_min;
+  report.dihedral_median = check.dihedral_median;
+}
+
 // The boundary fitting of the returned level (fit_boundary): kept when the fitted level passes
 // the checker and measures closer to the input.
 void fitBoundary(const TetMesh& input, LayeredLevel& level, const LayeredSimplifyOptions& options) {
@@ -1336,11 +1345,7 @@ void fitBoundary(const TetMesh& input, LayeredLevel& level, const LayeredSimplif
   report.hausdorff_percent *= measured.hausdorff / report.hausdorff_mm;
   report.distance = measured;
   report.hausdorff_mm = measured.hausdorff;
-  report.volume = check.tet_volume;
-  report.volume_error =
-      report.input_volume > 0 ? (report.volume - report.input_volume) / report.input_volume : 0;
-  report.dihedral_min = check.dihedral_min;
-  report.dihedral_median = check.dihedral_median;
+  takeMetrics(check, report);
   level.mesh = std::move(fitted);
   done(std::to_string(stats.vertices_moved) + " vertices moved, Hausdorff " +
        fmt("%.4g", report.hausdorff_before_fit_mm) + " -> " + fmt("%.4g", report.hausdorff_mm) +
@@ -1370,11 +1375,7 @@ void smoothSlivers(LayeredLevel& level, const LayeredSimplifyOptions& options) {
     return;
   }
   report.slivers_smoothed = true;
-  report.volume = check.tet_volume;
-  report.volume_error =
-      report.input_volume > 0 ? (report.volume - report.input_volume) / report.input_volume : 0;
-  report.dihedral_min = check.dihedral_min;
-  report.dihedral_median = check.dihedral_median;
+  takeMetrics(check, report);
   level.mesh = std::move(smoothed);
   if (options.trace)
     options.trace("sliver smoothing: " + std::to_string(stats.slivers_before) + " -> " +
@@ -1435,6 +1436,7 @@ StatusOr<LayeredLevel> simplifyLayered(const TetMesh& input, const LayeredSimpli
   const double t_start = nowSeconds();
   auto level = simplifyUnfitted(input, options);
   if (!level) return level;
+  level->report.quality_min_after = level->report.dihedral_min;
   fitBoundary(input, *level, options);
   smoothSlivers(*level, options);
   level->report.seconds = nowSeconds() - t_start;
@@ -1526,7 +1528,7 @@ std::string formatLevelReport(const LevelReport& r) {
                 "Quality pass %zu plane edge flips, %zu 2-3 and %zu 3-2 flips and %zu edge "
                 "removals inside the slabs; min dihedral %.2f -> %.2f deg\n",
                 r.quality_plane_flips, r.quality_flips23, r.quality_flips32,
-                r.quality_edge_removals, r.quality_min_before, r.dihedral_min);
+                r.quality_edge_removals, r.quality_min_before, r.quality_min_after);
   out += buf;
   if (r.boundary_fitted)
     std::snprintf(buf, sizeof buf,

@@ -162,7 +162,9 @@ TEST_CASE("simplify_layered: the liver at 90 % is valid, on budget, layered on i
   // The quality pass ran and did not lower the worst angle.
   CHECK(a->report.quality_flips23 + a->report.quality_flips32 > 0);
   // (The two are computed by different formulas: equal within rounding when nothing improved.)
-  CHECK(a->report.dihedral_min >= a->report.quality_min_before * (1 - 1e-2));
+  CHECK(a->report.quality_min_after >= a->report.quality_min_before * (1 - 1e-2));
+  // The fitting lowers no angle below min(10, before), the smoothing none.
+  CHECK(a->report.dihedral_min >= std::min(10.0, a->report.quality_min_after) * (1 - 1e-2));
 #if defined(__SANITIZE_ADDRESS__)
   CHECK_FALSE(a->report.boundary_fitted);
   // Under the sanitizers one level is enough (a search takes minutes there); the optimised

@@ -191,6 +191,7 @@ struct LevelReport {
   size_t quality_flips23 = 0, quality_flips32 = 0;
   size_t quality_edge_removals = 0;  ///< edges with 4 or more tets around them removed
   double quality_min_before = 0;  ///< smallest dihedral angle before the pass (degrees)
+  double quality_min_after = 0;   ///< and after it (before the fitting and the smoothing)
   /// The boundary fitting (fit_boundary): whether the fitted level was kept, its statistics, the
   /// Hausdorff distance before it (mm) and its time (s).
   bool boundary_fitted = false;
