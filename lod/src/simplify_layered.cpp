@@ -1335,7 +1335,9 @@ void fitBoundary(const TetMesh& input, LayeredLevel& level, const LayeredSimplif
   SurfaceDistanceOptions distance;
   distance.sample_spacing = options.distance_spacing;
   const SurfaceDistance measured = boundaryDistance(input, fitted, distance);
-  if (!(measured.hausdorff < report.hausdorff_mm)) {
+  // Closer by more than rounding (a level whose worst spot the moves cannot reach measures the
+  // same up to the last digits).
+  if (!(measured.hausdorff < report.hausdorff_mm * (1 - 1e-4))) {
     report.fallbacks.push_back({"boundary fitting undone: the fitted level was not closer (" +
                                     fmt("%.4g", measured.hausdorff) + " mm)",
                                 1});

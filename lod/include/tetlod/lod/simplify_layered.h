@@ -66,7 +66,8 @@ struct LayeredSimplifyOptions {
   size_t extra_slabs = 3;
   /// Beyond the paper: the returned level's boundary vertices are moved in their planes towards
   /// the input's boundary (boundary_fitting.h). The fitted level is checked (checkTetMesh) and
-  /// measured again, and kept only when it is valid and closer to the input. A level within
+  /// measured again, and kept only when it is valid and closer to the input (by more than a
+  /// relative 1e-4). A level within
   /// 0.01 % of the diagonal of the input is not fitted.
   bool fit_boundary = true;
   BoundaryFittingOptions fitting;
