@@ -104,6 +104,9 @@ TEST_CASE("boundary_fitting: an exact level is left as it is") {
 }
 
 TEST_CASE("boundary_fitting: a simplified liver level comes closer, valid, the same twice") {
+#if defined(__SANITIZE_ADDRESS__)
+  return;  // minutes under the sanitizers; the small cases above run there
+#endif
   const lod::VoxelMeshResult* liver = test::liverVoxelMesh({12, 12, 5});
   if (!liver) return;
   // One build at a fixed scale (no budget search), without the fitting.
@@ -115,10 +118,7 @@ TEST_CASE("boundary_fitting: a simplified liver level comes closer, valid, the s
   INFO(level.status().toString());
   REQUIRE(level.isOk());
   const double d0 = lod::boundaryDistance(liver->mesh, level->mesh).hausdorff;
-  lod::BoundaryFittingOptions fit;
-#if defined(__SANITIZE_ADDRESS__)
-  fit.sweeps = 1;  // a sweep takes about a minute under the sanitizers
-#endif
+  const lod::BoundaryFittingOptions fit;
   lod::TetMesh fitted = level->mesh;
   lod::BoundaryFittingStats stats;
   REQUIRE(lod::fitLevelBoundary(liver->mesh, fitted, fit, &stats).ok());

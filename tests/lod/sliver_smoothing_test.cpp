@@ -86,6 +86,9 @@ TEST_CASE("sliver_smoothing: an interior vertex pushed next to a face is moved b
 }
 
 TEST_CASE("sliver_smoothing: a simplified liver level keeps its boundary and gains angle") {
+#if defined(__SANITIZE_ADDRESS__)
+  return;  // minutes under the sanitizers; the small cases run there
+#endif
   const lod::VoxelMeshResult* liver = test::liverVoxelMesh({12, 12, 5});
   if (!liver) return;
   lod::LayeredSimplifyOptions options{0.9};
