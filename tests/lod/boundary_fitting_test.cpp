@@ -108,15 +108,8 @@ TEST_CASE("boundary_fitting: a simplified liver level comes closer, valid, the s
   return;  // minutes under the sanitizers; the small cases above run there
 #endif
   const lod::VoxelMeshResult* liver = test::liverVoxelMesh({12, 12, 5});
-  if (!liver) return;
-  // One build at a fixed scale (no budget search), without the fitting.
-  lod::LayeredSimplifyOptions options{0.9};
-  options.fixed_scale = 40.0;
-  options.fit_boundary = false;
-  options.extra_slabs = 0;
-  auto level = lod::simplifyLayered(liver->mesh, options);
-  INFO(level.status().toString());
-  REQUIRE(level.isOk());
+  const lod::LayeredLevel* level = test::liverLevelAsBuilt();  // one build, not fitted
+  if (!liver || !level) return;
   const double d0 = lod::boundaryDistance(liver->mesh, level->mesh).hausdorff;
   const lod::BoundaryFittingOptions fit;
   lod::TetMesh fitted = level->mesh;

@@ -89,16 +89,8 @@ TEST_CASE("sliver_smoothing: a simplified liver level keeps its boundary and gai
 #if defined(__SANITIZE_ADDRESS__)
   return;  // minutes under the sanitizers; the small cases run there
 #endif
-  const lod::VoxelMeshResult* liver = test::liverVoxelMesh({12, 12, 5});
-  if (!liver) return;
-  lod::LayeredSimplifyOptions options{0.9};
-  options.fixed_scale = 40.0;
-  options.fit_boundary = false;
-  options.smooth_slivers = false;
-  options.extra_slabs = 0;
-  auto level = lod::simplifyLayered(liver->mesh, options);
-  INFO(level.status().toString());
-  REQUIRE(level.isOk());
+  const lod::LayeredLevel* level = test::liverLevelAsBuilt();  // one build, not smoothed
+  if (!level) return;
   CHECK_FALSE(level->report.slivers_smoothed);
   lod::TetMesh smoothed = level->mesh;
   lod::SliverSmoothingStats stats;

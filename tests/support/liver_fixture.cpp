@@ -30,4 +30,21 @@ const lod::VoxelMeshResult* liverVoxelMesh(std::array<int, 3> downsample) {
   return slot.get();
 }
 
+const lod::LayeredLevel* liverLevelAsBuilt() {
+  static std::unique_ptr<lod::LayeredLevel> level;
+  if (level) return level.get();
+  const lod::VoxelMeshResult* liver = liverVoxelMesh({12, 12, 5});
+  if (!liver) return nullptr;
+  lod::LayeredSimplifyOptions options{0.9};
+  options.fixed_scale = 40.0;
+  options.extra_slabs = 0;
+  options.fit_boundary = false;
+  options.smooth_slivers = false;
+  auto built = lod::simplifyLayered(liver->mesh, options);
+  INFO(built.status().toString());
+  REQUIRE(built.isOk());
+  level = std::make_unique<lod::LayeredLevel>(std::move(built).value());
+  return level.get();
+}
+
 }  // namespace tetlod::test
