@@ -408,7 +408,10 @@ struct Fitter {
     }
     pos[3 * v] = old[0];
     pos[3 * v + 1] = old[1];
-    for (const uint32_t* f = vertex_faces.begin(v); f != vertex_faces.end(v); ++f) updateSphere(*f);
+    for (const uint32_t* f = vertex_faces.begin(v); f != vertex_faces.end(v); ++f) {
+      updateSphere(*f);
+      excluded[*f] = 0;  // the candidates are done: queries see every triangle again
+    }
     if (found) {
       // Take the move: the triangles leave the grid at their old place and come back at the new.
       double bmin[3], bmax[3];
@@ -425,8 +428,6 @@ struct Fitter {
         face_max[*f] = faceError(*f, nullptr, nullptr);
       }
       // Every input sample of the old triangles is assigned again (exactly: nearest of all).
-      for (const uint32_t* f = vertex_faces.begin(v); f != vertex_faces.end(v); ++f)
-        excluded[*f] = 0;
       for (size_t i = 0; i < near.size(); ++i) {
         uint32_t f = UINT32_MAX;
         const double dd = nearestFace(&samples[3 * size_t(near[i])], kInf, &f);
@@ -434,7 +435,6 @@ struct Fitter {
       }
       ++st.moves;
     }
-    for (const uint32_t* f = vertex_faces.begin(v); f != vertex_faces.end(v); ++f) excluded[*f] = 0;
     return found;
   }
 };
