@@ -167,6 +167,8 @@ std::string levelReportToJson(const lod::LevelReport& r, int indent) {
                              {"target_deg", number(r.slivers.target_deg)},
                              {"slivers_before", r.slivers.slivers_before},
                              {"slivers_after", r.slivers.slivers_after},
+                             {"passes", r.slivers.passes},
+                             {"tries", r.slivers.tries},
                              {"moves", r.slivers.moves},
                              {"vertices_moved", r.slivers.vertices_moved},
                              {"min_before_deg", number(r.slivers.min_before_deg)},

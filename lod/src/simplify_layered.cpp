@@ -1545,10 +1545,11 @@ std::string formatLevelReport(const LevelReport& r) {
   if (r.slivers_smoothed)
     std::snprintf(buf, sizeof buf,
                   "Slivers     %zu -> %zu tets with a dihedral angle below %g deg (%zu moves of "
-                  "%zu vertices off the boundary, in their planes); min %.2f -> %.2f deg\n",
+                  "%zu vertices off the boundary, in their planes, %zu passes); min %.2f -> "
+                  "%.2f deg\n",
                   r.slivers.slivers_before, r.slivers.slivers_after, r.slivers.target_deg,
-                  r.slivers.moves, r.slivers.vertices_moved, r.slivers.min_before_deg,
-                  r.slivers.min_after_deg);
+                  r.slivers.moves, r.slivers.vertices_moved, r.slivers.passes,
+                  r.slivers.min_before_deg, r.slivers.min_after_deg);
   else
     std::snprintf(buf, sizeof buf, "Slivers     %zu tets below %g deg, none smoothed\n",
                   r.slivers.slivers_before, r.slivers.target_deg);

@@ -13,9 +13,22 @@
 
 namespace tetlod::lod::detail {
 
+namespace {
+// Whether the angle atan2(s1, c1) is below atan2(s2, c2), for s1, s2 >= 0 (angles in [0, pi]),
+// without the arc tangents: by the cotangents c / s where both sines are positive.
+bool angleBelow(double s1, double c1, double s2, double c2) {
+  if (s1 > 0 && s2 > 0) return c1 * s2 > c2 * s1;
+  // A zero sine: angle 0, or pi when the cosine's sign bit is set (atan2(0, -0) is pi).
+  const int a1 = s1 > 0 ? 1 : (std::signbit(c1) ? 2 : 0);  // 0: angle 0, 1: inside, 2: pi
+  const int a2 = s2 > 0 ? 1 : (std::signbit(c2) ? 2 : 0);
+  return a1 < a2;
+}
+}  // namespace
+
 double minDihedralDeg(const double a[3], const double b[3], const double c[3], const double d[3]) {
   const double* p[4] = {a, b, c, d};
-  double best = 180;
+  // The smallest of the six angles is chosen by angleBelow and its arc tangent taken once.
+  double best_sin = 0, best_cos = -1;  // 180 degrees
   for (int i = 0; i < 4; ++i)
     for (int j = i + 1; j < 4; ++j) {
       int k = 0;
@@ -41,9 +54,12 @@ double minDihedralDeg(const double a[3], const double b[3], const double c[3], c
                             u[0] * w[1] - u[1] * w[0]};
       const double sin_part = std::sqrt(cr[0] * cr[0] + cr[1] * cr[1] + cr[2] * cr[2]);
       const double cos_part = u[0] * w[0] + u[1] * w[1] + u[2] * w[2];
-      best = std::min(best, std::atan2(sin_part, cos_part) * 180.0 / M_PI);
+      if (angleBelow(sin_part, cos_part, best_sin, best_cos)) {
+        best_sin = sin_part;
+        best_cos = cos_part;
+      }
     }
-  return best;
+  return std::atan2(best_sin, best_cos) * 180.0 / M_PI;
 }
 
 namespace {
@@ -89,9 +105,9 @@ class SlabFlipper {
         return Status(StatusCode::kInvalidArgument,
                       "improveSlabQuality: tet " + std::to_string(t) + " is not positive");
       if (add(q) == kNone)
-        return Status(StatusCode::kInvalidArgument,
-                      "improveSlabQuality: a face of tet " + std::to_string(t) +
-                          " is in more than two tets");
+        return Status(
+            StatusCode::kInvalidArgument,
+            "improveSlabQuality: a face of tet " + std::to_string(t) + " is in more than two tets");
     }
     return Status::ok();
   }
@@ -254,8 +270,8 @@ class SlabFlipper {
       const size_t m = size_t(split[s][e]);
       // The diagonals' faces with a and b must be new too.
       for (const auto& [u, w] : {std::pair<size_t, size_t>{s, m}, {m, e}})
-        if (w - u >= 2 && (faces_.count(keyOf(a, ring[u], ring[w])) ||
-                           faces_.count(keyOf(b, ring[u], ring[w]))))
+        if (w - u >= 2 &&
+            (faces_.count(keyOf(a, ring[u], ring[w])) || faces_.count(keyOf(b, ring[u], ring[w]))))
           return false;
       made.push_back(positive(ring[s], ring[m], ring[e], a));
       made.push_back(positive(ring[s], ring[m], ring[e], b));
@@ -274,7 +290,9 @@ class SlabFlipper {
  private:
   const double* p(uint32_t v) const { return &pos_[3 * size_t(v)]; }
   int orient(const Tet& q) const { return orient3d(p(q[0]), p(q[1]), p(q[2]), p(q[3])); }
-  double qualityOf(const Tet& q) const { return minDihedralDeg(p(q[0]), p(q[1]), p(q[2]), p(q[3])); }
+  double qualityOf(const Tet& q) const {
+    return minDihedralDeg(p(q[0]), p(q[1]), p(q[2]), p(q[3]));
+  }
 
   /// Registers a tet; kNone (and nothing changed) when one of its faces is already in two.
   uint32_t add(const Tet& q) {
@@ -287,9 +305,8 @@ class SlabFlipper {
     alive_.push_back(1);
     quality_.push_back(qualityOf(q));
     for (int f = 0; f < 4; ++f) {
-      auto [it, inserted] =
-          faces_.try_emplace(keyOf(q[kFace[f][0]], q[kFace[f][1]], q[kFace[f][2]]),
-                             std::array<uint32_t, 2>{t, kNone});
+      auto [it, inserted] = faces_.try_emplace(
+          keyOf(q[kFace[f][0]], q[kFace[f][1]], q[kFace[f][2]]), std::array<uint32_t, 2>{t, kNone});
       if (!inserted) it->second[it->second[0] == kNone ? 0 : 1] = t;
     }
     return t;
@@ -343,7 +360,8 @@ Status improveSlabQuality(SlabMesh& slab, double target_deg, int max_passes,
   for (int pass = 0; pass < max_passes; ++pass) {
     bad.clear();
     for (uint32_t t = 0; t < flipper.size(); ++t)
-      if (flipper.alive(t) && flipper.quality(t) < target_deg) bad.push_back({flipper.quality(t), t});
+      if (flipper.alive(t) && flipper.quality(t) < target_deg)
+        bad.push_back({flipper.quality(t), t});
     std::sort(bad.begin(), bad.end());
     bool changed = false;
     for (const auto& [q, t] : bad)

@@ -39,15 +39,20 @@ struct Smoother {
     return orient3d(P(c[0]), P(c[1]), P(c[2]), P(c[3])) > 0;
   }
   /// The smallest dihedral angle around v (-1 when a tet around it is not positive), and how
-  /// many tets around it are below `target`.
-  std::pair<double, int> star(uint32_t v, double target) const {
+  /// many tets around it are below `target`. With `floor` and `most_below`, it stops early
+  /// (returning -1) as soon as a tet is at or below `floor` or more than `most_below` tets are
+  /// below `target`: such a position cannot win.
+  std::pair<double, int> star(uint32_t v, double target, double floor = -HUGE_VAL,
+                              int most_below = INT32_MAX) const {
     double q = 180;
     int below = 0;
     for (const uint32_t* t = vertex_tets.begin(v); t != vertex_tets.end(v); ++t) {
       if (!positive(*t)) return {-1.0, 0};
       const double a = quality(*t);
+      if (a <= floor) return {-1.0, 0};
       q = std::min(q, a);
       below += a < target;
+      if (below > most_below) return {-1.0, 0};
     }
     return {q, below};
   }
@@ -70,22 +75,23 @@ struct Smoother {
       }
     if (n == 0 || !(shortest > 0)) return false;
     const double ox = P(v)[0], oy = P(v)[1];
-    std::vector<std::pair<double, double>> moves;
-    moves.push_back({cx / double(n), cy / double(n)});
+    moves_.clear();
+    moves_.push_back({cx / double(n), cy / double(n)});
     for (double f : {0.4, 0.2, 0.1, 0.05})
       for (int k = 0; k < 8; ++k) {
         const double a = k * M_PI / 4;
-        moves.push_back({ox + f * shortest * std::cos(a), oy + f * shortest * std::sin(a)});
+        moves_.push_back({ox + f * shortest * std::cos(a), oy + f * shortest * std::sin(a)});
       }
     const auto [start, start_below] = star(v, target);
     double best = start;
     double bx = ox, by = oy;
-    for (const auto& [mx, my] : moves) {
+    for (const auto& [mx, my] : moves_) {
       const double x = double(float(mx)), y = double(float(my));
       if (x == ox && y == oy) continue;
       pos[3 * size_t(v)] = x;
       pos[3 * size_t(v) + 1] = y;
-      const auto [q, below] = star(v, target);
+      // A position wins only with every tet above best + 1e-3 and no more tets below target.
+      const auto [q, below] = star(v, target, best + 1e-3, start_below);
       if (q > best + 1e-3 && below <= start_below) {
         best = q;
         bx = x;
@@ -96,6 +102,9 @@ struct Smoother {
     pos[3 * size_t(v) + 1] = by;
     return bx != ox || by != oy;
   }
+
+ private:
+  std::vector<std::pair<double, double>> moves_;
 };
 
 }  // namespace
@@ -104,6 +113,11 @@ Status smoothLevelSlivers(TetMesh& level, const SliverSmoothingOptions& options,
                           SliverSmoothingStats* stats_out) {
   SliverSmoothingStats stats;
   stats.target_deg = options.target_deg;
+  if (!(options.target_deg > 0 && options.target_deg < 70.6) || options.passes < 0 ||
+      !(options.min_pass_gain >= 0 && options.min_pass_gain <= 1))
+    return Status(StatusCode::kInvalidArgument,
+                  "sliver smoothing: target_deg must be in (0, 70.5], passes >= 0 and "
+                  "min_pass_gain in [0, 1]");
   Smoother s(level.tets);
   s.pos.assign(level.positions.begin(), level.positions.end());
   const size_t nv = level.vertexCount(), nt = level.tetCount();
@@ -137,21 +151,35 @@ Status smoothLevelSlivers(TetMesh& level, const SliverSmoothingOptions& options,
   stats.slivers_before = list.size();
   stats.min_before_deg = nt ? worst : 0;
   std::vector<uint8_t> moved(nv, 0);
+  // A vertex whose try found no better position is settled until a move changes a tet around
+  // it: trying it again on the same star would find the same (nothing).
+  std::vector<uint8_t> settled(nv, 0);
   for (int pass = 0; pass < options.passes && !list.empty(); ++pass) {
+    const size_t before = list.size();
     size_t taken = 0;
     for (const auto& [q, t] : list) {
       if (s.quality(t) >= options.target_deg) continue;  // opened by an earlier move
       for (int k = 0; k < 4; ++k) {
         const uint32_t v = s.corners(t)[k];
-        if (s.movable[v] && s.improve(v, options.target_deg)) {
-          ++taken;
-          moved[v] = 1;
+        if (!s.movable[v] || settled[v]) continue;
+        ++stats.tries;
+        if (!s.improve(v, options.target_deg)) {
+          settled[v] = 1;
+          continue;
         }
+        ++taken;
+        moved[v] = 1;
+        for (const uint32_t* u = s.vertex_tets.begin(v); u != s.vertex_tets.end(v); ++u)
+          for (int j = 0; j < 4; ++j) settled[s.corners(*u)[j]] = 0;
       }
     }
     stats.moves += taken;
+    ++stats.passes;
     std::tie(list, worst) = slivers();
     if (taken == 0) break;
+    // A pass that opened too few of the tets it worked on is the last (the cost of a pass is
+    // about that of the first, the gains shrink).
+    if (double(before) - double(list.size()) < options.min_pass_gain * double(before)) break;
   }
   stats.slivers_after = list.size();
   stats.min_after_deg = nt ? worst : 0;

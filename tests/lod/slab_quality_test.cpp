@@ -7,6 +7,7 @@
 #include <array>
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <cstdint>
 #include <set>
 
 #include "liver_fixture.h"
@@ -102,8 +103,71 @@ TEST_CASE("slab_quality: dihedral angles of known tets") {
   CHECK(detail::minDihedralDeg(o, x, y, e) == Approx(0).margin(1e-9));
 }
 
-TEST_CASE("slab_quality: flips raise the worst angles and keep the boundary, volume and "
-          "validity") {
+TEST_CASE("slab_quality: the smallest dihedral angle agrees with all six arc tangents") {
+  // The function picks the smallest angle by comparing cotangents and takes one arc tangent; the
+  // reference takes all six. Random tets, needles, flat ones and repeated points, seeded.
+  auto reference = [](const double* p[4]) {
+    double best = 180;
+    for (int i = 0; i < 4; ++i)
+      for (int j = i + 1; j < 4; ++j) {
+        int k = 0;
+        while (k == i || k == j) ++k;
+        const int l = 6 - i - j - k;
+        double e[3], u[3], w[3];
+        for (int x = 0; x < 3; ++x) {
+          e[x] = p[j][x] - p[i][x];
+          u[x] = p[k][x] - p[i][x];
+          w[x] = p[l][x] - p[i][x];
+        }
+        const double ee = e[0] * e[0] + e[1] * e[1] + e[2] * e[2];
+        if (!(ee > 0)) return 0.0;
+        const double ue = (u[0] * e[0] + u[1] * e[1] + u[2] * e[2]) / ee;
+        const double we = (w[0] * e[0] + w[1] * e[1] + w[2] * e[2]) / ee;
+        for (int x = 0; x < 3; ++x) {
+          u[x] -= ue * e[x];
+          w[x] -= we * e[x];
+        }
+        const double cr[3] = {u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2],
+                              u[0] * w[1] - u[1] * w[0]};
+        const double s = std::sqrt(cr[0] * cr[0] + cr[1] * cr[1] + cr[2] * cr[2]);
+        const double c = u[0] * w[0] + u[1] * w[1] + u[2] * w[2];
+        best = std::min(best, std::atan2(s, c) * 180.0 / M_PI);
+      }
+    return best;
+  };
+  uint64_t state = 12345;
+  auto uniform = [&] {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    return double(state >> 11) / double(1ull << 53);
+  };
+  size_t tiny = 0;
+  for (int n = 0; n < 100000; ++n) {
+    double q[4][3];
+    for (auto& v : q)
+      for (double& x : v) x = uniform() * 2 - 1;
+    const int kind = n % 5;
+    if (kind == 1)  // flat: d in the plane of a, b, c, slightly off
+      for (int x = 0; x < 3; ++x)
+        q[3][x] = 0.3 * q[0][x] + 0.3 * q[1][x] + 0.4 * q[2][x] + 1e-9 * (uniform() - 0.5);
+    if (kind == 2)  // a needle: b next to a
+      for (int x = 0; x < 3; ++x) q[1][x] = q[0][x] + 1e-7 * (uniform() - 0.5);
+    if (kind == 3)  // on a grid: right angles and ties
+      for (auto& v : q)
+        for (double& x : v) x = std::floor(x * 2);
+    if (kind == 4 && n % 50 == 4)  // a repeated point
+      for (int x = 0; x < 3; ++x) q[2][x] = q[1][x];
+    const double* p[4] = {q[0], q[1], q[2], q[3]};
+    const double want = reference(p);
+    tiny += want < 1e-3;
+    INFO("tet " << n << " (kind " << kind << ")");
+    REQUIRE(detail::minDihedralDeg(p[0], p[1], p[2], p[3]) == Approx(want).margin(1e-12));
+  }
+  CHECK(tiny > 1000);  // the near-degenerate kinds were exercised
+}
+
+TEST_CASE(
+    "slab_quality: flips raise the worst angles and keep the boundary, volume and "
+    "validity") {
   SlabMesh slab = collapsedSlab();
   if (slab.tetCount() == 0) return;
   const TetMesh before = toTetMesh(slab);
@@ -136,10 +200,12 @@ TEST_CASE("slab_quality: flips raise the worst angles and keep the boundary, vol
                                      quality_after.begin(), quality_after.end()));
   const size_t bad_after = tetsBelow(slab, 10);
   CHECK(bad_after <= bad_before);
-  std::printf("slab quality liver, 3 layers, planes %zu-%zu: %zu -> %zu tets below 10 deg, min %.3f -> %.3f, "
-              "%zu 2-3 and %zu 3-2 flips, %zu edge removals\n",
-              slab.bottom_plane, slab.top_plane, bad_before, bad_after, stats.min_dihedral_before, stats.min_dihedral_after,
-              stats.flips23, stats.flips32, stats.edge_removals);
+  std::printf(
+      "slab quality liver, 3 layers, planes %zu-%zu: %zu -> %zu tets below 10 deg, min %.3f -> "
+      "%.3f, "
+      "%zu 2-3 and %zu 3-2 flips, %zu edge removals\n",
+      slab.bottom_plane, slab.top_plane, bad_before, bad_after, stats.min_dihedral_before,
+      stats.min_dihedral_after, stats.flips23, stats.flips32, stats.edge_removals);
   // Deterministic.
   SlabMesh again = collapsedSlab();
   REQUIRE(detail::improveSlabQuality(again, 20, 8, nullptr).isOk());

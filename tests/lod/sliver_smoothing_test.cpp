@@ -101,9 +101,39 @@ TEST_CASE("sliver_smoothing: a simplified liver level keeps its boundary and gai
   CHECK(stats.moves > 0);
   CHECK(stats.slivers_after < stats.slivers_before);
   CHECK(stats.min_after_deg > stats.min_before_deg);
+  CHECK(stats.passes >= 1);
+  CHECK(stats.passes <= 4);
+  CHECK(stats.tries >= stats.moves);
+  // Every pass run (no gain bound): at least as many moves, never more slivers than before.
+  lod::TetMesh all_passes = level->mesh;
+  lod::SliverSmoothingOptions every;
+  every.min_pass_gain = 0;
+  lod::SliverSmoothingStats every_stats;
+  REQUIRE(lod::smoothLevelSlivers(all_passes, every, &every_stats).ok());
+  requireSmoothed(level->mesh, all_passes, every_stats);
+  CHECK(every_stats.passes >= stats.passes);
+  CHECK(every_stats.moves >= stats.moves);
+  CHECK(every_stats.slivers_after <= stats.slivers_before);
   lod::TetMesh again = level->mesh;
   REQUIRE(lod::smoothLevelSlivers(again, {}, nullptr).ok());
   CHECK(again.positions == smoothed.positions);  // deterministic
+}
+
+TEST_CASE("sliver_smoothing: options out of range get one clear error") {
+  lod::TetMesh mesh = test::unitCubeMesh(2);
+  const lod::TetMesh before = mesh;
+  for (int bad = 0; bad < 4; ++bad) {
+    lod::SliverSmoothingOptions options;
+    if (bad == 0) options.target_deg = 0;
+    if (bad == 1) options.target_deg = std::nan("");
+    if (bad == 2) options.passes = -1;
+    if (bad == 3) options.min_pass_gain = 1.5;
+    INFO("case " << bad);
+    const auto status = lod::smoothLevelSlivers(mesh, options, nullptr);
+    CHECK(status.code() == StatusCode::kInvalidArgument);
+    CHECK(status.message().find("sliver smoothing") != std::string::npos);
+    CHECK(mesh.positions == before.positions);
+  }
 }
 
 TEST_CASE("sliver_smoothing: a level with an inverted tet gets one clear error") {

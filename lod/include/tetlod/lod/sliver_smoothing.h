@@ -15,7 +15,9 @@
 // around the vertex the most, without more of them below target_deg, is taken (every tet
 // positive, exact orient3d on the float coordinates): the smallest angle of the level never
 // drops and the count of tets below target_deg never grows. Deterministic: one thread, fixed
-// orders.
+// orders. A vertex whose search found nothing is not searched again until a move changes a tet
+// around it, and a pass that opens fewer than min_pass_gain of the tets it started from is the
+// last: the cost is a few passes over the slivers' stars, whatever the level's size.
 #pragma once
 
 #include <cstddef>
@@ -28,21 +30,28 @@ namespace tetlod::lod {
 struct SliverSmoothingOptions {
   /// Tets with a dihedral angle below this (degrees) are worked on.
   double target_deg = 10.0;
-  /// Passes over those tets; a pass that moves nothing ends the smoothing.
+  /// Most passes over those tets; a pass that moves nothing ends the smoothing.
   int passes = 4;
+  /// A pass that lowers the count of tets below target_deg by less than this share of the count
+  /// it started from is the last one (bounds the cost on large levels, where later passes open
+  /// few tets). 0: every pass runs.
+  double min_pass_gain = 0.05;
 };
 
 struct SliverSmoothingStats {
   double target_deg = 0;      ///< options.target_deg
   size_t slivers_before = 0;  ///< tets below target_deg
   size_t slivers_after = 0;
+  size_t passes = 0;          ///< passes run
+  size_t tries = 0;           ///< vertex positions searched (each up to 33 candidates)
   size_t moves = 0;           ///< vertex moves taken
   size_t vertices_moved = 0;  ///< distinct vertices moved
   double min_before_deg = 0;  ///< smallest dihedral angle of the level
   double min_after_deg = 0;
 };
 
-/// Smooths the slivers of `level` (see above). kInvalidArgument when a tet is not positive.
+/// Smooths the slivers of `level` (see above). kInvalidArgument when a tet is not positive or
+/// an option is out of range.
 Status smoothLevelSlivers(TetMesh& level, const SliverSmoothingOptions& options,
                           SliverSmoothingStats* stats);
 
