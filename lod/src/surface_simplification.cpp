@@ -598,6 +598,10 @@ class IntermediateRemover {
       if (engine_.used(v) && !engine_.isBoundary(v) && unblockByFlips(v)) unblocked = true;
     if (unblocked) return true;
     std::vector<CarveOption> options;
+    // The options of the first vertices, kept for the least-area search below: when no carve
+    // of the first loop was taken, the mesh is as it was and they are the same.
+    std::vector<CarveOption> all;
+    size_t looked = 0;
     bool changed = false;
     for (uint32_t v : pending) {
       if (!engine_.used(v)) continue;
@@ -611,17 +615,11 @@ class IntermediateRemover {
           changed = true;
           break;
         }
+      if (!changed && ++looked <= kMaxAreaSearch)
+        for (CarveOption& o : options)
+          if (o.area > 0) all.push_back(std::move(o));
     }
     if (changed) return true;
-    std::vector<CarveOption> all;
-    size_t looked = 0;
-    for (uint32_t v : pending) {
-      if (!engine_.used(v)) continue;
-      if (++looked > kMaxAreaSearch) break;
-      carveOptions(v, options);
-      for (CarveOption& o : options)
-        if (o.area > 0) all.push_back(std::move(o));
-    }
     std::stable_sort(all.begin(), all.end(), [](const CarveOption& x, const CarveOption& y) {
       return std::tie(x.area, x.size) < std::tie(y.area, y.size);
     });

@@ -344,6 +344,8 @@ Status TetCollapser::prepare(double sharp_angle_deg) {
   faces_.clear();
   face_alive_.clear();
   face_stamp_.clear();
+  face_index_.clear();
+  face_index_.reserve(bfaces.size() * 2);
   faces_.reserve(bfaces.size() * 2);
   for (const Tri& f : bfaces) gridAdd(f);
   // Boundary edges: each must be shared by exactly two boundary faces; sharp ones recorded.
@@ -527,6 +529,7 @@ uint32_t TetCollapser::gridAdd(const Tri& face) {
   faces_.push_back(face);
   face_alive_.push_back(1);
   face_stamp_.push_back(0);
+  face_index_[sortedTri(face)] = id;
   int lo[3], hi[3];
   cellRange(face, lo, hi);
   for (int z = lo[2]; z <= hi[2]; ++z)
@@ -538,6 +541,8 @@ uint32_t TetCollapser::gridAdd(const Tri& face) {
 
 void TetCollapser::gridRemove(uint32_t id) {
   face_alive_[id] = 0;
+  auto it = face_index_.find(sortedTri(faces_[id]));
+  if (it != face_index_.end() && it->second == id) face_index_.erase(it);
   int lo[3], hi[3];
   cellRange(faces_[id], lo, hi);
   for (int z = lo[2]; z <= hi[2]; ++z)
@@ -554,14 +559,8 @@ void TetCollapser::gridRemove(uint32_t id) {
 }
 
 uint32_t TetCollapser::gridFind(const Tri& face) {
-  const Tri key = sortedTri(face);
-  int lo[3], hi[3];
-  cellRange(face, lo, hi);
-  const std::vector<uint32_t>& c =
-      cells_[(size_t(lo[2]) * grid_dims_[1] + lo[1]) * grid_dims_[0] + lo[0]];
-  for (uint32_t id : c)
-    if (face_alive_[id] && sortedTri(faces_[id]) == key) return id;
-  return UINT32_MAX;
+  const auto it = face_index_.find(sortedTri(face));
+  return it == face_index_.end() ? UINT32_MAX : it->second;
 }
 
 bool TetCollapser::boundaryIntersects(const Tri& face, const std::vector<uint32_t>& skip_ids) {
