@@ -244,7 +244,19 @@ std::string levelReportToJson(const lod::LevelReport& r, int indent) {
                        {"refused", r.coarsening.refused},
                        {"tets_before", r.coarsening.tets_before},
                        {"tets_after", r.coarsening.tets_after}};
-  doc["time"] = {{"seconds", number(r.seconds)}, {"build_seconds", number(r.build_seconds)}};
+  const lod::BuildTimes& b = r.build_times;
+  doc["time"] = {{"seconds", number(r.seconds)},
+                 {"build_seconds", number(r.build_seconds)},
+                 {"layering_seconds", number(r.layering_seconds)},
+                 {"build_steps",
+                  {{"thinning", number(b.thinning)},
+                   {"slabs", number(b.slabs)},
+                   {"conformity", number(b.conformity)},
+                   {"repair", number(b.repair)},
+                   {"coarsening", number(b.coarsening)},
+                   {"quality", number(b.quality)}}},
+                 {"fit_seconds", number(r.fit_seconds)},
+                 {"smooth_seconds", number(r.smooth_seconds)}};
   doc["fallbacks"] = fallbacks;
   return doc.dump(indent < 0 ? -1 : indent, ' ', false, json::error_handler_t::replace);
 }

@@ -167,15 +167,19 @@ class LayeringCache {
       hit.stats.seconds = 0;  // not spent again
       return hit;
     }
+    const double t0 = nowSeconds();
     auto extracted = extractSlab(input, model, slab, 0);
     if (!extracted) return extracted.status();
     LayeredOne one;
     one.status = removeIntermediateVertices(*extracted, options, &one.stats);
+    seconds_ += nowSeconds() - t0;
     // Kept only when layered: a slab that failed is split or moved, never used (and is the
     // extraction's full input tets).
     if (one.status.isOk()) one.slab = std::move(*extracted);
     return done_.emplace(key, std::move(one)).first->second;
   }
+  /// Wall time spent extracting and layering slabs (each once).
+  double seconds() const { return seconds_; }
 
   /// The outcome of a level built on slabs with these kept planes, its budget search started
   /// at `start_scale`; null when there is none. The level depends on nothing else, so a plane
@@ -191,6 +195,7 @@ class LayeringCache {
 
  private:
   std::map<std::pair<size_t, size_t>, LayeredOne> done_;
+  double seconds_ = 0;
   std::map<std::pair<std::vector<size_t>, double>, StatusOr<LayeredLevel>> levels_;
 };
 
@@ -329,6 +334,7 @@ struct Attempt {
   detail::PlaneQualityStats plane_quality;
   detail::PinchRepairStats pinch;
   double seconds = 0;
+  BuildTimes times;
 };
 
 StatusOr<Attempt> buildLevel(const TetMesh& input, const LayeredSlabs& layered,
@@ -361,6 +367,13 @@ StatusOr<Attempt> buildLevel(const TetMesh& input, const LayeredSlabs& layered,
   }
   for (auto* keep : {&keep_below, &keep_above})
     for (auto& [plane, list] : *keep) std::sort(list.begin(), list.end());
+  double t_step = nowSeconds();
+  auto lap = [&t_step](double& into) {
+    const double t = nowSeconds();
+    into += t - t_step;
+    t_step = t;
+  };
+  lap(attempt.times.thinning);
 
   auto grid = makeCoreGrid(input, scale);
   if (!grid) return grid.status();
@@ -410,15 +423,18 @@ StatusOr<Attempt> buildLevel(const TetMesh& input, const LayeredSlabs& layered,
     addStats(attempt.fill, w.fill);
     slabs.push_back(std::move(w.slab));
   }
+  lap(attempt.times.slabs);
   Status conformed = conformSlabs(slabs, &attempt.conformity);
   if (!conformed.isOk()) {
     *failed_plane = attempt.conformity.failed_plane;
     return conformed;
   }
+  lap(attempt.times.conformity);
   // Two caps of a shared plane meeting at a vertex only (a carved notch next to a notch of the
   // other side's section): one notch is filled (pinch_repair.h).
   if (fill_notches) detail::fillPlaneNotches(slabs, label, &attempt.pinch);
   detail::repairPlanePinches(slabs, label, 16, &attempt.pinch);
+  lap(attempt.times.repair);
   // The budget's last step: in-plane collapses inside the kept planes' regions (no boundary
   // geometry changes), then along the contours within the thinning tolerance, both sides of a
   // shared plane at once.
@@ -443,6 +459,7 @@ StatusOr<Attempt> buildLevel(const TetMesh& input, const LayeredSlabs& layered,
         break;
     }
   }
+  lap(attempt.times.coarsening);
   // Then the quality pass: flips of plane edges off the contours (on both slabs of a shared
   // plane), then flips inside each slab; neither changes the boundary's geometry.
   if (options.quality_target_deg > 0) {
@@ -470,6 +487,7 @@ StatusOr<Attempt> buildLevel(const TetMesh& input, const LayeredSlabs& layered,
     }
   }
   attempt.mesh = assembleLevel(slabs, label);
+  lap(attempt.times.quality);
   attempt.seconds = nowSeconds() - t0;
   return attempt;
 }
@@ -1070,6 +1088,7 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
   report.scale = chosen.scale;
   report.tolerance = chosen.tolerance;
   report.build_seconds = chosen.seconds;
+  report.build_times = chosen.times;
   report.surface = layered->stats;
   report.planes_dropped = planes_dropped;
   report.kept_planes = layered->kept_planes;
@@ -1387,10 +1406,11 @@ void smoothSlivers(LayeredLevel& level, const LayeredSimplifyOptions& options) {
 }
 
 // Every level of simplifyLayered before its boundary fitting.
+// `cache` holds every variant's slabs, by their input layers, and levels.
 StatusOr<LayeredLevel> simplifyUnfitted(const TetMesh& input,
-                                        const LayeredSimplifyOptions& options) {
+                                        const LayeredSimplifyOptions& options,
+                                        LayeringCache& cache) {
   const double t_start = nowSeconds();
-  LayeringCache cache;  // every variant's slabs, by their input layers, and levels
   PlaneHints shared;
   auto first = levelOnSlabCount(input, options, 0, cache, shared);
   if (!first && first.status().code() != StatusCode::kUnreachable) return first;
@@ -1436,11 +1456,15 @@ StatusOr<LayeredLevel> simplifyUnfitted(const TetMesh& input,
 
 StatusOr<LayeredLevel> simplifyLayered(const TetMesh& input, const LayeredSimplifyOptions& options) {
   const double t_start = nowSeconds();
-  auto level = simplifyUnfitted(input, options);
+  LayeringCache cache;
+  auto level = simplifyUnfitted(input, options, cache);
   if (!level) return level;
+  level->report.layering_seconds = cache.seconds();
   level->report.quality_min_after = level->report.dihedral_min;
   fitBoundary(input, *level, options);
+  const double t_smooth = nowSeconds();
   smoothSlivers(*level, options);
+  level->report.smooth_seconds = nowSeconds() - t_smooth;
   level->report.seconds = nowSeconds() - t_start;
   return level;
 }
@@ -1556,6 +1580,14 @@ std::string formatLevelReport(const LevelReport& r) {
   out += buf;
   std::snprintf(buf, sizeof buf, "Time        %.3f s (final build %.3f s)\n", r.seconds,
                 r.build_seconds);
+  out += buf;
+  const BuildTimes& b = r.build_times;
+  std::snprintf(buf, sizeof buf,
+                "Steps       layering %.2f s (all slabs of the search, once each); final build: "
+                "thinning %.2f, slabs %.2f, conformity %.2f, repair %.2f, coarsening %.2f, "
+                "quality %.2f s; fitting %.2f s, smoothing %.2f s\n",
+                r.layering_seconds, b.thinning, b.slabs, b.conformity, b.repair, b.coarsening,
+                b.quality, r.fit_seconds, r.smooth_seconds);
   out += buf;
   if (r.fallbacks.empty()) {
     out += "Fallbacks   none\n";

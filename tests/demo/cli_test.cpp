@@ -216,6 +216,19 @@ TEST_CASE("cli: simplify and table a layered volume") {
     CHECK(fitted_mm < fitting.at("hausdorff_before_mm").get<double>());
     CHECK(s.out.find("Fitting") != std::string::npos);
   }
+  // The time of each step, in the JSON and the text.
+  const auto& time = doc.at("time");
+  double step_sum = 0;
+  for (const char* step : {"thinning", "slabs", "conformity", "repair", "coarsening", "quality"}) {
+    INFO(step);
+    CHECK(time.at("build_steps").at(step).get<double>() >= 0);
+    step_sum += time.at("build_steps").at(step).get<double>();
+  }
+  CHECK(step_sum <= time.at("build_seconds").get<double>() + 1e-6);
+  CHECK(time.at("layering_seconds").get<double>() > 0);
+  CHECK(time.at("layering_seconds").get<double>() <= time.at("seconds").get<double>());
+  CHECK(s.out.find("Steps       layering") != std::string::npos);
+  CHECK(doc.at("sliver_smoothing").at("passes").get<int>() <= 4);
 
   // The paper's planes: every second one (M = 2 at 75 %).
   // (At a fixed core spacing: one build, no budget search.)

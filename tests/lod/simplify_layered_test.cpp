@@ -165,6 +165,19 @@ TEST_CASE("simplify_layered: the liver at 90 % is valid, on budget, layered on i
   CHECK(a->report.quality_min_after >= a->report.quality_min_before * (1 - 1e-2));
   // The fitting lowers no angle below min(10, before), the smoothing none.
   CHECK(a->report.dihedral_min >= std::min(10.0, a->report.quality_min_after) * (1 - 1e-2));
+  // The step times add up within the build's and the whole call's.
+  const lod::BuildTimes& steps = a->report.build_times;
+  const double step_sum = steps.thinning + steps.slabs + steps.conformity + steps.repair +
+                          steps.coarsening + steps.quality;
+  for (double t : {steps.thinning, steps.slabs, steps.conformity, steps.repair, steps.coarsening,
+                   steps.quality})
+    CHECK(t >= 0);
+  CHECK(steps.slabs > 0);
+  CHECK(step_sum <= a->report.build_seconds * (1 + 1e-9) + 1e-6);
+  CHECK(step_sum >= 0.5 * a->report.build_seconds);
+  CHECK(a->report.layering_seconds > 0);
+  CHECK(a->report.layering_seconds + a->report.fit_seconds + a->report.smooth_seconds <=
+        a->report.seconds);
 #if defined(__SANITIZE_ADDRESS__)
   CHECK_FALSE(a->report.boundary_fitted);
   // Under the sanitizers one level is enough (a search takes minutes there); the optimised

@@ -140,6 +140,16 @@ struct FallbackCount {
   size_t count = 0;
 };
 
+/// Wall time of each step of one level's construction (seconds).
+struct BuildTimes {
+  double thinning = 0;     ///< contour thinning on the kept planes
+  double slabs = 0;        ///< per slab: thinned contours collapsed, core, hole filling, fallback
+  double conformity = 0;   ///< shared planes made identical (flips, overlay)
+  double repair = 0;       ///< plane notches and pinches
+  double coarsening = 0;   ///< in-plane collapses down to the budget
+  double quality = 0;      ///< flips inside the slabs and on their planes
+};
+
 /// The report of one level (issue 3): the paper's Table 1 columns and ours.
 struct LevelReport {
   double rate = 0;             ///< r asked for
@@ -182,6 +192,11 @@ struct LevelReport {
   size_t failed_attempts = 0;  ///< evaluations that failed and were retried at another scale
   double seconds = 0;          ///< wall time of simplifyLayered (search and checks included)
   double build_seconds = 0;    ///< wall time of the final level's construction alone
+  BuildTimes build_times;      ///< its steps
+  /// Wall time of removeIntermediateVertices over the whole search (each layering once: they
+  /// are cached), of the sliver smoothing and of the level's final measurement.
+  double layering_seconds = 0;
+  double smooth_seconds = 0;
   SurfaceSimplificationStats surface;
   ContourThinningStats thinning;  ///< summed over the kept planes
   HoleFillingStats fill;
