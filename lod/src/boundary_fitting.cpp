@@ -86,9 +86,10 @@ class FaceGrid {
       for (int j = c[1] - r; j <= c[1] + r; ++j) {
         if (j < 0 || j >= n_[1]) continue;
         const bool edge_ij = std::abs(i - c[0]) == r || std::abs(j - c[1]) == r;
-        for (int k = c[2] - r; k <= c[2] + r; ++k) {
+        // On the shell's side faces every k; inside them only the two ends k = c +- r.
+        const int step = edge_ij || r == 0 ? 1 : 2 * r;
+        for (int k = c[2] - r; k <= c[2] + r; k += step) {
           if (k < 0 || k >= n_[2]) continue;
-          if (!edge_ij && std::abs(k - c[2]) != r) continue;
           any = true;
           for (uint32_t f : cells_[at(i, j, k)]) visit(f);
         }
@@ -255,8 +256,11 @@ struct Fitter {
   };
 
   /// The vertex's objective at its current position over its triangles' samples and the input
-  /// samples `near` (whose distance to the other triangles is `other`).
-  Local evaluate(uint32_t v, const std::vector<uint32_t>& near, const std::vector<double>& other) {
+  /// samples `near` (whose distance to the other triangles is `other`). It stops as soon as the
+  /// maximum exceeds `abort_above` (such a position cannot be better): L.max is then above it
+  /// and the rest of L is partial.
+  Local evaluate(uint32_t v, const std::vector<uint32_t>& near, const std::vector<double>& other,
+                 double abort_above = kInf) {
     Local L;
     double from[3], to[3];
     for (const uint32_t* f = vertex_faces.begin(v); f != vertex_faces.end(v); ++f) {
@@ -266,6 +270,7 @@ struct Fitter {
         L.max = e;
         std::copy(from, from + 3, L.worst_from);
         std::copy(to, to + 3, L.worst_to);
+        if (L.max > abort_above) return L;
       }
     }
     double c[3];
@@ -291,6 +296,7 @@ struct Fitter {
       } else if (best > L.max) {
         L.max = best;  // served by another triangle: no direction from it
       }
+      if (L.max > abort_above) return L;
     }
     return L;
   }
@@ -390,7 +396,7 @@ struct Fitter {
         }
         Local L;
         if (ok) {
-          L = evaluate(v, relevant, other);
+          L = evaluate(v, relevant, other, best.max);
           const bool better = L.max < best.max * (1 - 1e-6) ||
                               (L.max <= best.max && L.power < best.power * (1 - 1e-3));
           if (!better) ok = false;
