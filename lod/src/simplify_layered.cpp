@@ -385,6 +385,7 @@ StatusOr<Attempt> buildLevel(const TetMesh& input, const LayeredSlabs& layered,
     SlabMesh slab;
     SurfaceSimplificationStats surface;
     HoleFillingStats fill;
+    double contours_s = 0, fill_s = 0, fallback_s = 0;
   };
   const std::vector<uint32_t> none;
   auto keepOf = [&](const std::map<size_t, std::vector<uint32_t>>& keep, size_t plane)
@@ -397,11 +398,19 @@ StatusOr<Attempt> buildLevel(const TetMesh& input, const LayeredSlabs& layered,
     SlabWork& w = work[i];
     w.slab = layered.slabs[i];
     SlabMesh& slab = w.slab;
+    double t = nowSeconds();
+    auto lapSlab = [&t](double& into) {
+      const double now = nowSeconds();
+      into += now - t;
+      t = now;
+    };
     w.status = thinSlabContours(slab, keepOf(keep_above, slab.bottom_plane),
                                 keepOf(keep_below, slab.top_plane), &w.surface);
     if (w.status) w.status = checkSlab(slab, options, "thinSlabContours");
+    lapSlab(w.contours_s);
     if (!w.status || slab.tetCount() == 0) return;  // empty: every part was a lobe end
     auto filled = fillSlab(slab, *grid, options.fill, &w.fill);
+    lapSlab(w.fill_s);
     if (!filled) {
       w.status = filled.status();
       return;
@@ -413,6 +422,7 @@ StatusOr<Attempt> buildLevel(const TetMesh& input, const LayeredSlabs& layered,
           *filled, static_cast<size_t>(std::max(1.0, std::floor(share))), &w.surface);
       if (w.status) w.status = checkSlab(*filled, options, "coarsenSlabInterior");
     }
+    lapSlab(w.fallback_s);
     slab = std::move(*filled);
   });
   std::vector<SlabMesh> slabs;
@@ -421,6 +431,9 @@ StatusOr<Attempt> buildLevel(const TetMesh& input, const LayeredSlabs& layered,
     TETLOD_RETURN_IF_ERROR(w.status);
     addStats(attempt.surface, w.surface);
     addStats(attempt.fill, w.fill);
+    attempt.times.slab_contours += w.contours_s;
+    attempt.times.slab_fill += w.fill_s;
+    attempt.times.slab_fallback += w.fallback_s;
     slabs.push_back(std::move(w.slab));
   }
   lap(attempt.times.slabs);
@@ -1584,10 +1597,12 @@ std::string formatLevelReport(const LevelReport& r) {
   const BuildTimes& b = r.build_times;
   std::snprintf(buf, sizeof buf,
                 "Steps       layering %.2f s (all slabs of the search, once each); final build: "
-                "thinning %.2f, slabs %.2f, conformity %.2f, repair %.2f, coarsening %.2f, "
-                "quality %.2f s; fitting %.2f s, smoothing %.2f s\n",
-                r.layering_seconds, b.thinning, b.slabs, b.conformity, b.repair, b.coarsening,
-                b.quality, r.fit_seconds, r.smooth_seconds);
+                "thinning %.2f, slabs %.2f (summed over them: contours %.2f, filling %.2f, "
+                "fallback %.2f), conformity %.2f, repair %.2f, coarsening %.2f, quality %.2f s; "
+                "fitting %.2f s, smoothing %.2f s\n",
+                r.layering_seconds, b.thinning, b.slabs, b.slab_contours, b.slab_fill,
+                b.slab_fallback, b.conformity, b.repair, b.coarsening, b.quality, r.fit_seconds,
+                r.smooth_seconds);
   out += buf;
   if (r.fallbacks.empty()) {
     out += "Fallbacks   none\n";

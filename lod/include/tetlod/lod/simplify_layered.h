@@ -144,6 +144,10 @@ struct FallbackCount {
 struct BuildTimes {
   double thinning = 0;     ///< contour thinning on the kept planes
   double slabs = 0;        ///< per slab: thinned contours collapsed, core, hole filling, fallback
+  /// The per-slab steps summed over the slabs (they run in parallel, so these add up to more
+  /// than `slabs` with several threads): the thinned contours' collapses, the core and hole
+  /// filling, and the fallback coarsening of the components the filling left.
+  double slab_contours = 0, slab_fill = 0, slab_fallback = 0;
   double conformity = 0;   ///< shared planes made identical (flips, overlay)
   double repair = 0;       ///< plane notches and pinches
   double coarsening = 0;   ///< in-plane collapses down to the budget
