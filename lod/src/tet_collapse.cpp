@@ -997,8 +997,18 @@ CollapseRefusal TetCollapser::collapseOnce(uint32_t v, uint32_t u, PlaneFaceRule
       const uint32_t id = gridFind(f);
       if (id != UINT32_MAX) vanish_ids_.push_back(id);
     }
+    // A vertex inside a flat cap collapsed in its plane: every new face lies on the plane and
+    // is positively oriented (checked above), so they tile the same polygon as the old ones
+    // (the link of v: with one orientation the fan covers each point of it once) and meet the
+    // rest of the boundary where the old faces did. Only the new faces among themselves need
+    // checking; the search of the whole boundary is skipped (it dominated the in-plane
+    // coarsening of large caps, each face tested against every cap face of its cells).
+    bool flat_cap = rule == PlaneFaceRule::kInPlane && plane_[u] == pv;
+    for (const Tri& f : faces_v_)
+      flat_cap = flat_cap && plane_[f[0]] == pv && plane_[f[1]] == pv && plane_[f[2]] == pv;
     for (size_t i = 0; i < new_faces_.size(); ++i) {
-      if (boundaryIntersects(new_faces_[i], vanish_ids_)) return CollapseRefusal::kIntersection;
+      if (!flat_cap && boundaryIntersects(new_faces_[i], vanish_ids_))
+        return CollapseRefusal::kIntersection;
       for (size_t j = 0; j < i; ++j)
         if (trianglesIntersect(pos_.data(), new_faces_[i], new_faces_[j]))
           return CollapseRefusal::kIntersection;

@@ -481,6 +481,32 @@ TEST_CASE("surface_simplification: coarsenSlabInterior reaches a target on a box
   CHECK(thinSlabContours(raw, {}, {}).code() == StatusCode::kInvalidArgument);
 }
 
+TEST_CASE("surface_simplification: coarsenSlabInterior on caps with holes and notches stays valid",
+          "[surface_simplification]") {
+  // In-plane collapses inside a flat cap are not searched against the whole boundary (their
+  // faces tile the same polygon); here caps with a hole, a notch and a narrow neck, coarsened
+  // as far as they go, must stay valid (the checker's exact self-intersection test included),
+  // with the same plane areas and parts.
+  const Model m = meshedMask(maskOf({20, 16, 4}, [](int64_t i, int64_t j, int64_t k) {
+    if (k < 1 || k > 2 || i < 1 || i > 18 || j < 1 || j > 14) return false;
+    if (i >= 5 && i <= 7 && j >= 5 && j <= 9) return false;   // a hole through both layers
+    if (i >= 12 && j >= 6 && j <= 7) return i > 16;           // a notch: a neck of 2 columns
+    if (k == 2 && i >= 10 && i <= 11 && j <= 3) return false;  // a dent in the top layer only
+    return true;
+  }));
+  SlabMesh slab = wholeSlab(m);
+  SurfaceSimplificationStats stats;
+  REQUIRE(removeIntermediateVertices(slab, {}, &stats).isOk());
+  const auto [b0, t0] = twoSidedAreas(slab);
+  const size_t parts = slabParts(slab).size();
+  const size_t before = slab.tetCount();
+  REQUIRE(coarsenSlabInterior(slab, 0, &stats).isOk());
+  INFO(before << " -> " << slab.tetCount() << " tets");
+  CHECK(stats.interior_removed > 0);
+  CHECK(slab.tetCount() < before / 2);
+  requireSimplifiedSlab(slab, b0, t0, parts);
+}
+
 TEST_CASE("surface_simplification: thinSlabContours gives the liver slabs the thinned loops",
           "[surface_simplification][data]") {
   const VoxelMeshResult* voxels = test::liverVoxelMesh({12, 12, 5});
