@@ -463,10 +463,11 @@ class SideWork {
     return Status::ok();
   }
 
-  using Oriented = std::map<std::array<uint32_t, 3>, int>;  // sorted face -> orientation sum
+  /// Sorted faces with their orientation sums (a face shared by two tets cancels).
+  using Oriented = std::vector<std::pair<std::array<uint32_t, 3>, int>>;
 
   /// Adds the outward faces of positive tet q to `faces` (+1 / -1 by the parity of the face's
-  /// vertex order against its sorted order; a face shared by two tets cancels).
+  /// vertex order against its sorted order), unmerged: boundaryOffPlane sums them.
   static void addFaces(const std::array<uint32_t, 4>& q, Oriented& faces) {
     const std::array<uint32_t, 3> out[4] = {
         {q[1], q[2], q[3]}, {q[0], q[3], q[2]}, {q[0], q[1], q[3]}, {q[0], q[2], q[1]}};
@@ -475,15 +476,23 @@ class SideWork {
       if (f[0] > f[1]) std::swap(f[0], f[1]), sign = -sign;
       if (f[1] > f[2]) std::swap(f[1], f[2]), sign = -sign;
       if (f[0] > f[1]) std::swap(f[0], f[1]), sign = -sign;
-      faces[f] += sign;
+      faces.push_back({f, sign});
     }
   }
-  /// The boundary of `faces` off the plane (faces on the plane are the ones a flip changes).
-  Oriented boundaryOffPlane(const Oriented& faces) const {
+  /// The boundary of `faces` off the plane (faces on the plane are the ones a flip changes):
+  /// the faces whose sums are not zero, in sorted order.
+  Oriented boundaryOffPlane(Oriented& faces) const {
+    std::sort(faces.begin(), faces.end());
     Oriented out;
-    for (const auto& [f, sum] : faces)
+    for (size_t i = 0; i < faces.size();) {
+      int sum = 0;
+      size_t j = i;
+      for (; j < faces.size() && faces[j].first == faces[i].first; ++j) sum += faces[j].second;
+      const auto& f = faces[i].first;
       if (sum != 0 && !(side_.onPlane(f[0]) && side_.onPlane(f[1]) && side_.onPlane(f[2])))
-        out.emplace(f, sum);
+        out.push_back({f, sum});
+      i = j;
+    }
     return out;
   }
 
@@ -556,28 +565,52 @@ class SideWork {
       for (size_t i = j; i < m; ++i) out.push_back({path[i], path[i + 1], e});
       return out;
     };
+    // A tet made positive (swapping its first two vertices when it is not); false when neither
+    // order is.
+    auto orient = [&](std::array<uint32_t, 4>& q) {
+      if (side_.positive(q)) return true;
+      std::swap(q[0], q[1]);
+      return side_.positive(q);
+    };
+    // The cones from a and from c over each sheet, and the T2 tets between sheets, oriented
+    // once (a candidate is the cone of a over sheet ja, that of c over sheet jc and the T2 tets
+    // between them; it is positive when its three parts are).
+    std::vector<std::vector<std::array<uint32_t, 4>>> cone_a(m + 1), cone_c(m + 1);
+    std::vector<uint8_t> cone_a_ok(m + 1, 0), cone_c_ok(m + 1, 0);
+    for (size_t j = 1; j <= m; ++j) {
+      bool ok_a = true, ok_c = true;
+      for (const auto& f : sheet(j)) {
+        std::array<uint32_t, 4> qa{f[0], f[1], f[2], a}, qc{f[0], f[1], f[2], c};
+        ok_a = ok_a && orient(qa);
+        ok_c = ok_c && orient(qc);
+        cone_a[j].push_back(qa);
+        cone_c[j].push_back(qc);
+      }
+      cone_a_ok[j] = ok_a;
+      cone_c_ok[j] = ok_c;
+    }
+    std::vector<std::array<uint32_t, 4>> between(m + 1);
+    std::vector<uint8_t> between_ok(m + 1, 0);
+    for (size_t i = 1; i < m; ++i) {
+      between[i] = {b, e, path[i], path[i + 1]};
+      between_ok[i] = orient(between[i]);
+    }
     std::vector<std::array<uint32_t, 4>> made;
+    Oriented new_faces;
     bool any = false;
     for (size_t ja = 1; ja <= m; ++ja) {
+      if (!cone_a_ok[ja]) continue;
       for (size_t jc = 1; jc <= m; ++jc) {
-        made.clear();
-        for (const auto& f : sheet(ja)) made.push_back({f[0], f[1], f[2], a});
-        for (const auto& f : sheet(jc)) made.push_back({f[0], f[1], f[2], c});
-        for (size_t i = std::min(ja, jc); i < std::max(ja, jc); ++i)
-          made.push_back({b, e, path[i], path[i + 1]});
+        if (!cone_c_ok[jc]) continue;
         bool ok = true;
-        Oriented new_faces;
-        for (auto& q : made) {
-          if (!side_.positive(q)) {
-            std::swap(q[0], q[1]);
-            if (!side_.positive(q)) {
-              ok = false;
-              break;
-            }
-          }
-          addFaces(q, new_faces);
-        }
-        if (!ok || boundaryOffPlane(new_faces) != old_boundary) continue;
+        for (size_t i = std::min(ja, jc); i < std::max(ja, jc) && ok; ++i) ok = between_ok[i];
+        if (!ok) continue;
+        made = cone_a[ja];
+        made.insert(made.end(), cone_c[jc].begin(), cone_c[jc].end());
+        for (size_t i = std::min(ja, jc); i < std::max(ja, jc); ++i) made.push_back(between[i]);
+        new_faces.clear();
+        for (const auto& q : made) addFaces(q, new_faces);
+        if (boundaryOffPlane(new_faces) != old_boundary) continue;
         any = true;
         if (visit(made)) return true;
       }
