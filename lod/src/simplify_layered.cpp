@@ -33,6 +33,20 @@ double nowSeconds() {
   return std::chrono::duration<double>(Clock::now().time_since_epoch()).count();
 }
 
+// Splits a span of wall time into steps: lap(into) adds the time since the last lap (or since
+// the start) to `into`.
+class Laps {
+ public:
+  void lap(double& into) {
+    const double now = nowSeconds();
+    into += now - last_;
+    last_ = now;
+  }
+
+ private:
+  double last_ = nowSeconds();
+};
+
 std::string fmt(const char* format, double v) {
   char buf[64];
   std::snprintf(buf, sizeof buf, format, v);
@@ -343,6 +357,7 @@ StatusOr<Attempt> buildLevel(const TetMesh& input, const LayeredSlabs& layered,
                              size_t input_tets, int32_t label, double tolerance_ratio,
                              size_t* failed_plane, bool fill_notches = false) {
   const double t0 = nowSeconds();
+  Laps laps;  // the steps' times, from the start (the thinning is the first)
   *failed_plane = SIZE_MAX;
   Attempt attempt;
   attempt.scale = scale;
@@ -367,13 +382,7 @@ StatusOr<Attempt> buildLevel(const TetMesh& input, const LayeredSlabs& layered,
   }
   for (auto* keep : {&keep_below, &keep_above})
     for (auto& [plane, list] : *keep) std::sort(list.begin(), list.end());
-  double t_step = nowSeconds();
-  auto lap = [&t_step](double& into) {
-    const double t = nowSeconds();
-    into += t - t_step;
-    t_step = t;
-  };
-  lap(attempt.times.thinning);
+  laps.lap(attempt.times.thinning);
 
   auto grid = makeCoreGrid(input, scale);
   if (!grid) return grid.status();
@@ -398,19 +407,14 @@ StatusOr<Attempt> buildLevel(const TetMesh& input, const LayeredSlabs& layered,
     SlabWork& w = work[i];
     w.slab = layered.slabs[i];
     SlabMesh& slab = w.slab;
-    double t = nowSeconds();
-    auto lapSlab = [&t](double& into) {
-      const double now = nowSeconds();
-      into += now - t;
-      t = now;
-    };
+    Laps slab_laps;
     w.status = thinSlabContours(slab, keepOf(keep_above, slab.bottom_plane),
                                 keepOf(keep_below, slab.top_plane), &w.surface);
     if (w.status) w.status = checkSlab(slab, options, "thinSlabContours");
-    lapSlab(w.contours_s);
+    slab_laps.lap(w.contours_s);
     if (!w.status || slab.tetCount() == 0) return;  // empty: every part was a lobe end
     auto filled = fillSlab(slab, *grid, options.fill, &w.fill);
-    lapSlab(w.fill_s);
+    slab_laps.lap(w.fill_s);
     if (!filled) {
       w.status = filled.status();
       return;
@@ -422,7 +426,7 @@ StatusOr<Attempt> buildLevel(const TetMesh& input, const LayeredSlabs& layered,
           *filled, static_cast<size_t>(std::max(1.0, std::floor(share))), &w.surface);
       if (w.status) w.status = checkSlab(*filled, options, "coarsenSlabInterior");
     }
-    lapSlab(w.fallback_s);
+    slab_laps.lap(w.fallback_s);
     slab = std::move(*filled);
   });
   std::vector<SlabMesh> slabs;
@@ -436,18 +440,18 @@ StatusOr<Attempt> buildLevel(const TetMesh& input, const LayeredSlabs& layered,
     attempt.times.slab_fallback += w.fallback_s;
     slabs.push_back(std::move(w.slab));
   }
-  lap(attempt.times.slabs);
+  laps.lap(attempt.times.slabs);
   Status conformed = conformSlabs(slabs, &attempt.conformity);
   if (!conformed.isOk()) {
     *failed_plane = attempt.conformity.failed_plane;
     return conformed;
   }
-  lap(attempt.times.conformity);
+  laps.lap(attempt.times.conformity);
   // Two caps of a shared plane meeting at a vertex only (a carved notch next to a notch of the
   // other side's section): one notch is filled (pinch_repair.h).
   if (fill_notches) detail::fillPlaneNotches(slabs, label, &attempt.pinch);
   detail::repairPlanePinches(slabs, label, 16, &attempt.pinch);
-  lap(attempt.times.repair);
+  laps.lap(attempt.times.repair);
   // The budget's last step: in-plane collapses inside the kept planes' regions (no boundary
   // geometry changes), then along the contours within the thinning tolerance, both sides of a
   // shared plane at once.
@@ -472,7 +476,7 @@ StatusOr<Attempt> buildLevel(const TetMesh& input, const LayeredSlabs& layered,
         break;
     }
   }
-  lap(attempt.times.coarsening);
+  laps.lap(attempt.times.coarsening);
   // Then the quality pass: flips of plane edges off the contours (on both slabs of a shared
   // plane), then flips inside each slab; neither changes the boundary's geometry.
   if (options.quality_target_deg > 0) {
@@ -500,7 +504,7 @@ StatusOr<Attempt> buildLevel(const TetMesh& input, const LayeredSlabs& layered,
     }
   }
   attempt.mesh = assembleLevel(slabs, label);
-  lap(attempt.times.quality);
+  laps.lap(attempt.times.quality);
   attempt.seconds = nowSeconds() - t0;
   return attempt;
 }
