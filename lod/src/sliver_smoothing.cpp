@@ -116,7 +116,7 @@ Status smoothLevelSlivers(TetMesh& level, const SliverSmoothingOptions& options,
   if (!(options.target_deg > 0 && options.target_deg < 70.6) || options.passes < 0 ||
       !(options.min_pass_gain >= 0 && options.min_pass_gain <= 1))
     return Status(StatusCode::kInvalidArgument,
-                  "sliver smoothing: target_deg must be in (0, 70.5], passes >= 0 and "
+                  "sliver smoothing: target_deg must be in (0, 70.6), passes >= 0 and "
                   "min_pass_gain in [0, 1]");
   Smoother s(level.tets);
   s.pos.assign(level.positions.begin(), level.positions.end());
