@@ -469,6 +469,11 @@ class SideWork {
   /// Adds the outward faces of positive tet q to `faces` (+1 / -1 by the parity of the face's
   /// vertex order against its sorted order), unmerged: boundaryOffPlane sums them.
   static void addFaces(const std::array<uint32_t, 4>& q, Oriented& faces) {
+    forFaces(q, [&](const std::array<uint32_t, 3>& f, int sign) { faces.push_back({f, sign}); });
+  }
+  /// Calls visit(sorted face, sign) for each outward face of tet q.
+  template <typename Visit>
+  static void forFaces(const std::array<uint32_t, 4>& q, Visit&& visit) {
     const std::array<uint32_t, 3> out[4] = {
         {q[1], q[2], q[3]}, {q[0], q[3], q[2]}, {q[0], q[1], q[3]}, {q[0], q[2], q[1]}};
     for (auto f : out) {
@@ -476,9 +481,28 @@ class SideWork {
       if (f[0] > f[1]) std::swap(f[0], f[1]), sign = -sign;
       if (f[1] > f[2]) std::swap(f[1], f[2]), sign = -sign;
       if (f[0] > f[1]) std::swap(f[0], f[1]), sign = -sign;
-      faces.push_back({f, sign});
+      visit(f, sign);
     }
   }
+  /// A signed sum of hashes of `q`'s outward faces off the plane (faces shared by two tets of a
+  /// set cancel in the set's sum). Two sets with the same boundary off the plane have the same
+  /// sum, so a different sum rejects a candidate exactly; an equal one is confirmed by
+  /// boundaryOffPlane.
+  uint64_t faceHash(const std::array<uint32_t, 4>& q) const {
+    uint64_t sum = 0;
+    forFaces(q, [&](const std::array<uint32_t, 3>& f, int sign) {
+      if (side_.onPlane(f[0]) && side_.onPlane(f[1]) && side_.onPlane(f[2])) return;
+      // splitmix64 of the three ids.
+      uint64_t h = (uint64_t(f[0]) << 32 | f[1]) ^ (uint64_t(f[2]) * 0x9E3779B97F4A7C15ull);
+      h += 0x9E3779B97F4A7C15ull;
+      h = (h ^ (h >> 30)) * 0xBF58476D1CE4E5B9ull;
+      h = (h ^ (h >> 27)) * 0x94D049BB133111EBull;
+      h ^= h >> 31;
+      sum += sign > 0 ? h : 0 - h;
+    });
+    return sum;
+  }
+
   /// The boundary of `faces` off the plane (faces on the plane are the ones a flip changes):
   /// the faces whose sums are not zero, in sorted order.
   Oriented boundaryOffPlane(Oriented& faces) const {
@@ -557,6 +581,8 @@ class SideWork {
     for (size_t i = 1; i <= m; ++i)
       if (side_.onPlane(path[i])) return false;
     const Oriented old_boundary = boundaryOffPlane(old_faces);
+    uint64_t old_hash = 0;
+    for (uint32_t t : star) old_hash += faceHash(side_.tet(t));
 
     auto sheet = [&](size_t j) {  // triangles of the sheet through r_j
       std::vector<std::array<uint32_t, 3>> out;
@@ -577,6 +603,7 @@ class SideWork {
     // between them; it is positive when its three parts are).
     std::vector<std::vector<std::array<uint32_t, 4>>> cone_a(m + 1), cone_c(m + 1);
     std::vector<uint8_t> cone_a_ok(m + 1, 0), cone_c_ok(m + 1, 0);
+    std::vector<uint64_t> hash_a(m + 1, 0), hash_c(m + 1, 0);
     for (size_t j = 1; j <= m; ++j) {
       bool ok_a = true, ok_c = true;
       for (const auto& f : sheet(j)) {
@@ -588,12 +615,18 @@ class SideWork {
       }
       cone_a_ok[j] = ok_a;
       cone_c_ok[j] = ok_c;
+      if (ok_a)
+        for (const auto& q : cone_a[j]) hash_a[j] += faceHash(q);
+      if (ok_c)
+        for (const auto& q : cone_c[j]) hash_c[j] += faceHash(q);
     }
     std::vector<std::array<uint32_t, 4>> between(m + 1);
     std::vector<uint8_t> between_ok(m + 1, 0);
+    std::vector<uint64_t> hash_between(m + 1, 0);
     for (size_t i = 1; i < m; ++i) {
       between[i] = {b, e, path[i], path[i + 1]};
       between_ok[i] = orient(between[i]);
+      if (between_ok[i]) hash_between[i] = faceHash(between[i]);
     }
     std::vector<std::array<uint32_t, 4>> made;
     Oriented new_faces;
@@ -603,8 +636,12 @@ class SideWork {
       for (size_t jc = 1; jc <= m; ++jc) {
         if (!cone_c_ok[jc]) continue;
         bool ok = true;
-        for (size_t i = std::min(ja, jc); i < std::max(ja, jc) && ok; ++i) ok = between_ok[i];
-        if (!ok) continue;
+        uint64_t hash = hash_a[ja] + hash_c[jc];
+        for (size_t i = std::min(ja, jc); i < std::max(ja, jc) && ok; ++i) {
+          ok = between_ok[i];
+          hash += hash_between[i];
+        }
+        if (!ok || hash != old_hash) continue;
         made = cone_a[ja];
         made.insert(made.end(), cone_c[jc].begin(), cone_c[jc].end());
         for (size_t i = std::min(ja, jc); i < std::max(ja, jc); ++i) made.push_back(between[i]);
