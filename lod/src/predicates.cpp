@@ -5,8 +5,12 @@
 // with the forward error bound of section 4.3 (errboundA = (7 + 56 eps) eps * permanent for
 // orient3d, (3 + 16 eps) eps * permanent for orient2d, (10 + 96 eps) eps * permanent for
 // incircle), enlarged slightly to stay conservative.
-// When the bound cannot decide the sign, the determinant is evaluated exactly with floating-point
-// expansions: Two-Sum (Theorem 7), Two-Product via fused multiply-add, expansion sum
+// When the bound cannot decide the sign of a 2D cross product (orient2d, and orient3d's cases
+// on two planes), it is first taken from the plain doubles when every difference (Two-Diff tail
+// zero) and both products (fused multiply-add error zero, no underflow) were exact: then the
+// rounded difference of the products has the exact sign. This is the usual case of collinear
+// points on voxel data. Otherwise, and for the other predicates, the determinant is evaluated
+// exactly with floating-point expansions: Two-Sum (Theorem 7), Two-Product via fused multiply-add, expansion sum
 // (Theorem 13, merge then Two-Sum chain) and scale-expansion (Theorem 19). The sign of a
 // nonoverlapping expansion is the sign of its most significant nonzero component.
 //
@@ -174,8 +178,42 @@ int orient3dExact(const double a[3], const double b[3], const double c[3], const
   return expansionSign(det);
 }
 
+/// True when x = fl(a - b) is a - b exactly (Shewchuk's Two-Diff tail is zero).
+bool exactDifference(double a, double b, double x) {
+  const double bvirt = a - x, avirt = x + bvirt;
+  const double bround = bvirt - b, around = a - avirt;
+  return around + bround == 0;
+}
+
+/// The sign of ux * wy - uy * wx when both products are exact doubles (no rounding and no
+/// underflow; a rounded difference of two exact values has the exact sign), else 2. The
+/// common degenerate case on voxel data: float-derived coordinates whose differences and
+/// products fit in a double, where the filter cannot decide a zero.
+int exactProductsSign(double ux, double wy, double uy, double wx) {
+  auto exact = [](double a, double b, double product) {
+    if (product == 0) return a == 0 || b == 0;
+    return std::fabs(product) > 1e-280 && std::fma(a, b, -product) == 0;
+  };
+  const double left = ux * wy, right = uy * wx;
+  if (!exact(ux, wy, left) || !exact(uy, wx, right)) return 2;
+  return (left > right) - (left < right);
+}
+
+/// The sign of (q - p) x (r - s) from doubles when every difference and product is exact, else
+/// 2.
+int crossSignOfExactDoubles(const double p[2], const double q[2], const double r[2],
+                            const double s[2]) {
+  const double ux = q[0] - p[0], uy = q[1] - p[1];
+  const double wx = r[0] - s[0], wy = r[1] - s[1];
+  if (!exactDifference(q[0], p[0], ux) || !exactDifference(q[1], p[1], uy) ||
+      !exactDifference(r[0], s[0], wx) || !exactDifference(r[1], s[1], wy))
+    return 2;
+  return exactProductsSign(ux, wy, uy, wx);
+}
+
 /// Exact sign of (q - p) x (r - s) in the plane.
 int crossExact(const double p[2], const double q[2], const double r[2], const double s[2]) {
+  if (const int sign = crossSignOfExactDoubles(p, q, r, s); sign != 2) return sign;
   const Expansion ux = difference(q[0], p[0]), uy = difference(q[1], p[1]);
   const Expansion wx = difference(r[0], s[0]), wy = difference(r[1], s[1]);
   return expansionSign(cross2(ux, wy, uy, wx));
@@ -197,6 +235,8 @@ int crossSign(const double p[2], const double q[2], const double r[2], const dou
 }
 
 int orient2dExact(const double a[2], const double b[2], const double c[2]) {
+  // (b - a) x (c - a).
+  if (const int sign = crossSignOfExactDoubles(a, b, c, a); sign != 2) return sign;
   const Expansion ux = difference(b[0], a[0]), uy = difference(b[1], a[1]);
   const Expansion vx = difference(c[0], a[0]), vy = difference(c[1], a[1]);
   return expansionSign(cross2(ux, vy, uy, vx));

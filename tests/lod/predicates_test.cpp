@@ -223,6 +223,62 @@ TEST_CASE("predicates: orient2d random, collinear and perturbed inputs match the
   }
 }
 
+TEST_CASE("predicates: near-collinear floats of very different magnitudes match the reference") {
+  // Coordinates spread over 2^-14 .. 2^12 with full mantissas: the differences are exact in a
+  // double but their products are not, so the shortcut from exact doubles must decline and the
+  // expansions decide. (2D reference: integers below 2^60, an exact __int128 cross product.)
+  auto reference = [](const P2& a, const P2& b, const P2& c) {
+    int grid = 1000;
+    for (float v : {a[0], a[1], b[0], b[1], c[0], c[1]}) {
+      if (v == 0.0f) continue;
+      int e;
+      std::frexp(v, &e);
+      const auto m = static_cast<int64_t>(std::ldexp(static_cast<double>(v), 24 - e));
+      grid = std::min(grid, e - 24 + __builtin_ctzll(static_cast<unsigned long long>(m)));
+    }
+    auto q = [&](float v) {
+      const double scaled = std::ldexp(static_cast<double>(v), -grid);
+      REQUIRE(std::fabs(scaled) < std::ldexp(1.0, 60));
+      return static_cast<i128>(static_cast<int64_t>(scaled));
+    };
+    const i128 ux = q(b[0]) - q(a[0]), uy = q(b[1]) - q(a[1]);
+    const i128 vx = q(c[0]) - q(a[0]), vy = q(c[1]) - q(a[1]);
+    return sign128(ux * vy - uy * vx);
+  };
+  std::mt19937_64 rng(77);
+  int zero = 0, nonzero = 0;
+  for (int i = 0; i < 20000; ++i) {
+    const P2 a{randomFloat(rng, -14 - 23, 12 - 23), randomFloat(rng, -14 - 23, 12 - 23)};
+    const P2 dir{randomFloat(rng, -14 - 23, -4 - 23), randomFloat(rng, -14 - 23, -4 - 23)};
+    std::uniform_int_distribution<int> k(-3, 3);
+    const int ks = k(rng);
+    const P2 b{a[0] + dir[0], a[1] + dir[1]};
+    const P2 c{a[0] + ks * dir[0], a[1] + ks * dir[1]};  // rounded: near the line, or on it
+    const int expected = reference(a, b, c);
+    (expected == 0 ? zero : nonzero) += 1;
+    REQUIRE(tested2d(a, b, c) == expected);
+    REQUIRE(tested2d(b, c, a) == expected);
+    REQUIRE(tested2d(b, a, c) == -expected);
+  }
+  CHECK(zero > 100);
+  CHECK(nonzero > 100);
+  // Adversarial: a far point (A, A) and two near ones (beta, beta + d1), (gamma, gamma + d2)
+  // with d1, d2 and beta - gamma a few ulps: the products have about 70 bits and round by
+  // about 2^-29, while the determinant, d2 (beta - A) - d1 (gamma - A), is near 2^-40 or 0.
+  std::uniform_int_distribution<int> ulps(-4, 4);
+  for (int i = 0; i < 20000; ++i) {
+    const float big = std::fabs(randomFloat(rng, -12, -12)) + 2048.0f;  // [2048, 4096)
+    const float beta = std::fabs(randomFloat(rng, -24, -24));          // [0.5, 1)
+    const float unit = std::ldexp(1.0f, -24);
+    const float gamma = beta + float(ulps(rng)) * unit;
+    const float d1 = float(ulps(rng)) * unit, d2 = d1 + float(ulps(rng) / 2) * unit;
+    const P2 a{big, big}, b{beta, beta + d1}, c{gamma, gamma + d2};
+    const int expected = reference(a, b, c);
+    REQUIRE(tested2d(a, b, c) == expected);
+    REQUIRE(tested2d(c, a, b) == expected);
+  }
+}
+
 TEST_CASE("predicates: double inputs that a naive determinant gets wrong") {
   // Points on the line y = x (exact doubles), shifted by 2^-52 relative: the naive float
   // evaluation cancels catastrophically; the exact result is known.
