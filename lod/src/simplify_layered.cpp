@@ -272,12 +272,23 @@ StatusOr<LayeredSlabs> layerSlabs(const TetMesh& input, const LayeredModel& mode
         options.trace("split layers " + std::to_string(slab.first_layer) + " .. " +
                       std::to_string(slab.first_layer + slab.layer_count) + ": " +
                       status.message());
-      // At the plane of the vertices left, which become kept-plane vertices; else halved.
+      // At every plane holding vertices left, which become kept-plane vertices (one split per
+      // plane, lowest first: cutting at one of them only would leave the others to fail the
+      // same way in a slab layered again); else halved.
       const size_t top = slab.first_layer + slab.layer_count;
-      size_t cut = slab.first_layer + slab.layer_count / 2;
-      if (stats.stuck_plane > slab.first_layer && stats.stuck_plane < top) cut = stats.stuck_plane;
-      todo.push_back(layersBetween(model, cut, top));
-      todo.push_back(layersBetween(model, slab.first_layer, cut));
+      std::vector<size_t> cuts;
+      for (size_t p : stats.stuck_planes)
+        if (p > slab.first_layer && p < top) cuts.push_back(p);
+      if (cuts.empty()) cuts.push_back(slab.first_layer + slab.layer_count / 2);
+      if (int(out.splits + cuts.size() - 1) > options.max_slab_splits)
+        return Status(StatusCode::kUnreachable,
+                      "more than " + std::to_string(options.max_slab_splits) +
+                          " slabs had to be split to be layered; last: " + status.message());
+      out.splits += cuts.size() - 1;
+      cuts.push_back(top);
+      for (size_t k = cuts.size() - 1; k > 0; --k)
+        todo.push_back(layersBetween(model, cuts[k - 1], cuts[k]));
+      todo.push_back(layersBetween(model, slab.first_layer, cuts.front()));
       continue;
     }
     if (!status.isOk())

@@ -120,7 +120,10 @@ void addStats(SurfaceSimplificationStats* out, const SurfaceSimplificationStats&
   out->intermediate_removed += s.intermediate_removed;
   out->sharp_edges += s.sharp_edges;
   out->dropped_parts += s.dropped_parts;
-  if (s.stuck_plane != 0) out->stuck_plane = s.stuck_plane;
+  if (s.stuck_plane != 0) {
+    out->stuck_plane = s.stuck_plane;
+    out->stuck_planes = s.stuck_planes;
+  }
   out->dropped_tets += s.dropped_tets;
   out->contour_removed += s.contour_removed;
   out->contour_kept += s.contour_kept;
@@ -463,6 +466,8 @@ class IntermediateRemover {
         best_n = n;
       }
     stats_.stuck_plane = best;
+    stats_.stuck_planes.clear();
+    for (const auto& entry : stuck) stats_.stuck_planes.push_back(entry.first);
     // Nothing works: report the first vertex left and why its collapses are refused.
     const uint32_t v = pending.front();
     Reasons reasons;

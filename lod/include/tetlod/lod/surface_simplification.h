@@ -76,6 +76,8 @@ struct SurfaceSimplificationStats {
   /// most vertices left (ties: the one nearest the middle), where the caller should split the
   /// slab, since that makes those vertices kept-plane vertices. 0 otherwise.
   size_t stuck_plane = 0;
+  /// Every intermediate plane holding a vertex left then, ascending (empty otherwise).
+  std::vector<size_t> stuck_planes;
   double seconds = 0;              ///< wall time of the calls that filled these stats
 };
 
