@@ -239,7 +239,6 @@ bool runSweep(const Geometry& geo, const SweepSpec& spec, size_t max_states, Rin
   for (size_t i = 0; i <= n; ++i) {
     for (size_t j = lo[i]; j <= hi[i]; ++j) {
       const size_t here_at = at(i, j);
-      const uint16_t here = moves(i, j);
       // Pockets reaching (i, j): their cost per diagonal (the same for both start layers).
       candidates.clear();
       if (spec.pockets_ending != nullptr) {
@@ -274,18 +273,20 @@ bool runSweep(const Geometry& geo, const SweepSpec& spec, size_t max_states, Rin
           best = 0;
           from = kFromStart;
         }
+        // (A state's moves are computed only when a path reaches it: most of a wide window is
+        // never reached.)
         if (i > 0 && inWindow(i - 1, j)) {
           const int32_t before = cost[at(i - 1, j) + size_t(layer)];
-          const int field = (moves(i - 1, j) >> (2 * d)) & 3;
-          if (before < kInf && field > 0 && before + advanceCost(field - 1) < best) {
+          const int field = before < kInf ? (moves(i - 1, j) >> (2 * d)) & 3 : 0;
+          if (field > 0 && before + advanceCost(field - 1) < best) {
             best = before + advanceCost(field - 1);
             from = kFromContour;
           }
         }
         if (j > lo[i]) {
           const int32_t before = cost[here_at - 4 + size_t(layer)];
-          const int field = (moves(i, j - 1) >> (4 + 2 * d)) & 3;
-          if (before < kInf && field > 0 && before + advanceCost(field - 1) < best) {
+          const int field = before < kInf ? (moves(i, j - 1) >> (4 + 2 * d)) & 3 : 0;
+          if (field > 0 && before + advanceCost(field - 1) < best) {
             best = before + advanceCost(field - 1);
             from = kFromWall;
           }
@@ -302,6 +303,11 @@ bool runSweep(const Geometry& geo, const SweepSpec& spec, size_t max_states, Rin
         cost[here_at + size_t(layer)] = best;
         pred[here_at + size_t(layer)] = from;
       }
+      bool reached = false;
+      for (int layer = 0; layer < 4; ++layer)
+        reached = reached || cost[here_at + size_t(layer)] < kInf;
+      if (!reached) continue;
+      const uint16_t here = moves(i, j);
       for (int s = 0; s < 2; ++s) {
         const size_t a = here_at + size_t(2 * s), b = a + 1;
         const int fa = (here >> 8) & 3, fb = (here >> 10) & 3;
