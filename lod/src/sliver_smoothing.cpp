@@ -44,9 +44,15 @@ struct Smoother {
   /// below `target`: such a position cannot win.
   std::pair<double, int> star(uint32_t v, double target, double floor = -HUGE_VAL,
                               int most_below = INT32_MAX) const {
+    return starOf(vertex_tets.begin(v), vertex_tets.end(v), target, floor, most_below);
+  }
+  /// star() over the tets [first, last) (any order: the result, or whether it stops early,
+  /// does not depend on it).
+  std::pair<double, int> starOf(const uint32_t* first, const uint32_t* last, double target,
+                                double floor = -HUGE_VAL, int most_below = INT32_MAX) const {
     double q = 180;
     int below = 0;
-    for (const uint32_t* t = vertex_tets.begin(v); t != vertex_tets.end(v); ++t) {
+    for (const uint32_t* t = first; t != last; ++t) {
       if (!positive(*t)) return {-1.0, 0};
       const double a = quality(*t);
       if (a <= floor) return {-1.0, 0};
@@ -82,7 +88,23 @@ struct Smoother {
         const double a = k * M_PI / 4;
         moves_.push_back({ox + f * shortest * std::cos(a), oy + f * shortest * std::sin(a)});
       }
-    const auto [start, start_below] = star(v, target);
+    // The star as it is (star(v, target) from the same numbers), and its tets worst first: a
+    // candidate's star is evaluated in that order, so that one that cannot win stops at its
+    // first tet most of the time.
+    order_.clear();
+    double start = 180;
+    int start_below = 0;
+    for (const uint32_t* t = vertex_tets.begin(v); t != vertex_tets.end(v); ++t) {
+      const double a = quality(*t);
+      order_.push_back({a, *t});
+      start = std::min(start, a);
+      start_below += a < target;
+      if (!positive(*t)) start = -1;
+    }
+    if (start < 0) start_below = 0;
+    std::sort(order_.begin(), order_.end());
+    tets_.clear();
+    for (const auto& entry : order_) tets_.push_back(entry.second);
     double best = start;
     double bx = ox, by = oy;
     for (const auto& [mx, my] : moves_) {
@@ -91,7 +113,8 @@ struct Smoother {
       pos[3 * size_t(v)] = x;
       pos[3 * size_t(v) + 1] = y;
       // A position wins only with every tet above best + 1e-3 and no more tets below target.
-      const auto [q, below] = star(v, target, best + 1e-3, start_below);
+      const auto [q, below] =
+          starOf(tets_.data(), tets_.data() + tets_.size(), target, best + 1e-3, start_below);
       if (q > best + 1e-3 && below <= start_below) {
         best = q;
         bx = x;
@@ -105,6 +128,8 @@ struct Smoother {
 
  private:
   std::vector<std::pair<double, double>> moves_;
+  std::vector<std::pair<double, uint32_t>> order_;
+  std::vector<uint32_t> tets_;
 };
 
 }  // namespace
