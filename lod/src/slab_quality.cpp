@@ -95,6 +95,18 @@ class SlabFlipper {
     pos_.resize(3 * n);
     for (size_t i = 0; i < 3 * n; ++i) pos_[i] = slab.positions[i];
     faces_.reserve(2 * slab.tetCount() + 16);
+    changed_.assign(n, 0);
+  }
+
+  /// Advanced by every flip; changed_[v] is its value at the last flip of a tet holding v.
+  uint32_t clock() const { return clock_; }
+  /// Whether a flip has changed a tet holding a vertex of t after time `since`. improve(t)
+  /// reads only tets that hold a vertex of t (the tets across its faces, the rings around its
+  /// edges) and the fixed positions, so when nothing changed it would fail again.
+  bool changedSince(uint32_t t, uint32_t since) const {
+    for (uint32_t v : tets_[t])
+      if (changed_[v] > since) return true;
+    return false;
   }
 
   Status build(const SlabMesh& slab) {
@@ -189,6 +201,9 @@ class SlabFlipper {
         if (edgeRemoval(q[i], q[j], ring, made)) consider();
       }
     if (best_new.empty()) return false;
+    ++clock_;
+    for (uint32_t o : best_old)
+      for (uint32_t v : tets_[o]) changed_[v] = clock_;
     for (uint32_t o : best_old) remove(o);
     for (const Tet& m : best_new) add(m);  // cannot fail: the old tets' faces were freed
     if (best_old.size() == 2)
@@ -288,6 +303,8 @@ class SlabFlipper {
   }
 
  private:
+  uint32_t clock_ = 0;
+  std::vector<uint32_t> changed_;
   const double* p(uint32_t v) const { return &pos_[3 * size_t(v)]; }
   int orient(const Tet& q) const { return orient3d(p(q[0]), p(q[1]), p(q[2]), p(q[3])); }
   double qualityOf(const Tet& q) const {
@@ -357,15 +374,25 @@ Status improveSlabQuality(SlabMesh& slab, double target_deg, int max_passes,
   TETLOD_RETURN_IF_ERROR(flipper.build(slab));
   local.min_dihedral_before = flipper.minQuality();
   std::vector<std::pair<double, uint32_t>> bad;
+  // When improve(t) last found nothing (never: kNever); tried again only after a flip near t.
+  constexpr uint32_t kNever = UINT32_MAX;
+  std::vector<uint32_t> failed_at;
   for (int pass = 0; pass < max_passes; ++pass) {
     bad.clear();
     for (uint32_t t = 0; t < flipper.size(); ++t)
       if (flipper.alive(t) && flipper.quality(t) < target_deg)
         bad.push_back({flipper.quality(t), t});
     std::sort(bad.begin(), bad.end());
+    failed_at.resize(flipper.size(), kNever);
     bool changed = false;
-    for (const auto& [q, t] : bad)
-      if (flipper.alive(t) && flipper.improve(t, local)) changed = true;
+    for (const auto& [q, t] : bad) {
+      if (!flipper.alive(t)) continue;
+      if (failed_at[t] != kNever && !flipper.changedSince(t, failed_at[t])) continue;
+      if (flipper.improve(t, local))
+        changed = true;
+      else
+        failed_at[t] = flipper.clock();
+    }
     if (!changed) break;
   }
   local.min_dihedral_after = flipper.minQuality();
