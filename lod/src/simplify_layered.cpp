@@ -67,6 +67,7 @@ void addStats(SurfaceSimplificationStats& sum, const SurfaceSimplificationStats&
   sum.rejected_plane_face += s.rejected_plane_face;
   sum.rejected_intersection += s.rejected_intersection;
   sum.rejected_dead_end += s.rejected_dead_end;
+  sum.rejected_quality += s.rejected_quality;
   sum.carved_stars += s.carved_stars;
   sum.unblock_edges += s.unblock_edges;
   sum.unblocked += s.unblocked;

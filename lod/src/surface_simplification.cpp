@@ -13,6 +13,7 @@
 #include <sstream>
 #include <tuple>
 
+#include "slab_quality.h"
 #include "tet_collapse.h"
 #include "tetlod/lod/predicates.h"
 
@@ -133,6 +134,7 @@ void addStats(SurfaceSimplificationStats* out, const SurfaceSimplificationStats&
   out->rejected_plane_face += s.rejected_plane_face;
   out->rejected_intersection += s.rejected_intersection;
   out->rejected_dead_end += s.rejected_dead_end;
+  out->rejected_quality += s.rejected_quality;
   out->carved_stars += s.carved_stars;
   out->unblock_edges += s.unblock_edges;
   out->unblocked += s.unblocked;
@@ -837,6 +839,7 @@ Status thinSlabContours(SlabMesh& slab, const std::vector<uint32_t>& keep_bottom
 }
 
 Status coarsenSlabInterior(SlabMesh& slab, size_t target_tets, SurfaceSimplificationStats* stats) {
+  constexpr double kFloorDeg = 5.0;
   const double start = now();
   SurfaceSimplificationStats local;
   TETLOD_RETURN_IF_ERROR(requireTwoPlanes(slab, "coarsenSlabInterior"));
@@ -884,6 +887,24 @@ Status coarsenSlabInterior(SlabMesh& slab, size_t target_tets, SurfaceSimplifica
       heap.pop();
       (void)len;
       if (!engine.used(v) || !engine.used(u)) continue;
+      // Quality: no tet of the result below min(the star's worst now, kFloorDeg), so that the
+      // coarsening does not make slivers the quality pass cannot remove.
+      {
+        double before = 180, after = 180;
+        for (uint32_t t : engine.star(v)) {
+          const uint32_t* q = engine.tet(t);
+          before = std::min(before, detail::minDihedralDeg(engine.pos(q[0]), engine.pos(q[1]),
+                                                           engine.pos(q[2]), engine.pos(q[3])));
+          if (q[0] == u || q[1] == u || q[2] == u || q[3] == u) continue;  // it vanishes
+          const double* p[4];
+          for (int k = 0; k < 4; ++k) p[k] = engine.pos(q[k] == v ? u : q[k]);
+          after = std::min(after, detail::minDihedralDeg(p[0], p[1], p[2], p[3]));
+        }
+        if (after < std::min(before, kFloorDeg)) {
+          ++local.rejected_quality;
+          continue;
+        }
+      }
       const CollapseRefusal r = engine.collapse(v, u, PlaneFaceRule::kInPlane);
       if (r == CollapseRefusal::kNotEdge) continue;
       count(r, local, nullptr);

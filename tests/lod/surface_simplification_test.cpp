@@ -5,6 +5,8 @@
 // determinism. Every result is checked with checkTetMesh, its two planes and its plane regions.
 #include "tetlod/lod/surface_simplification.h"
 
+#include "../../lod/src/slab_quality.h"
+
 #include <algorithm>
 #include <catch2/catch.hpp>
 #include <chrono>
@@ -182,6 +184,20 @@ std::string statsLine(const SurfaceSimplificationStats& s) {
          std::to_string(s.rejected_carve) + " carves refused";
 }
 
+}  // namespace
+
+namespace {
+// The smallest dihedral angle of a slab's tets (degrees).
+double slabMinDihedral(const tetlod::lod::SlabMesh& slab) {
+  double worst = 180;
+  for (size_t t = 0; t < slab.tetCount(); ++t) {
+    double p[4][3];
+    for (int k = 0; k < 4; ++k)
+      for (int a = 0; a < 3; ++a) p[k][a] = slab.positions[3 * size_t(slab.tets[4 * t + k]) + a];
+    worst = std::min(worst, tetlod::lod::detail::minDihedralDeg(p[0], p[1], p[2], p[3]));
+  }
+  return worst;
+}
 }  // namespace
 
 TEST_CASE("surface_simplification: liver slabs at rates 0.75 to 0.99 are valid on two planes with counted fallbacks, the rest named kUnreachable",
@@ -500,11 +516,17 @@ TEST_CASE("surface_simplification: coarsenSlabInterior on caps with holes and no
   const auto [b0, t0] = twoSidedAreas(slab);
   const size_t parts = slabParts(slab).size();
   const size_t before = slab.tetCount();
+  const double worst_before = slabMinDihedral(slab);
   REQUIRE(coarsenSlabInterior(slab, 0, &stats).isOk());
   INFO(before << " -> " << slab.tetCount() << " tets");
   CHECK(stats.interior_removed > 0);
   CHECK(slab.tetCount() < before / 2);
   requireSimplifiedSlab(slab, b0, t0, parts);
+  // No collapse made a tet worse than the star's worst and 5 degrees (the quality guard), so
+  // the slab's smallest angle is at least min(its start, 5); some collapses were refused so.
+  INFO("min dihedral " << worst_before << " -> " << slabMinDihedral(slab));
+  CHECK(slabMinDihedral(slab) >= std::min(worst_before, 5.0) - 1e-9);
+  CHECK(stats.rejected_quality > 0);
 }
 
 TEST_CASE("surface_simplification: thinSlabContours gives the liver slabs the thinned loops",

@@ -55,6 +55,8 @@ struct SurfaceSimplificationStats {
   /// Refused: a vertex between the kept planes would be left with all its neighbours on one
   /// kept plane (hanging from it, it could never be removed).
   size_t rejected_dead_end = 0;
+  /// coarsenSlabInterior: refused, a tet would fall below the star's worst angle and 5 degrees.
+  size_t rejected_quality = 0;
   // Fallbacks of removeIntermediateVertices, used only when no collapse of any vertex left is
   // valid (each keeps the slab valid; see removeIntermediateVertices).
   /// Flips: interior edges of stuck vertices removed by 2-3 and 3-2 flips (no geometry changes),
