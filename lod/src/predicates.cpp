@@ -10,9 +10,10 @@
 // zero) and both products (fused multiply-add error zero, no underflow) were exact: then the
 // rounded difference of the products has the exact sign. This is the usual case of collinear
 // points on voxel data. Otherwise, and for the other predicates, the determinant is evaluated
-// exactly with floating-point expansions: Two-Sum (Theorem 7), Two-Product via fused multiply-add, expansion sum
-// (Theorem 13, merge then Two-Sum chain) and scale-expansion (Theorem 19). The sign of a
-// nonoverlapping expansion is the sign of its most significant nonzero component.
+// exactly with floating-point expansions: Two-Sum (Theorem 7), Two-Product via fused
+// multiply-add, expansion sum (Theorem 13, merge then Two-Sum chain) and scale-expansion
+// (Theorem 19). The sign of a nonoverlapping expansion is the sign of its most significant
+// nonzero component.
 //
 // Exactness holds whenever no intermediate product underflows or overflows; any coordinates that
 // came from float32 values satisfy this. Tiny permanents (where underflow could hide error) are

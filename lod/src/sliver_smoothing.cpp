@@ -38,18 +38,12 @@ struct Smoother {
     const uint32_t* c = corners(t);
     return orient3d(P(c[0]), P(c[1]), P(c[2]), P(c[3])) > 0;
   }
-  /// The smallest dihedral angle around v (-1 when a tet around it is not positive), and how
-  /// many tets around it are below `target`. With `floor` and `most_below`, it stops early
-  /// (returning -1) as soon as a tet is at or below `floor` or more than `most_below` tets are
-  /// below `target`: such a position cannot win.
-  std::pair<double, int> star(uint32_t v, double target, double floor = -HUGE_VAL,
-                              int most_below = INT32_MAX) const {
-    return starOf(vertex_tets.begin(v), vertex_tets.end(v), target, floor, most_below);
-  }
-  /// star() over the tets [first, last) (any order: the result, or whether it stops early,
-  /// does not depend on it).
-  std::pair<double, int> starOf(const uint32_t* first, const uint32_t* last, double target,
-                                double floor = -HUGE_VAL, int most_below = INT32_MAX) const {
+  /// The smallest dihedral angle of the tets [first, last) of a star (-1 when one is not
+  /// positive), and how many are below `target`. It stops early (returning -1) as soon as a tet
+  /// is at or below `floor` or more than `most_below` tets are below `target`: such a position
+  /// cannot win. The order of the tets changes neither the result nor whether it stops early.
+  std::pair<double, int> star(const uint32_t* first, const uint32_t* last, double target,
+                              double floor, int most_below) const {
     double q = 180;
     int below = 0;
     for (const uint32_t* t = first; t != last; ++t) {
@@ -88,9 +82,9 @@ struct Smoother {
         const double a = k * M_PI / 4;
         moves_.push_back({ox + f * shortest * std::cos(a), oy + f * shortest * std::sin(a)});
       }
-    // The star as it is (star(v, target) from the same numbers), and its tets worst first: a
-    // candidate's star is evaluated in that order, so that one that cannot win stops at its
-    // first tet most of the time.
+    // The star as it is (its smallest angle, -1 when a tet is not positive, and its tets below
+    // target), and its tets worst first: a candidate's star is evaluated in that order, so that
+    // one that cannot win stops at its first tet most of the time.
     order_.clear();
     double start = 180;
     int start_below = 0;
@@ -114,7 +108,7 @@ struct Smoother {
       pos[3 * size_t(v) + 1] = y;
       // A position wins only with every tet above best + 1e-3 and no more tets below target.
       const auto [q, below] =
-          starOf(tets_.data(), tets_.data() + tets_.size(), target, best + 1e-3, start_below);
+          star(tets_.data(), tets_.data() + tets_.size(), target, best + 1e-3, start_below);
       if (q > best + 1e-3 && below <= start_below) {
         best = q;
         bx = x;
