@@ -264,15 +264,6 @@ StatusOr<LayeredSlabs> layerSlabs(const TetMesh& input, const LayeredModel& mode
       }
     }
     if (status.code() == StatusCode::kUnreachable && slab.layer_count > 1) {
-      if (int(out.splits) >= options.max_slab_splits)
-        return Status(StatusCode::kUnreachable,
-                      "more than " + std::to_string(options.max_slab_splits) +
-                          " slabs had to be split to be layered; last: " + status.message());
-      ++out.splits;
-      if (options.trace)
-        options.trace("split layers " + std::to_string(slab.first_layer) + " .. " +
-                      std::to_string(slab.first_layer + slab.layer_count) + ": " +
-                      status.message());
       // At every plane holding vertices left, which become kept-plane vertices (one split per
       // plane, lowest first: cutting at one of them only would leave the others to fail the
       // same way in a slab layered again); else halved.
@@ -281,11 +272,15 @@ StatusOr<LayeredSlabs> layerSlabs(const TetMesh& input, const LayeredModel& mode
       for (size_t p : stats.stuck_planes)
         if (p > slab.first_layer && p < top) cuts.push_back(p);
       if (cuts.empty()) cuts.push_back(slab.first_layer + slab.layer_count / 2);
-      if (int(out.splits + cuts.size() - 1) > options.max_slab_splits)
+      if (int(out.splits + cuts.size()) > options.max_slab_splits)
         return Status(StatusCode::kUnreachable,
                       "more than " + std::to_string(options.max_slab_splits) +
                           " slabs had to be split to be layered; last: " + status.message());
-      out.splits += cuts.size() - 1;
+      out.splits += cuts.size();
+      if (options.trace)
+        options.trace("split layers " + std::to_string(slab.first_layer) + " .. " +
+                      std::to_string(slab.first_layer + slab.layer_count) + ": " +
+                      status.message());
       cuts.push_back(top);
       for (size_t k = cuts.size() - 1; k > 0; --k)
         todo.push_back(layersBetween(model, cuts[k - 1], cuts[k]));
