@@ -891,15 +891,20 @@ Status coarsenSlabInterior(SlabMesh& slab, size_t target_tets, SurfaceSimplifica
       // coarsening does not make slivers the quality pass cannot remove.
       {
         double before = 180, after = 180;
+        bool edge = false;
         for (uint32_t t : engine.star(v)) {
           const uint32_t* q = engine.tet(t);
           before = std::min(before, detail::minDihedralDeg(engine.pos(q[0]), engine.pos(q[1]),
                                                            engine.pos(q[2]), engine.pos(q[3])));
-          if (q[0] == u || q[1] == u || q[2] == u || q[3] == u) continue;  // it vanishes
+          if (q[0] == u || q[1] == u || q[2] == u || q[3] == u) {  // it vanishes
+            edge = true;
+            continue;
+          }
           const double* p[4];
           for (int k = 0; k < 4; ++k) p[k] = engine.pos(q[k] == v ? u : q[k]);
           after = std::min(after, detail::minDihedralDeg(p[0], p[1], p[2], p[3]));
         }
+        if (!edge) continue;  // a stale entry: (v, u) is no longer an edge
         if (after < std::min(before, kFloorDeg)) {
           ++local.rejected_quality;
           continue;
