@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <limits>
 
 #include "tetlod/lod/predicates.h"
@@ -115,10 +116,11 @@ class Geometry {
   }
 
  private:
-  const double* at(uint32_t v) const { return x_ + 3 * size_t(v); }
   const double* x_;
 
  public:
+  const double* at(uint32_t v) const { return x_ + 3 * size_t(v); }
+
   // Tets of advancing `move` in diagonal d: 0 .. 2, or -1 when one would not be positive.
   // Appends the real ones to `out` when given (and all valid).
   int advance(const Front& f, int d, const SlotMove& move, std::vector<uint32_t>* out) const {
@@ -237,6 +239,7 @@ bool runSweep(const Geometry& geo, const SweepSpec& spec, size_t max_states, Rin
   };
   std::vector<PocketCandidate> candidates;
   for (size_t i = 0; i <= n; ++i) {
+    bool column_reached = false;
     for (size_t j = lo[i]; j <= hi[i]; ++j) {
       const size_t here_at = at(i, j);
       // Pockets reaching (i, j): their cost per diagonal (the same for both start layers).
@@ -307,6 +310,7 @@ bool runSweep(const Geometry& geo, const SweepSpec& spec, size_t max_states, Rin
       for (int layer = 0; layer < 4; ++layer)
         reached = reached || cost[here_at + size_t(layer)] < kInf;
       if (!reached) continue;
+      column_reached = true;
       const uint16_t here = moves(i, j);
       for (int s = 0; s < 2; ++s) {
         const size_t a = here_at + size_t(2 * s), b = a + 1;
@@ -320,6 +324,12 @@ bool runSweep(const Geometry& geo, const SweepSpec& spec, size_t max_states, Rin
           pred[b] = kFromFlip;
         }
       }
+    }
+    // Without pocket moves every path passes through every column: a column no path reaches
+    // ends the sweep.
+    if (!column_reached && spec.pockets == nullptr) {
+      if (why != nullptr) *why = "no order of moves keeps every ring tet positive";
+      return false;
     }
   }
   const size_t last = at(n, m);
@@ -400,6 +410,37 @@ bool runSweep(const Geometry& geo, const SweepSpec& spec, size_t max_states, Rin
   return true;
 }
 
+// True when the tets of every path of the sweep over `ch` (diagonal 0 throughout, as any path)
+// have a signed volume sum that is certainly not positive. The sum is the same for every path
+// from the start front to the end front: the tets' boundary is the chains' triangles and the two
+// fronts, whatever the order of the moves and flips. A pocket's fronts are degenerate, so the
+// sum is the volume the run's lateral triangles and its virtual triangles enclose, and a sweep
+// whose tets are all positive (and not none) has a positive sum. The sum is evaluated in doubles
+// and called non-positive only below -1e-10 of the magnitude of its terms, far beyond rounding.
+bool sweepVolumeNotPositive(const Geometry& geo, const Chains& ch) {
+  double sum = 0, magnitude = 0;
+  auto add = [&](const Front& f, const SlotMove& move) {
+    for (const auto& t : kTriangles[0]) {
+      if (t[0] != move.slot && t[1] != move.slot && t[2] != move.slot) continue;
+      const double* a = geo.at(f[size_t(t[0])]);
+      const double* b = geo.at(f[size_t(t[1])]);
+      const double* c = geo.at(f[size_t(t[2])]);
+      const double* d = geo.at(move.to);
+      const double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]};
+      const double v[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+      const double w[3] = {d[0] - a[0], d[1] - a[1], d[2] - a[2]};
+      sum += u[0] * (v[1] * w[2] - v[2] * w[1]) - u[1] * (v[0] * w[2] - v[2] * w[0]) +
+             u[2] * (v[0] * w[1] - v[1] * w[0]);
+      magnitude += std::abs(u[0]) * (std::abs(v[1] * w[2]) + std::abs(v[2] * w[1])) +
+                   std::abs(u[1]) * (std::abs(v[0] * w[2]) + std::abs(v[2] * w[0])) +
+                   std::abs(u[2]) * (std::abs(v[0] * w[1]) + std::abs(v[1] * w[0]));
+    }
+  };
+  for (size_t i = 0; i < ch.n(); ++i) add(ch.front(i, 0), ch.contourMove(i));
+  for (size_t j = 0; j < ch.m(); ++j) add(ch.front(ch.n(), j), ch.wallMove(j));
+  return sum < -1e-10 * magnitude;
+}
+
 // Fills the pocket between contour moves first .. first + count - 1 and `virtual_moves` by a
 // sweep from the degenerate front at the run's start to the one at its end.
 bool fillPocket(const Geometry& geo, const Chains& ring, Pocket* pocket) {
@@ -422,6 +463,8 @@ bool fillPocket(const Geometry& geo, const Chains& ring, Pocket* pocket) {
   spec.closed = false;
   spec.window_lo.assign(pocket->count, 0);
   spec.window_hi.assign(pocket->count, uint32_t(ch.m()));
+  // A pocket enclosing no positive volume (a bulge, not a notch) has no sweep.
+  if (sweepVolumeNotPositive(geo, ch)) return false;
   RingSweep sweep;
   if (!runSweep(geo, spec, 4096, &sweep, nullptr)) return false;
   if (sweep.tets.empty()) return false;  // nothing to cut: not a pocket
