@@ -243,7 +243,9 @@ std::string levelReportToJson(const lod::LevelReport& r, int indent) {
                        {"removed_contour", r.coarsening.removed_contour},
                        {"refused", r.coarsening.refused},
                        {"tets_before", r.coarsening.tets_before},
-                       {"tets_after", r.coarsening.tets_after}};
+                       {"tets_after", r.coarsening.tets_after},
+                       {"goal", r.coarsening_goal},
+                       {"rounds", r.coarsening_rounds}};
   const lod::BuildTimes& b = r.build_times;
   doc["time"] = {{"seconds", number(r.seconds)},
                  {"build_seconds", number(r.build_seconds)},

@@ -354,9 +354,71 @@ struct Attempt {
   detail::SlabQualityStats quality;
   detail::PlaneQualityStats plane_quality;
   detail::PinchRepairStats pinch;
+  size_t coarsening_goal = 0;  // LevelReport::coarsening_goal, coarsening_rounds
+  int coarsening_rounds = 0;
   double seconds = 0;
   BuildTimes times;
 };
+
+// The budget's last step on conformed slabs (buildLevel): in-plane collapses down to `goal`
+// tets, then the quality pass. `conformed` is the slabs before it (the coarsening starts again
+// from them when its first mode leaves the level pinched).
+Status coarsenAndImprove(std::vector<SlabMesh>& slabs, const std::vector<SlabMesh>& conformed,
+                         size_t goal, int32_t label, const LayeredSimplifyOptions& options,
+                         Attempt& attempt, Laps& laps) {
+  PlaneCoarseningOptions coarsen;
+  coarsen.target_tets = goal;
+  coarsen.contour_tolerance_mm = options.contour_coarsening_ratio * attempt.tolerance;
+  {
+    // First without the pinch rules (more moves); when the level then pinches on a plane, again
+    // from the conformed slabs with them, and then with the contours kept.
+    CheckOptions quick;
+    quick.quality = false;
+    quick.self_intersections = false;
+    for (int mode = 0; mode < 3; ++mode) {
+      if (mode > 0) {
+        slabs = conformed;
+        attempt.coarsening = PlaneCoarseningStats{};  // the statistics of the mode kept
+      }
+      coarsen.keep_regions_apart = mode > 0;
+      if (mode == 2) coarsen.contour_tolerance_mm = 0;
+      TETLOD_RETURN_IF_ERROR(coarsenLevelPlanes(slabs, coarsen, &attempt.coarsening));
+      if (mode == 2 || coarsen.contour_tolerance_mm == 0) break;
+      const MeshReport pinch = checkTetMesh(assembleLevel(slabs, label), quick);
+      if (pinch.non_manifold_edges.first.empty() && pinch.non_manifold_vertices.first.empty())
+        break;
+    }
+  }
+  laps.lap(attempt.times.coarsening);
+  // Then the quality pass: flips of plane edges off the contours (on both slabs of a shared
+  // plane), then flips inside each slab; neither changes the boundary's geometry.
+  if (options.quality_target_deg > 0) {
+    for (size_t i = 0; i < slabs.size(); ++i) {
+      if (slabs[i].tetCount() == 0) continue;
+      SlabMesh* below = i > 0 && slabs[i - 1].tetCount() > 0 &&
+                                slabs[i - 1].top_plane == slabs[i].bottom_plane
+                            ? &slabs[i - 1]
+                            : nullptr;
+      TETLOD_RETURN_IF_ERROR(detail::improvePlaneQuality(below, &slabs[i],
+                                                         options.quality_target_deg,
+                                                         &attempt.plane_quality));
+      const bool shared_top = i + 1 < slabs.size() && slabs[i + 1].tetCount() > 0 &&
+                              slabs[i + 1].bottom_plane == slabs[i].top_plane;
+      if (!shared_top)
+        TETLOD_RETURN_IF_ERROR(detail::improvePlaneQuality(
+            &slabs[i], nullptr, options.quality_target_deg, &attempt.plane_quality));
+    }
+    for (SlabMesh& slab : slabs) {
+      if (slab.tetCount() == 0) continue;
+      TETLOD_RETURN_IF_ERROR(checkSlab(slab, options, "improvePlaneQuality"));
+      TETLOD_RETURN_IF_ERROR(
+          detail::improveSlabQuality(slab, options.quality_target_deg, 8, &attempt.quality));
+      TETLOD_RETURN_IF_ERROR(checkSlab(slab, options, "improveSlabQuality"));
+    }
+  }
+  laps.lap(attempt.times.quality);
+  return Status::ok();
+}
 
 StatusOr<Attempt> buildLevel(const TetMesh& input, const LayeredSlabs& layered,
                              const std::vector<PlaneSection>& sections, double scale,
@@ -448,10 +510,10 @@ StatusOr<Attempt> buildLevel(const TetMesh& input, const LayeredSlabs& layered,
     slabs.push_back(std::move(w.slab));
   }
   laps.lap(attempt.times.slabs);
-  Status conformed = conformSlabs(slabs, &attempt.conformity);
-  if (!conformed.isOk()) {
+  const Status conformity = conformSlabs(slabs, &attempt.conformity);
+  if (!conformity.isOk()) {
     *failed_plane = attempt.conformity.failed_plane;
-    return conformed;
+    return conformity;
   }
   laps.lap(attempt.times.conformity);
   // Two caps of a shared plane meeting at a vertex only (a carved notch next to a notch of the
@@ -461,54 +523,37 @@ StatusOr<Attempt> buildLevel(const TetMesh& input, const LayeredSlabs& layered,
   laps.lap(attempt.times.repair);
   // The budget's last step: in-plane collapses inside the kept planes' regions (no boundary
   // geometry changes), then along the contours within the thinning tolerance, both sides of a
-  // shared plane at once.
-  PlaneCoarseningOptions coarsen;
-  coarsen.target_tets = static_cast<size_t>(std::max(1.0, std::floor(target_tets)));
-  coarsen.contour_tolerance_mm = options.contour_coarsening_ratio * attempt.tolerance;
-  {
-    // First without the pinch rules (more moves); when the level then pinches on a plane, again
-    // from the conformed slabs with them, and then with the contours kept.
-    const std::vector<SlabMesh> conformed = slabs;
-    CheckOptions quick;
-    quick.quality = false;
-    quick.self_intersections = false;
-    for (int mode = 0; mode < 3; ++mode) {
-      if (mode > 0) slabs = conformed;
-      coarsen.keep_regions_apart = mode > 0;
-      if (mode == 2) coarsen.contour_tolerance_mm = 0;
-      TETLOD_RETURN_IF_ERROR(coarsenLevelPlanes(slabs, coarsen, &attempt.coarsening));
-      if (mode == 2 || coarsen.contour_tolerance_mm == 0) break;
-      const MeshReport pinch = checkTetMesh(assembleLevel(slabs, label), quick);
-      if (pinch.non_manifold_edges.first.empty() && pinch.non_manifold_vertices.first.empty())
-        break;
+  // shared plane at once; then the quality pass, whose 3-2 flips and edge removals take tets
+  // away too. When that leaves a level the coarsening brought to the target below the budget,
+  // both run again from the conformed slabs with the coarsening stopped earlier, by the share
+  // the quality pass took (so that the budget is met by this build, not by another scale).
+  const size_t target = static_cast<size_t>(std::max(1.0, std::floor(target_tets)));
+  const double lowest = target_tets * (1.0 - options.budget_tolerance);
+  const std::vector<SlabMesh> conformed = slabs;  // the slabs before (repaired)
+  auto totalTets = [&] {
+    size_t n = 0;
+    for (const SlabMesh& slab : slabs) n += slab.tetCount();
+    return n;
+  };
+  size_t goal = target;
+  for (int round = 0;; ++round) {
+    if (round > 0) {
+      slabs = conformed;
+      attempt.coarsening = PlaneCoarseningStats{};
+      attempt.quality = detail::SlabQualityStats{};
+      attempt.plane_quality = detail::PlaneQualityStats{};
     }
-  }
-  laps.lap(attempt.times.coarsening);
-  // Then the quality pass: flips of plane edges off the contours (on both slabs of a shared
-  // plane), then flips inside each slab; neither changes the boundary's geometry.
-  if (options.quality_target_deg > 0) {
-    for (size_t i = 0; i < slabs.size(); ++i) {
-      if (slabs[i].tetCount() == 0) continue;
-      SlabMesh* below = i > 0 && slabs[i - 1].tetCount() > 0 &&
-                                slabs[i - 1].top_plane == slabs[i].bottom_plane
-                            ? &slabs[i - 1]
-                            : nullptr;
-      TETLOD_RETURN_IF_ERROR(detail::improvePlaneQuality(below, &slabs[i],
-                                                         options.quality_target_deg,
-                                                         &attempt.plane_quality));
-      const bool shared_top = i + 1 < slabs.size() && slabs[i + 1].tetCount() > 0 &&
-                              slabs[i + 1].bottom_plane == slabs[i].top_plane;
-      if (!shared_top)
-        TETLOD_RETURN_IF_ERROR(detail::improvePlaneQuality(
-            &slabs[i], nullptr, options.quality_target_deg, &attempt.plane_quality));
-    }
-    for (SlabMesh& slab : slabs) {
-      if (slab.tetCount() == 0) continue;
-      TETLOD_RETURN_IF_ERROR(checkSlab(slab, options, "improvePlaneQuality"));
-      TETLOD_RETURN_IF_ERROR(
-          detail::improveSlabQuality(slab, options.quality_target_deg, 8, &attempt.quality));
-      TETLOD_RETURN_IF_ERROR(checkSlab(slab, options, "improveSlabQuality"));
-    }
+    TETLOD_RETURN_IF_ERROR(coarsenAndImprove(slabs, conformed, goal, label, options, attempt, laps));
+    const size_t count = totalTets();
+    attempt.coarsening_goal = goal;
+    attempt.coarsening_rounds = round + 1;
+    // Again only when the coarsening collapsed something and reached its goal, and the quality
+    // pass then took the level below the budget.
+    const PlaneCoarseningStats& c = attempt.coarsening;
+    if (round == 2 || double(count) >= lowest || c.tets_after >= c.tets_before ||
+        c.tets_after > goal || count == 0)
+      break;
+    goal = static_cast<size_t>(std::ceil(double(goal) * target_tets / double(count)));
   }
   attempt.mesh = assembleLevel(slabs, label);
   laps.lap(attempt.times.quality);
@@ -1004,13 +1049,15 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
     *layered = std::move(slabs);
     ratio = options.tolerance_ratio * factor;
   }
-  // Then a finer contour tolerance with a coarser core, while the budget is still met: the
-  // core's resolution does not change the boundary, the tolerance does.
+  // Then a finer contour tolerance, while the budget is still met: the core's resolution does
+  // not change the boundary, the tolerance does. Each search starts from the scale found (the
+  // coarsening brings the extra tets down to the budget; the search moves to coarser cores when
+  // it cannot).
   for (int k = 0; k < options.tolerance_refinements && found.accepted && options.fixed_scale <= 0;
        ++k) {
     ratio *= 0.5;
     LayeredSlabs slabs = *layered;
-    Search finer = search(ratio, found.best->scale * 1.6, options.refinement_steps, slabs);
+    Search finer = search(ratio, found.best->scale, options.refinement_steps, slabs);
     steps += finer.steps;
     failures += finer.failures;
     part_failures += finer.part_failures;
@@ -1122,6 +1169,8 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
   report.fill = chosen.fill;
   report.conformity = chosen.conformity;
   report.coarsening = chosen.coarsening;
+  report.coarsening_goal = chosen.coarsening_goal;
+  report.coarsening_rounds = chosen.coarsening_rounds;
   report.quality_flips23 = chosen.quality.flips23;
   report.quality_flips32 = chosen.quality.flips32;
   report.quality_edge_removals = chosen.quality.edge_removals;
@@ -1569,11 +1618,19 @@ std::string formatLevelReport(const LevelReport& r) {
   out += buf;
   std::snprintf(buf, sizeof buf,
                 "Coarsening  %zu shared-plane and %zu one-side vertices collapsed in their "
-                "plane (%zu along a contour; %zu refused); tets %zu -> %zu\n",
+                "plane (%zu along a contour; %zu refused); tets %zu -> %zu (goal %zu)",
                 r.coarsening.removed_shared, r.coarsening.removed_single,
                 r.coarsening.removed_contour, r.coarsening.refused,
-                r.coarsening.tets_before, r.coarsening.tets_after);
+                r.coarsening.tets_before, r.coarsening.tets_after, r.coarsening_goal);
   out += buf;
+  if (r.coarsening_rounds > 1) {
+    std::snprintf(buf, sizeof buf,
+                  "; run %d times: the quality pass took the level below the budget, so the "
+                  "goal was raised",
+                  r.coarsening_rounds);
+    out += buf;
+  }
+  out += "\n";
   std::snprintf(buf, sizeof buf,
                 "Quality pass %zu plane edge flips, %zu 2-3 and %zu 3-2 flips and %zu edge "
                 "removals inside the slabs; min dihedral %.2f -> %.2f deg\n",

@@ -199,6 +199,28 @@ TEST_CASE("simplify_layered: the liver at 90 % is valid, on budget, layered on i
   CHECK(a->mesh.tets == b->mesh.tets);
 }
 
+TEST_CASE("simplify_layered: a level the quality pass takes below the budget is coarsened again, "
+          "stopping earlier") {
+  // The liver at 90 % on a 30 mm core: the coarsening reaches the target, then the quality
+  // pass's 3-2 flips and edge removals take the level some 9 % lower, out of the budget.
+  const lod::VoxelMeshResult* liver = test::liverVoxelMesh({12, 12, 5});
+  if (!liver) return;
+  lod::LayeredSimplifyOptions options{0.9};
+  options.fixed_scale = 30;
+  options.extra_slabs = 0;
+  options.plane_refinements = 0;
+  options.fit_boundary = false;
+  options.smooth_slivers = false;
+  auto level = lod::simplifyLayered(liver->mesh, options);
+  INFO(level.status().toString());
+  REQUIRE(level.isOk());
+  INFO(lod::formatLevelReport(level->report));
+  CHECK(level->report.coarsening_rounds >= 2);
+  CHECK(double(level->report.coarsening_goal) > level->report.target_tets);
+  CHECK(level->report.coarsening.tets_after <= level->report.coarsening_goal);
+  requireGoodLevel(liver->mesh, *level, 0.9);
+}
+
 TEST_CASE("simplify_layered: bad input gets one clear error") {
   // Not layered: a single tet spanning three planes.
   lod::TetMesh skew;

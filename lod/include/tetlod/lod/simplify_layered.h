@@ -11,6 +11,10 @@
 //   with one length scale s (h = s, tolerance = tolerance_ratio * s), found by bisection on
 //   log s until the level's tet count is within budget_tolerance of (1 - r) * N0 (the paper
 //   misses by up to 34 %). When no s reaches it, kUnreachable says why and how close it came.
+//   Within one build the count is brought down to the target by in-plane collapses (the
+//   coarsening), again with an earlier stop when the quality pass then took it below the budget,
+//   so any scale whose build has enough tets meets the budget; the search's refinements then
+//   look for the finest contour tolerance that does.
 // - Slabs that cannot be layered between their two planes (a part of the model that starts and
 //   ends between them) are split into thinner slabs: the level then has more layers than L_S,
 //   and the report says so.
@@ -82,10 +86,11 @@ struct LayeredSimplifyOptions {
   /// Contour thinning tolerance as a fraction of the core grid spacing h.
   double tolerance_ratio = 0.5;
   /// After a level within the budget is found, the tolerance ratio is halved this many times,
-  /// each with its own search on the scale (a coarser core), and the level with the smallest
-  /// contour tolerance within the budget is kept: the core's resolution does not change the
-  /// boundary, the contour tolerance does. 0: the first level found is kept.
-  int tolerance_refinements = 2;
+  /// each with its own search on the scale (from the scale found, then coarser cores), and the
+  /// level with the smallest contour tolerance within the budget is kept: the core's resolution
+  /// does not change the boundary, the contour tolerance does, and the coarsening takes a finer
+  /// core down to the budget. 0: the first level found is kept.
+  int tolerance_refinements = 3;
   /// Most search steps of each of those refinements.
   int refinement_steps = 6;
   /// The final in-plane coarsening may move the contours by this fraction of the contour
@@ -206,6 +211,10 @@ struct LevelReport {
   HoleFillingStats fill;
   PlaneConformityStats conformity;
   PlaneCoarseningStats coarsening;
+  /// The coarsening's goal (tets) and how many times it ran: more than once when the quality
+  /// pass took a level coarsened to the target below the budget, so that it stopped earlier.
+  size_t coarsening_goal = 0;
+  int coarsening_rounds = 0;
   /// The quality pass (flips inside the slabs, which change no plane or boundary triangle).
   size_t quality_plane_flips = 0;  ///< plane edges flipped (both slabs of a shared plane)
   size_t quality_flips23 = 0, quality_flips32 = 0;
