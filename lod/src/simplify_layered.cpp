@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <unordered_map>
@@ -127,7 +128,9 @@ void addStats(HoleFillingStats& sum, const HoleFillingStats& s) {
 }
 
 // With options.check_steps: kInternal naming the step when `slab` is not a valid two-plane mesh.
-Status checkSlab(const SlabMesh& slab, const LayeredSimplifyOptions& options, const char* step) {
+// `index`: the slab's position in its level (SlabMesh::slab_index unless given).
+Status checkSlab(const SlabMesh& slab, const LayeredSimplifyOptions& options, const char* step,
+                 size_t index = SIZE_MAX) {
   if (!options.check_steps) return Status();
   CheckOptions check;
   check.quality = false;
@@ -137,14 +140,18 @@ Status checkSlab(const SlabMesh& slab, const LayeredSimplifyOptions& options, co
   else if (!report.layers.layered || report.layers.planes.size() != 2) why = "not on two planes";
   if (why.empty()) return Status();
   return Status(StatusCode::kInternal, std::string("after ") + step + ", slab " +
-                                           std::to_string(slab.slab_index) + " (planes " +
+                                           std::to_string(index == SIZE_MAX ? slab.slab_index
+                                                                            : index) +
+                                           " (planes " +
                                            std::to_string(slab.bottom_plane) + " .. " +
                                            std::to_string(slab.top_plane) + "): " + why);
 }
 
 /// The input-independent part of the pipeline: slabs whose intermediate vertices are removed.
 struct LayeredSlabs {
-  std::vector<SlabMesh> slabs;       ///< bottom-up, non-empty
+  /// Bottom-up, non-empty; shared with the layering cache and the other variants' slab lists
+  /// (a build works on copies).
+  std::vector<std::shared_ptr<const SlabMesh>> slabs;
   std::vector<size_t> slab_tets;     ///< input tets of each slab
   std::vector<size_t> kept_planes;   ///< bottom planes of the slabs, then the last top plane
   SurfaceSimplificationStats stats;  ///< of removeIntermediateVertices
@@ -165,7 +172,7 @@ LayerSlab layersBetween(const LayeredModel& model, size_t first, size_t end) {
 struct LayeredOne {
   Status status;  ///< removeIntermediateVertices's
   SurfaceSimplificationStats stats;
-  SlabMesh slab;  ///< the layered slab when status is ok, else empty
+  std::shared_ptr<const SlabMesh> slab;  ///< the layered slab when status is ok, else null
 };
 
 // The layerings of one input by their input layers. A layering depends only on the layers (and
@@ -190,7 +197,7 @@ class LayeringCache {
     seconds_ += nowSeconds() - t0;
     // Kept only when layered: a slab that failed is split or moved, never used (and is the
     // extraction's full input tets).
-    if (one.status.isOk()) one.slab = std::move(*extracted);
+    if (one.status.isOk()) one.slab = std::make_shared<const SlabMesh>(std::move(*extracted));
     return done_.emplace(key, std::move(one)).first->second;
   }
   /// Wall time spent extracting and layering slabs (each once).
@@ -227,7 +234,7 @@ StatusOr<LayeredSlabs> layerSlabs(const TetMesh& input, const LayeredModel& mode
     if (slab.input_tets == 0) continue;
     auto layered = cache.get(input, model, slab, options.surface);
     if (!layered) return layered.status();
-    std::optional<SlabMesh> extracted = std::move(layered->slab);
+    std::shared_ptr<const SlabMesh> extracted = layered->slab;
     SurfaceSimplificationStats stats = layered->stats;
     Status status = layered->status;
     // A slab that cannot be layered may first try another top plane (the slab above, not built
@@ -257,7 +264,7 @@ StatusOr<LayeredSlabs> layerSlabs(const TetMesh& input, const LayeredModel& mode
         ++out.shifts;
         todo.back() = layersBetween(model, size_t(moved), next_top);
         slab = shifted;
-        extracted = std::move(other->slab);
+        extracted = other->slab;
         stats = other->stats;
         status = other->status;
         break;
@@ -293,16 +300,16 @@ StatusOr<LayeredSlabs> layerSlabs(const TetMesh& input, const LayeredModel& mode
                                        std::to_string(slab.first_layer + slab.layer_count) +
                                        ": " + status.message());
     addStats(out.stats, stats);
-    TETLOD_RETURN_IF_ERROR(checkSlab(*extracted, options, "removeIntermediateVertices"));
-    extracted->slab_index = out.slabs.size();
-    out.slabs.push_back(std::move(*extracted));
+    TETLOD_RETURN_IF_ERROR(
+        checkSlab(*extracted, options, "removeIntermediateVertices", out.slabs.size()));
+    out.slabs.push_back(std::move(extracted));
     out.slab_tets.push_back(slab.input_tets);
   }
   for (size_t i = 0; i < out.slabs.size(); ++i) {
-    const size_t bottom = out.slabs[i].bottom_plane;
+    const size_t bottom = out.slabs[i]->bottom_plane;
     if (out.kept_planes.empty() || out.kept_planes.back() != bottom)
       out.kept_planes.push_back(bottom);
-    out.kept_planes.push_back(out.slabs[i].top_plane);
+    out.kept_planes.push_back(out.slabs[i]->top_plane);
   }
   return out;
 }
@@ -316,25 +323,24 @@ Status dropKeptPlane(const TetMesh& input, const LayeredModel& model, size_t pla
                      LayeredSlabs& layered) {
   size_t i = 0;
   while (i + 1 < layered.slabs.size() &&
-         !(layered.slabs[i].top_plane == plane && layered.slabs[i + 1].bottom_plane == plane))
+         !(layered.slabs[i]->top_plane == plane && layered.slabs[i + 1]->bottom_plane == plane))
     ++i;
   if (i + 1 >= layered.slabs.size())
     return Status(StatusCode::kInvalidArgument,
                   "plane " + std::to_string(plane) + " is not shared by two slabs");
   LayerSlab merged;
-  merged.first_layer = layered.slabs[i].bottom_plane;
-  merged.layer_count = layered.slabs[i + 1].top_plane - layered.slabs[i].bottom_plane;
+  merged.first_layer = layered.slabs[i]->bottom_plane;
+  merged.layer_count = layered.slabs[i + 1]->top_plane - layered.slabs[i]->bottom_plane;
   merged.input_tets = layered.slab_tets[i] + layered.slab_tets[i + 1];
   auto extracted = cache.get(input, model, merged, options.surface);
   if (!extracted) return extracted.status();
   TETLOD_RETURN_IF_ERROR(extracted->status);
-  TETLOD_RETURN_IF_ERROR(checkSlab(extracted->slab, options, "removeIntermediateVertices"));
+  TETLOD_RETURN_IF_ERROR(checkSlab(*extracted->slab, options, "removeIntermediateVertices", i));
   addStats(layered.stats, extracted->stats);
-  layered.slabs[i] = std::move(extracted->slab);
+  layered.slabs[i] = extracted->slab;
   layered.slabs.erase(layered.slabs.begin() + std::ptrdiff_t(i) + 1);
   layered.slab_tets[i] = merged.input_tets;
   layered.slab_tets.erase(layered.slab_tets.begin() + std::ptrdiff_t(i) + 1);
-  for (size_t k = 0; k < layered.slabs.size(); ++k) layered.slabs[k].slab_index = k;
   layered.kept_planes.erase(
       std::remove(layered.kept_planes.begin(), layered.kept_planes.end(), plane),
       layered.kept_planes.end());
@@ -474,7 +480,8 @@ StatusOr<Attempt> buildLevel(const TetMesh& input, const LayeredSlabs& layered,
   std::vector<SlabWork> work(layered.slabs.size());
   detail::parallelFor(layered.slabs.size(), options.threads, [&](size_t i) {
     SlabWork& w = work[i];
-    w.slab = layered.slabs[i];
+    w.slab = *layered.slabs[i];
+    w.slab.slab_index = i;
     SlabMesh& slab = w.slab;
     Laps slab_laps;
     w.status = thinSlabContours(slab, keepOf(keep_above, slab.bottom_plane),
@@ -791,7 +798,7 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
     return *done;
   }
   size_t layered_tets = 0;
-  for (const SlabMesh& slab : layered->slabs) layered_tets += slab.tetCount();
+  for (const auto& slab : layered->slabs) layered_tets += slab->tetCount();
   if (layered_tets == 0)
     return Status(StatusCode::kUnreachable,
                   "rate " + fmt("%g", options.rate) + " needs " +
@@ -816,6 +823,14 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
                   std::to_string(layered->stats.filled_tets) + " concavities filled");
   auto sections = planeSections(input, *model, layered->kept_planes);
   if (!sections) return sections.status();
+  // The search reads the contours and the areas only: the faces (a copy of the input's plane
+  // triangles, the largest part of the sections) are let go.
+  for (PlaneSection& section : *sections) {
+    for (SectionRegion* region : {&section.below, &section.above})
+      std::vector<SectionTriangle>().swap(region->triangles);
+    std::vector<ArrangementTriangle>().swap(section.arrangement);
+    std::vector<BoundaryFace>().swap(section.caps);
+  }
 
   // Budget search on the length scale s.
   const double target = grouping->target_tets;
