@@ -201,7 +201,9 @@ struct Fitter {
   }
 
   /// The largest distance of triangle f's samples to the input, and where (sample, closest).
-  double faceError(uint32_t f, double* worst_sample, double* worst_closest) {
+  /// Stops at the first sample farther than `limit` (returning its distance, above the limit).
+  double faceError(uint32_t f, double* worst_sample, double* worst_closest,
+                   double limit = kInf) {
     double tri[9];
     triangle(f, tri);
     double longest = 0;
@@ -219,6 +221,7 @@ struct Fitter {
           best = d;
           if (worst_sample) std::copy(q, q + 3, worst_sample);
           if (worst_closest) std::copy(c, c + 3, worst_closest);
+          if (best > limit) return best;
         }
       }
     return best;
@@ -264,7 +267,8 @@ struct Fitter {
     Local L;
     double from[3], to[3];
     for (const uint32_t* f = vertex_faces.begin(v); f != vertex_faces.end(v); ++f) {
-      const double e = faceError(*f, from, to);
+      // A face past abort_above ends the evaluation below, so its sampling may stop there.
+      const double e = faceError(*f, from, to, abort_above);
       L.power += e * e * e * e;
       if (e > L.max) {
         L.max = e;
