@@ -366,34 +366,32 @@ struct Attempt {
   BuildTimes times;
 };
 
-// The budget's last step on conformed slabs (buildLevel): in-plane collapses down to `goal`
-// tets, then the quality pass. `conformed` is the slabs before it (the coarsening starts again
-// from them when its first mode leaves the level pinched).
+// The budget's last step (buildLevel): from the conformed slabs, in-plane collapses down to
+// `goal` tets, then the quality pass, into `slabs`. The attempt's coarsening and quality
+// statistics are those of this call.
 Status coarsenAndImprove(std::vector<SlabMesh>& slabs, const std::vector<SlabMesh>& conformed,
                          size_t goal, int32_t label, const LayeredSimplifyOptions& options,
                          Attempt& attempt, Laps& laps) {
+  attempt.quality = detail::SlabQualityStats{};
+  attempt.plane_quality = detail::PlaneQualityStats{};
   PlaneCoarseningOptions coarsen;
   coarsen.target_tets = goal;
   coarsen.contour_tolerance_mm = options.contour_coarsening_ratio * attempt.tolerance;
-  {
-    // First without the pinch rules (more moves); when the level then pinches on a plane, again
-    // from the conformed slabs with them, and then with the contours kept.
-    CheckOptions quick;
-    quick.quality = false;
-    quick.self_intersections = false;
-    for (int mode = 0; mode < 3; ++mode) {
-      if (mode > 0) {
-        slabs = conformed;
-        attempt.coarsening = PlaneCoarseningStats{};  // the statistics of the mode kept
-      }
-      coarsen.keep_regions_apart = mode > 0;
-      if (mode == 2) coarsen.contour_tolerance_mm = 0;
-      TETLOD_RETURN_IF_ERROR(coarsenLevelPlanes(slabs, coarsen, &attempt.coarsening));
-      if (mode == 2 || coarsen.contour_tolerance_mm == 0) break;
-      const MeshReport pinch = checkTetMesh(assembleLevel(slabs, label), quick);
-      if (pinch.non_manifold_edges.first.empty() && pinch.non_manifold_vertices.first.empty())
-        break;
-    }
+  // First without the pinch rules (more moves); when the level then pinches on a plane, again
+  // with them, and then with the contours kept. The statistics are the last mode's.
+  CheckOptions quick;
+  quick.quality = false;
+  quick.self_intersections = false;
+  for (int mode = 0; mode < 3; ++mode) {
+    slabs = conformed;
+    attempt.coarsening = PlaneCoarseningStats{};
+    coarsen.keep_regions_apart = mode > 0;
+    if (mode == 2) coarsen.contour_tolerance_mm = 0;
+    TETLOD_RETURN_IF_ERROR(coarsenLevelPlanes(slabs, coarsen, &attempt.coarsening));
+    if (mode == 2 || coarsen.contour_tolerance_mm == 0) break;
+    const MeshReport pinch = checkTetMesh(assembleLevel(slabs, label), quick);
+    if (pinch.non_manifold_edges.first.empty() && pinch.non_manifold_vertices.first.empty())
+      break;
   }
   laps.lap(attempt.times.coarsening);
   // Then the quality pass: flips of plane edges off the contours (on both slabs of a shared
@@ -544,12 +542,6 @@ StatusOr<Attempt> buildLevel(const TetMesh& input, const LayeredSlabs& layered,
   };
   size_t goal = target;
   for (int round = 0;; ++round) {
-    if (round > 0) {
-      slabs = conformed;
-      attempt.coarsening = PlaneCoarseningStats{};
-      attempt.quality = detail::SlabQualityStats{};
-      attempt.plane_quality = detail::PlaneQualityStats{};
-    }
     TETLOD_RETURN_IF_ERROR(coarsenAndImprove(slabs, conformed, goal, label, options, attempt, laps));
     const size_t count = totalTets();
     attempt.coarsening_goal = goal;
