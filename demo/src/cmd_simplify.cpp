@@ -155,11 +155,11 @@ int runTable(const TableArgs& args) {
   lod::CheckOptions quick;
   quick.quality = false;
   const lod::MeshReport in = lod::checkTetMesh(*input, quick);
-  std::printf("\n%-9s %6s %9s %9s %9s %8s %10s %9s %8s %8s\n", "rate", "layers", "vertices",
-              "tets", "target", "reached", "vol.err", "Hausdorff", "min.dih", "time");
-  std::printf("%-9s %6zu %9zu %9zu %9s %8s %10s %9s %8s %8s\n", "original",
+  std::printf("\n%-9s %6s %9s %9s %9s %8s %10s %9s %8s %6s %8s\n", "rate", "layers", "vertices",
+              "tets", "target", "reached", "vol.err", "Hausdorff", "min.dih", "<5deg", "time");
+  std::printf("%-9s %6zu %9zu %9zu %9s %8s %10s %9s %8s %6s %8s\n", "original",
               in.layers.tets_per_layer.size(), input->vertexCount(), input->tetCount(), "", "",
-              "", "", "", "");
+              "", "", "", "", "");
   std::string json = "[";
   int status = kExitOk;
   for (size_t i = 0; i < rates.size(); ++i) {
@@ -183,14 +183,15 @@ int runTable(const TableArgs& args) {
     std::snprintf(haus, sizeof haus, "%.2f%%", r.hausdorff_percent);
     std::snprintf(dih, sizeof dih, "%.1f", r.dihedral_min);
     std::snprintf(time, sizeof time, "%.2fs", r.seconds);
-    std::printf("%-9s %6zu %9zu %9zu %9.0f %8s %10s %9s %8s %8s\n", rate, r.layers, r.vertices,
-                r.tets, r.target_tets, reached, vol, haus, dih, time);
+    std::printf("%-9s %6zu %9zu %9zu %9.0f %8s %10s %9s %8s %6zu %8s\n", rate, r.layers,
+                r.vertices, r.tets, r.target_tets, reached, vol, haus, dih, r.tets_below[1], time);
     if (json.size() > 1) json += ",";
     json += io::levelReportToJson(r, -1);
   }
   json += "]\n";
   std::printf("\nHausdorff: two-sided boundary distance to the input, %% of its bounding-box "
-              "diagonal; vol.err: volume change; min.dih: smallest dihedral angle (deg)\n");
+              "diagonal; vol.err: volume change; min.dih: smallest dihedral angle (deg); <5deg: "
+              "tets with a dihedral angle below 5 deg\n");
   if (!args.json.empty()) {
     Status r = writeText(args.json, json);
     if (!r.isOk()) return reportError(cmd, r);

@@ -98,6 +98,9 @@ std::string meshReportToJson(const lod::MeshReport& r, int indent) {
       {"dihedral_p5_deg", number(r.dihedral_p5)},
       {"dihedral_median_deg", number(r.dihedral_median)},
       {"dihedral_max_deg", number(r.dihedral_max)},
+      {"tets_below_1_deg", r.tets_below[0]},
+      {"tets_below_5_deg", r.tets_below[1]},
+      {"tets_below_10_deg", r.tets_below[2]},
       {"radius_ratio_min", number(r.radius_ratio_min)},
       {"radius_ratio_median", number(r.radius_ratio_median)},
   };
@@ -152,7 +155,10 @@ std::string levelReportToJson(const lod::LevelReport& r, int indent) {
                                             number(r.distance.b_to_a_at[2])}},
                      {"sample_spacing_mm", number(r.distance.spacing)}};
   doc["quality"] = {{"dihedral_min_deg", number(r.dihedral_min)},
-                    {"dihedral_median_deg", number(r.dihedral_median)}};
+                    {"dihedral_median_deg", number(r.dihedral_median)},
+                    {"tets_below_1_deg", r.tets_below[0]},
+                    {"tets_below_5_deg", r.tets_below[1]},
+                    {"tets_below_10_deg", r.tets_below[2]}};
   doc["boundary_fitting"] = {{"fitted", r.boundary_fitted},
                              {"movable_vertices", r.fitting.movable_vertices},
                              {"vertices_moved", r.fitting.vertices_moved},

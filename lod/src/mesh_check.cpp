@@ -1041,6 +1041,9 @@ std::string formatMeshReport(const MeshReport& r) {
   std::snprintf(buf, sizeof buf, "min %.2f  p5 %.2f  median %.2f  max %.2f", r.dihedral_min,
                 r.dihedral_p5, r.dihedral_median, r.dihedral_max);
   row("dihedral angles (deg)", buf);
+  std::snprintf(buf, sizeof buf, "%zu / %zu / %zu", r.tets_below[0], r.tets_below[1],
+                r.tets_below[2]);
+  row("tets < 1 / 5 / 10 deg", buf);
   std::snprintf(buf, sizeof buf, "min %.4f  median %.4f", r.radius_ratio_min,
                 r.radius_ratio_median);
   row("radius ratio", buf);

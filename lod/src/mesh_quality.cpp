@@ -95,6 +95,7 @@ struct Partial {
   double min_cos = 2, max_cos = -2;  // min cos = largest angle
   double min_ratio = 2;
   uint64_t measured = 0;
+  std::array<size_t, 3> below{0, 0, 0};  // tets under kSliverDegrees
   Histogram cos_hist, ratio_hist;  // pass 1: high bits; pass 2: low bits per selection
   Histogram low[3];
 };
@@ -142,6 +143,16 @@ double tetQuality(const float* pos, const uint32_t* tv, bool quality, double cos
   return det;
 }
 
+/// Counts a tet whose largest dihedral cosine (its smallest angle) is `max_cos` in `below`.
+void countSliver(double max_cos, std::array<size_t, 3>& below) {
+  static const std::array<double, 3> limits = [] {
+    std::array<double, 3> c{};
+    for (size_t k = 0; k < c.size(); ++k) c[k] = std::cos(kSliverDegrees[k] * M_PI / 180.0);
+    return c;
+  }();
+  for (size_t k = 0; k < limits.size(); ++k) below[k] += max_cos > limits[k];
+}
+
 }  // namespace
 
 void computeTetMetrics(const TetMesh& mesh, const std::vector<uint8_t>& usable, bool quality,
@@ -181,11 +192,14 @@ void computeTetMetrics(const TetMesh& mesh, const std::vector<uint8_t>& usable, 
       if (!usable[t]) continue;
       volume += tetQuality(pos, tets + 4 * t, quality, cosines, ratio) / 6.0;
       if (!quality) continue;
+      double tet_max_cos = -2;
       for (double cs : cosines) {
         min_cos = std::min(min_cos, cs);
         max_cos = std::max(max_cos, cs);
+        tet_max_cos = std::max(tet_max_cos, cs);
         cos_keys.push_back(orderedKey(float(cs)));
       }
+      countSliver(tet_max_cos, report.tets_below);
       min_ratio = std::min(min_ratio, ratio);
       ratio_keys.push_back(orderedKey(float(ratio)));
     }
@@ -221,11 +235,14 @@ void computeTetMetrics(const TetMesh& mesh, const std::vector<uint8_t>& usable, 
       part.volume += tetQuality(pos, tets + 4 * t, quality, cosines, ratio) / 6.0;
       if (!quality) continue;
       ++part.measured;
+      double tet_max_cos = -2;
       for (double cs : cosines) {
         part.min_cos = std::min(part.min_cos, cs);
         part.max_cos = std::max(part.max_cos, cs);
+        tet_max_cos = std::max(tet_max_cos, cs);
         ++part.cos_hist[orderedKey(float(cs)) >> 16];
       }
+      countSliver(tet_max_cos, part.below);
       part.min_ratio = std::min(part.min_ratio, ratio);
       ++part.ratio_hist[orderedKey(float(ratio)) >> 16];
     }
@@ -240,6 +257,7 @@ void computeTetMetrics(const TetMesh& mesh, const std::vector<uint8_t>& usable, 
     total.max_cos = std::max(total.max_cos, part.max_cos);
     total.min_ratio = std::min(total.min_ratio, part.min_ratio);
     total.measured += part.measured;
+    for (size_t k = 0; k < part.below.size(); ++k) report.tets_below[k] += part.below[k];
     for (size_t b = 0; b < part.cos_hist.size(); ++b) total.cos_hist[b] += part.cos_hist[b];
     for (size_t b = 0; b < part.ratio_hist.size(); ++b) total.ratio_hist[b] += part.ratio_hist[b];
   }

@@ -1163,6 +1163,7 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
   report.hausdorff_percent = diag > 0 ? 100.0 * report.hausdorff_mm / diag : 0;
   report.dihedral_min = level_report.dihedral_min;
   report.dihedral_median = level_report.dihedral_median;
+  report.tets_below = level_report.tets_below;
   report.scale = chosen.scale;
   report.tolerance = chosen.tolerance;
   report.build_seconds = chosen.seconds;
@@ -1401,6 +1402,7 @@ void takeMetrics(const MeshReport& check, LevelReport& report) {
       report.input_volume > 0 ? (report.volume - report.input_volume) / report.input_volume : 0;
   report.dihedral_min = check.dihedral_min;
   report.dihedral_median = check.dihedral_median;
+  report.tets_below = check.tets_below;
 }
 
 // The boundary fitting of the returned level (fit_boundary): kept when the fitted level passes
@@ -1603,8 +1605,11 @@ std::string formatLevelReport(const LevelReport& r) {
                   at[1], at[2], input_side ? "input" : "level");
     out += buf;
   }
-  std::snprintf(buf, sizeof buf, "Quality     dihedral min %.2f, median %.2f deg; valid: %s\n",
-                r.dihedral_min, r.dihedral_median, r.valid ? "yes" : "no");
+  std::snprintf(buf, sizeof buf,
+                "Quality     dihedral min %.2f, median %.2f deg; %zu / %zu / %zu tets below 1 / "
+                "5 / 10 deg; valid: %s\n",
+                r.dihedral_min, r.dihedral_median, r.tets_below[0], r.tets_below[1],
+                r.tets_below[2], r.valid ? "yes" : "no");
   out += buf;
   std::snprintf(buf, sizeof buf,
                 "Method      core spacing %.4g mm, thinning tolerance %.4g mm, %d tries; core "

@@ -2,6 +2,7 @@
 #include "tetlod/lod/mesh_check.h"
 
 #include <algorithm>
+#include <array>
 #include <catch2/catch.hpp>
 #include <chrono>
 #include <cmath>
@@ -367,6 +368,85 @@ TEST_CASE("mesh_check: dihedral angles and radius ratio of the cube split and a 
   const MeshReport no_quality = checkTetMesh(unitCubeMesh(2), fast);
   CHECK(no_quality.dihedral_min == 0.0);
   CHECK(no_quality.tet_volume == Approx(8.0));
+}
+
+namespace {
+
+// The smallest dihedral angle of a tet (degrees), from its outward face normals.
+double referenceMinDihedral(const TetMesh& mesh, size_t t) {
+  double p[4][3];
+  for (int k = 0; k < 4; ++k)
+    for (int x = 0; x < 3; ++x) p[k][x] = mesh.positions[3 * size_t(mesh.tets[4 * t + k]) + x];
+  double n[4][3];
+  for (int f = 0; f < 4; ++f) {
+    int q[3], m = 0;
+    for (int k = 0; k < 4; ++k)
+      if (k != f) q[m++] = k;
+    double u[3], w[3];
+    for (int x = 0; x < 3; ++x) {
+      u[x] = p[q[1]][x] - p[q[0]][x];
+      w[x] = p[q[2]][x] - p[q[0]][x];
+    }
+    double c[3] = {u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]};
+    double to_f = 0, len = 0;
+    for (int x = 0; x < 3; ++x) {
+      to_f += c[x] * (p[f][x] - p[q[0]][x]);
+      len += c[x] * c[x];
+    }
+    len = std::sqrt(len) * (to_f > 0 ? -1 : 1);  // outward: away from the opposite vertex
+    for (int x = 0; x < 3; ++x) n[f][x] = c[x] / len;
+  }
+  double best = 180;
+  for (int f = 0; f < 4; ++f)
+    for (int g = f + 1; g < 4; ++g) {
+      const double cs = -(n[f][0] * n[g][0] + n[f][1] * n[g][1] + n[f][2] * n[g][2]);
+      best = std::min(best, std::acos(std::clamp(cs, -1.0, 1.0)) * 180.0 / 3.14159265358979323846);
+    }
+  return best;
+}
+
+}  // namespace
+
+TEST_CASE("mesh_check: tets below 1, 5 and 10 degrees agree with a direct count") {
+  CHECK(checkTetMesh(unitCubeMesh(3)).tets_below == std::array<size_t, 3>{0, 0, 0});
+  // Separate random tets, many of them flat (apex near the base plane): below the histogram
+  // path's size and above it.
+  std::mt19937 rng(20261214);
+  std::uniform_real_distribution<float> coord(-10.0f, 10.0f), lift(0.001f, 3.0f);
+  for (size_t count : {size_t(3000), size_t(70000)}) {
+    TetMesh mesh;
+    while (mesh.tetCount() < count) {
+      const uint32_t base = uint32_t(mesh.vertexCount());
+      for (int k = 0; k < 3; ++k)
+        mesh.positions.insert(mesh.positions.end(), {coord(rng), coord(rng), 0.0f});
+      mesh.positions.insert(mesh.positions.end(), {coord(rng), coord(rng), lift(rng)});
+      mesh.tets.insert(mesh.tets.end(), {base, base + 1, base + 2, base + 3});
+      TetMesh one;
+      one.positions.assign(mesh.positions.end() - 12, mesh.positions.end());
+      one.tets = {0, 1, 2, 3};
+      const MeshReport r = checkTetMesh(one);
+      if (r.inverted_tets.count == 1) {
+        std::swap(mesh.tets[mesh.tets.size() - 3], mesh.tets[mesh.tets.size() - 2]);
+      } else if (!r.valid()) {  // flat in float: drop it
+        mesh.tets.resize(mesh.tets.size() - 4);
+        mesh.positions.resize(mesh.positions.size() - 12);
+      }
+    }
+    std::array<size_t, 3> expected{0, 0, 0};
+    for (size_t t = 0; t < mesh.tetCount(); ++t) {
+      const double a = referenceMinDihedral(mesh, t);
+      for (size_t k = 0; k < 3; ++k) expected[k] += a < tetlod::lod::kSliverDegrees[k];
+    }
+    tetlod::lod::CheckOptions no_overlap_test;  // the random tets overlap each other
+    no_overlap_test.self_intersections = false;
+    const MeshReport r = checkTetMesh(mesh, no_overlap_test);
+    REQUIRE(r.valid());
+    CHECK(r.tets_below == expected);
+    CHECK(expected[0] > 0);
+    CHECK(expected[0] < expected[1]);
+    CHECK(expected[1] < expected[2]);
+    CHECK(expected[2] < count);
+  }
 }
 
 TEST_CASE("mesh_check: tet and boundary volumes agree on a perturbed mesh") {

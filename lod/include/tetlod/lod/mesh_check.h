@@ -81,6 +81,9 @@ struct LayerReport {
   std::string why_not;  ///< one sentence naming the first tet that breaks the structure
 };
 
+/// The dihedral angles (degrees) MeshReport::tets_below counts tets under.
+constexpr std::array<double, 3> kSliverDegrees{1.0, 5.0, 10.0};
+
 struct MeshReport {
   size_t vertices = 0;
   size_t tets = 0;
@@ -135,6 +138,8 @@ struct MeshReport {
   double dihedral_p5 = 0;
   double dihedral_median = 0;
   double dihedral_max = 0;
+  /// Tets whose smallest dihedral angle is below kSliverDegrees[k] (1, 5 and 10 degrees).
+  std::array<size_t, 3> tets_below{0, 0, 0};
   double radius_ratio_min = 0;  ///< 3 * inradius / circumradius, 1 for a regular tet
   double radius_ratio_median = 0;
 

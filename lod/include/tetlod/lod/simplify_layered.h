@@ -22,6 +22,7 @@
 //   kInternal error, never a result.
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <functional>
@@ -195,6 +196,8 @@ struct LevelReport {
   double hausdorff_percent = 0;  ///< 100 * hausdorff / input bounding-box diagonal
   double dihedral_min = 0;     ///< degrees
   double dihedral_median = 0;
+  /// Tets with a dihedral angle below 1, 5 and 10 degrees (MeshReport::tets_below).
+  std::array<size_t, 3> tets_below{0, 0, 0};
   double scale = 0;            ///< s: the core grid spacing h (mm)
   double tolerance = 0;        ///< contour thinning tolerance used (mm)
   int search_steps = 0;        ///< budget search evaluations
