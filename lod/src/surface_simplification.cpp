@@ -478,8 +478,14 @@ class IntermediateRemover {
     remove(v, false, false, &reasons);  // fails again: it only collects the reasons
     std::swap(ignored, stats_);
     engine_.neighbours(v, neighbours_);
+    const detail::CarveRefusal refusal = engine_.carve(v, true, nullptr, false);
+    // A carve that would be valid was not taken: the slab ran out of fallback rounds, or the
+    // carve would pass the bound on carved plane area.
     const std::string carve =
-        carveRefusalText(engine_.carve(v, true, nullptr, false));
+        refusal == detail::CarveRefusal::kNone && rounds_exhausted_
+            ? "not carved: the slab used its " + std::to_string(kMaxFallbackRounds) +
+                  " fallback rounds"
+            : carveRefusalText(refusal);
     return Status(StatusCode::kUnreachable,
                   slabName(slab_) + ": cannot remove intermediate " + vertexName(slab_, v) +
                       " (" + (engine_.isBoundary(v) ? "boundary" : "interior") + ", " +
@@ -598,7 +604,10 @@ class IntermediateRemover {
   bool fallback(const std::vector<uint32_t>& pending) {
     // Bounded work: a slab needing more rounds is left to the caller (kUnreachable: it splits
     // the slab), and the least-area search looks at the first vertices left only.
-    if (++fallback_rounds_ > kMaxFallbackRounds) return false;
+    if (++fallback_rounds_ > kMaxFallbackRounds) {
+      rounds_exhausted_ = true;
+      return false;
+    }
     // Flips first: they change no geometry.
     bool unblocked = false;
     for (uint32_t v : pending)
@@ -695,6 +704,7 @@ class IntermediateRemover {
   double tolerance_ = 1e-12;
   size_t fills_left_ = SIZE_MAX;
   size_t fallback_rounds_ = 0;
+  bool rounds_exhausted_ = false;  ///< fallback() refused: kMaxFallbackRounds were taken
   double region_area_ = 0;
   int order_ = 0;
   std::vector<uint32_t> filled_;  ///< tets added by filling (never carved)
