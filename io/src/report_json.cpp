@@ -238,6 +238,7 @@ std::string levelReportToJson(const lod::LevelReport& r, int indent) {
                        {"flips_refused", r.conformity.flips_refused},
                        {"constraints_recovered", r.conformity.constraints_recovered},
                        {"constraints_left", r.conformity.constraints_left},
+                       {"planes_overlay_only", r.conformity.planes_overlay_only},
                        {"planes_changed", r.conformity.planes_changed},
                        {"crossings", r.conformity.crossings},
                        {"points_on_edges", r.conformity.points_on_edges},

@@ -22,6 +22,7 @@
 #include <cstdio>
 #include <cstring>
 #include <map>
+#include <set>
 #include <string>
 #include <unordered_map>
 
@@ -448,38 +449,60 @@ Status conformSlabs(std::vector<SlabMesh>& input_slabs, PlaneConformityStats* st
     local.tets_before += input_slabs[i].tetCount();
   }
   // First the flips (no new coordinates), on copies so that an error leaves the slabs as they
-  // were; the overlay then resolves what they could not. If that fails, the overlay alone is
-  // tried on the slabs as given (the flips' inserted vertices can leave thin faces that the
-  // overlay's rounding cannot split).
-  std::vector<SlabMesh> slabs = input_slabs;
-  PlaneConformityStats flipped_stats = local;
+  // were; the overlay then resolves what they could not. Where the flips or the overlay after
+  // them fail on a plane (the flips' inserted vertices can leave thin faces that the overlay's
+  // rounding cannot split), that plane is left to the overlay alone and the others are flipped
+  // again; the planes are independent, so one such plane does not cost the others their flips.
+  // If the overlay fails on a plane that was not flipped, it is tried on the slabs as given.
+  std::vector<SlabMesh> slabs;
+  std::set<size_t> overlay_only;  // planes (input plane index) not flipped
+  PlaneConformityStats flipped_stats;
   Status status;
   size_t failed = SIZE_MAX;
-  for (size_t i = 0; i + 1 < slabs.size() && status.isOk(); ++i) {
-    if (slabs[i].top_plane != slabs[i + 1].bottom_plane) continue;
-    detail::PlaneFlipStats flips;
-    status = detail::flipSharedPlane(slabs[i], slabs[i + 1], &flips);
-    if (!status.isOk()) {
-      status = status.withContext(planeName(slabs[i].top_plane, slabs[i].z_top));
-      failed = slabs[i].top_plane;
+  for (size_t round = 0; round <= input_slabs.size(); ++round) {
+    slabs = input_slabs;
+    flipped_stats = local;
+    status = Status::ok();
+    failed = SIZE_MAX;
+    for (size_t i = 0; i + 1 < slabs.size() && status.isOk(); ++i) {
+      if (slabs[i].top_plane != slabs[i + 1].bottom_plane) continue;
+      if (overlay_only.count(slabs[i].top_plane)) continue;
+      detail::PlaneFlipStats flips;
+      status = detail::flipSharedPlane(slabs[i], slabs[i + 1], &flips);
+      if (!status.isOk()) {
+        status = status.withContext(planeName(slabs[i].top_plane, slabs[i].z_top));
+        failed = slabs[i].top_plane;
+      }
+      flipped_stats.inserted_vertices += flips.inserted_in_faces + flips.inserted_on_edges;
+      flipped_stats.flips += flips.flips;
+      flipped_stats.flips_refused += flips.flips_refused;
+      flipped_stats.constraints_recovered += flips.constraints_recovered;
+      flipped_stats.constraints_left += flips.constraints_left;
     }
-    flipped_stats.inserted_vertices += flips.inserted_in_faces + flips.inserted_on_edges;
-    flipped_stats.flips += flips.flips;
-    flipped_stats.flips_refused += flips.flips_refused;
-    flipped_stats.constraints_recovered += flips.constraints_recovered;
-    flipped_stats.constraints_left += flips.constraints_left;
+    if (status.isOk()) status = overlayAndRefine(slabs, flipped_stats, &failed);
+    if (status.isOk() || failed == SIZE_MAX) break;
+    // A refinement that fails is reported on one of its slab's planes; the fault may come from
+    // the other one, so a plane that fails again takes its slabs' other planes with it.
+    if (!overlay_only.insert(failed).second) {
+      bool more = false;
+      for (const SlabMesh& slab : input_slabs) {
+        if (slab.top_plane == failed) more = overlay_only.insert(slab.bottom_plane).second || more;
+        if (slab.bottom_plane == failed) more = overlay_only.insert(slab.top_plane).second || more;
+      }
+      if (!more) break;
+    }
   }
   if (status.isOk()) {
-    status = overlayAndRefine(slabs, flipped_stats, &failed);
-    if (status.isOk()) local = flipped_stats;
-  }
-  if (!status.isOk()) {
+    local = flipped_stats;
+    local.planes_overlay_only = overlay_only.size();
+  } else {
     std::vector<SlabMesh> plain = input_slabs;
     size_t plain_failed = SIZE_MAX;
     if (!overlayAndRefine(plain, local, &plain_failed).isOk()) {
       if (stats != nullptr) stats->failed_plane = failed;
       return status;
     }
+    local.planes_overlay_only = local.planes;
     slabs = std::move(plain);
   }
   input_slabs = std::move(slabs);

@@ -1621,11 +1621,11 @@ std::string formatLevelReport(const LevelReport& r) {
   out += buf;
   std::snprintf(buf, sizeof buf,
                 "Conformity  %zu planes: %zu vertices shared, %zu flips (%zu refused, %zu contour "
-                "edges left); overlay on %zu planes: %zu crossings, %zu Steiner vertices; tets "
-                "%zu -> %zu\n",
+                "edges left; %zu planes not flipped); overlay on %zu planes: %zu crossings, %zu "
+                "Steiner vertices; tets %zu -> %zu\n",
                 r.conformity.planes, r.conformity.inserted_vertices, r.conformity.flips,
                 r.conformity.flips_refused, r.conformity.constraints_left,
-                r.conformity.planes_changed, r.conformity.crossings,
+                r.conformity.planes_overlay_only, r.conformity.planes_changed, r.conformity.crossings,
                 r.conformity.steiner_vertices, r.conformity.tets_before, r.conformity.tets_after);
   out += buf;
   std::snprintf(buf, sizeof buf,

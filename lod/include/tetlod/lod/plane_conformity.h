@@ -44,6 +44,9 @@ struct PlaneConformityStats {
   size_t flips_refused = 0;
   size_t constraints_recovered = 0;
   size_t constraints_left = 0;
+  /// Shared planes left to the overlay alone: the flips or the overlay after them failed there
+  /// (all of them when the overlay had to be tried on the slabs as given).
+  size_t planes_overlay_only = 0;
   /// After an error: the input plane where the overlay or a refinement failed, else SIZE_MAX.
   size_t failed_plane = SIZE_MAX;
   size_t tets_before = 0;
