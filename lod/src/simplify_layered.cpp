@@ -13,6 +13,7 @@
 #include <unordered_map>
 #include <utility>
 
+#include "packed_slab.h"
 #include "parallel.h"
 #include "pinch_repair.h"
 #include "plane_flips.h"
@@ -147,11 +148,20 @@ Status checkSlab(const SlabMesh& slab, const LayeredSimplifyOptions& options, co
                                            std::to_string(slab.top_plane) + "): " + why);
 }
 
+// With options.check_steps: checkSlab on a packed slab.
+Status checkPacked(const detail::PackedSlab& packed, const LayeredSimplifyOptions& options,
+                   const char* step, size_t index) {
+  if (!options.check_steps) return Status();
+  auto slab = packed.unpack();
+  if (!slab) return slab.status();
+  return checkSlab(*slab, options, step, index);
+}
+
 /// The input-independent part of the pipeline: slabs whose intermediate vertices are removed.
 struct LayeredSlabs {
-  /// Bottom-up, non-empty; shared with the layering cache and the other variants' slab lists
-  /// (a build works on copies).
-  std::vector<std::shared_ptr<const SlabMesh>> slabs;
+  /// Bottom-up, non-empty; shared with the layering cache and the other variants' slab lists,
+  /// and packed (packed_slab.h): a build unpacks each slab it works on.
+  std::vector<std::shared_ptr<const detail::PackedSlab>> slabs;
   std::vector<size_t> slab_tets;     ///< input tets of each slab
   std::vector<size_t> kept_planes;   ///< bottom planes of the slabs, then the last top plane
   SurfaceSimplificationStats stats;  ///< of removeIntermediateVertices
@@ -172,7 +182,7 @@ LayerSlab layersBetween(const LayeredModel& model, size_t first, size_t end) {
 struct LayeredOne {
   Status status;  ///< removeIntermediateVertices's
   SurfaceSimplificationStats stats;
-  std::shared_ptr<const SlabMesh> slab;  ///< the layered slab when status is ok, else null
+  std::shared_ptr<const detail::PackedSlab> slab;  ///< the layered slab when status is ok, else null
 };
 
 // The layerings of one input by their input layers. A layering depends only on the layers (and
@@ -197,7 +207,11 @@ class LayeringCache {
     seconds_ += nowSeconds() - t0;
     // Kept only when layered: a slab that failed is split or moved, never used (and is the
     // extraction's full input tets).
-    if (one.status.isOk()) one.slab = std::make_shared<const SlabMesh>(std::move(*extracted));
+    if (one.status.isOk()) {
+      auto packed = detail::PackedSlab::pack(*extracted);
+      if (!packed) return packed.status();
+      one.slab = std::make_shared<const detail::PackedSlab>(std::move(*packed));
+    }
     return done_.emplace(key, std::move(one)).first->second;
   }
   /// Wall time spent extracting and layering slabs (each once).
@@ -234,7 +248,7 @@ StatusOr<LayeredSlabs> layerSlabs(const TetMesh& input, const LayeredModel& mode
     if (slab.input_tets == 0) continue;
     auto layered = cache.get(input, model, slab, options.surface);
     if (!layered) return layered.status();
-    std::shared_ptr<const SlabMesh> extracted = layered->slab;
+    std::shared_ptr<const detail::PackedSlab> extracted = layered->slab;
     SurfaceSimplificationStats stats = layered->stats;
     Status status = layered->status;
     // A slab that cannot be layered may first try another top plane (the slab above, not built
@@ -301,15 +315,15 @@ StatusOr<LayeredSlabs> layerSlabs(const TetMesh& input, const LayeredModel& mode
                                        ": " + status.message());
     addStats(out.stats, stats);
     TETLOD_RETURN_IF_ERROR(
-        checkSlab(*extracted, options, "removeIntermediateVertices", out.slabs.size()));
+        checkPacked(*extracted, options, "removeIntermediateVertices", out.slabs.size()));
     out.slabs.push_back(std::move(extracted));
     out.slab_tets.push_back(slab.input_tets);
   }
   for (size_t i = 0; i < out.slabs.size(); ++i) {
-    const size_t bottom = out.slabs[i]->bottom_plane;
+    const size_t bottom = out.slabs[i]->bottomPlane();
     if (out.kept_planes.empty() || out.kept_planes.back() != bottom)
       out.kept_planes.push_back(bottom);
-    out.kept_planes.push_back(out.slabs[i]->top_plane);
+    out.kept_planes.push_back(out.slabs[i]->topPlane());
   }
   return out;
 }
@@ -323,19 +337,19 @@ Status dropKeptPlane(const TetMesh& input, const LayeredModel& model, size_t pla
                      LayeredSlabs& layered) {
   size_t i = 0;
   while (i + 1 < layered.slabs.size() &&
-         !(layered.slabs[i]->top_plane == plane && layered.slabs[i + 1]->bottom_plane == plane))
+         !(layered.slabs[i]->topPlane() == plane && layered.slabs[i + 1]->bottomPlane() == plane))
     ++i;
   if (i + 1 >= layered.slabs.size())
     return Status(StatusCode::kInvalidArgument,
                   "plane " + std::to_string(plane) + " is not shared by two slabs");
   LayerSlab merged;
-  merged.first_layer = layered.slabs[i]->bottom_plane;
-  merged.layer_count = layered.slabs[i + 1]->top_plane - layered.slabs[i]->bottom_plane;
+  merged.first_layer = layered.slabs[i]->bottomPlane();
+  merged.layer_count = layered.slabs[i + 1]->topPlane() - layered.slabs[i]->bottomPlane();
   merged.input_tets = layered.slab_tets[i] + layered.slab_tets[i + 1];
   auto extracted = cache.get(input, model, merged, options.surface);
   if (!extracted) return extracted.status();
   TETLOD_RETURN_IF_ERROR(extracted->status);
-  TETLOD_RETURN_IF_ERROR(checkSlab(*extracted->slab, options, "removeIntermediateVertices", i));
+  TETLOD_RETURN_IF_ERROR(checkPacked(*extracted->slab, options, "removeIntermediateVertices", i));
   addStats(layered.stats, extracted->stats);
   layered.slabs[i] = extracted->slab;
   layered.slabs.erase(layered.slabs.begin() + std::ptrdiff_t(i) + 1);
@@ -478,7 +492,12 @@ StatusOr<Attempt> buildLevel(const TetMesh& input, const LayeredSlabs& layered,
   std::vector<SlabWork> work(layered.slabs.size());
   detail::parallelFor(layered.slabs.size(), options.threads, [&](size_t i) {
     SlabWork& w = work[i];
-    w.slab = *layered.slabs[i];
+    auto unpacked = layered.slabs[i]->unpack();
+    if (!unpacked) {
+      w.status = unpacked.status();
+      return;
+    }
+    w.slab = std::move(*unpacked);
     w.slab.slab_index = i;
     SlabMesh& slab = w.slab;
     Laps slab_laps;
