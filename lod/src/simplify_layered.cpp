@@ -189,8 +189,64 @@ struct LayeredOne {
 // the surface options, fixed for one simplifyLayered call), and the plane variants, the other
 // objective's planes and the refined choices of one call ask for the same slabs again and
 // again; stuck slabs, split and moved, are the most expensive of them.
+TetMesh snapToLattice(const TetMesh& mesh, double* unit);
+
+// What every build of one simplifyLayered call reads of its input, made once: the input's check,
+// its copy on exact lattice coordinates (when it has them), its label, layer model and the
+// original's boundary surface (the levels are measured against the original).
+struct PreparedInput {
+  MeshReport report;           ///< checkTetMesh of the original (no quality)
+  TetMesh snapped;             ///< the input on lattice coordinates, when lattice_unit > 0
+  double lattice_unit = 0;     ///< 0: the pipeline works on the original
+  int32_t label = 0;
+  LayeredModel model;
+  TriangleMesh original_surface;  ///< boundarySurface(original)
+};
+
+StatusOr<PreparedInput> prepareInput(const TetMesh& original) {
+  PreparedInput prep;
+  CheckOptions quick;
+  quick.quality = false;
+  prep.report = checkTetMesh(original, quick);
+  if (!prep.report.valid()) {
+    const auto problems = prep.report.problems();
+    return Status(StatusCode::kInvalidMesh,
+                  "the input mesh is not valid: " + (problems.empty() ? std::string("?")
+                                                                      : problems.front()));
+  }
+  // The pipeline works on exact lattice coordinates when the input has them (voxel meshes);
+  // the level is compared with the original.
+  prep.snapped = snapToLattice(original, &prep.lattice_unit);
+  if (prep.lattice_unit > 0 && !checkTetMesh(prep.snapped, quick).valid()) prep.lattice_unit = 0;
+  if (prep.lattice_unit == 0) prep.snapped = TetMesh();
+  const TetMesh& input = prep.lattice_unit > 0 ? prep.snapped : original;
+  if (!input.tet_labels.empty()) {
+    prep.label = input.tet_labels.front();
+    for (size_t t = 0; t < input.tet_labels.size(); ++t)
+      if (input.tet_labels[t] != prep.label)
+        return Status(StatusCode::kInvalidArgument,
+                      "the layered method simplifies one label at a time; tet 0 has label " +
+                          std::to_string(prep.label) + " and tet " + std::to_string(t) +
+                          " label " + std::to_string(input.tet_labels[t]) +
+                          " (select one label when meshing)");
+  }
+  auto model = analyzeLayeredModel(input);
+  if (!model) return model.status();
+  prep.model = std::move(*model);
+  prep.original_surface = boundarySurface(original);
+  return prep;
+}
+
 class LayeringCache {
  public:
+  /// The input prepared (prepareInput), on the first call; its error on every call when it
+  /// cannot be. `original` must be the same mesh on every call.
+  StatusOr<const PreparedInput*> prepared(const TetMesh& original) {
+    if (!prepared_) prepared_.emplace(prepareInput(original));
+    if (!*prepared_) return prepared_->status();
+    return &**prepared_;
+  }
+
   StatusOr<LayeredOne> get(const TetMesh& input, const LayeredModel& model, const LayerSlab& slab,
                            const SurfaceSimplificationOptions& options) {
     const auto key = std::make_pair(slab.first_layer, slab.layer_count);
@@ -233,6 +289,7 @@ class LayeringCache {
   std::map<std::pair<size_t, size_t>, LayeredOne> done_;
   double seconds_ = 0;
   std::map<std::pair<std::vector<size_t>, double>, StatusOr<LayeredLevel>> levels_;
+  std::optional<StatusOr<PreparedInput>> prepared_;
 };
 
 // Stage 1: extract each slab and remove its intermediate vertices; a slab that cannot be
@@ -717,37 +774,14 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
   if (!std::isfinite(options.fixed_scale))
     return Status(StatusCode::kInvalidArgument, "fixed scale must be finite");
 
-  CheckOptions quick;
-  quick.quality = false;
-  const MeshReport input_report = checkTetMesh(original, quick);
-  if (!input_report.valid()) {
-    const auto problems = input_report.problems();
-    return Status(StatusCode::kInvalidMesh,
-                  "the input mesh is not valid: " + (problems.empty() ? std::string("?")
-                                                                      : problems.front()));
-  }
-  // The pipeline works on exact lattice coordinates when the input has them (voxel meshes);
-  // the level is compared with the original.
-  double lattice_unit = 0;
-  TetMesh snapped = snapToLattice(original, &lattice_unit);
-  if (lattice_unit > 0 && !checkTetMesh(snapped, quick).valid()) {
-    snapped = original;
-    lattice_unit = 0;
-  }
-  const TetMesh& input = snapped;
-  int32_t label = 0;
-  if (!input.tet_labels.empty()) {
-    label = input.tet_labels.front();
-    for (size_t t = 0; t < input.tet_labels.size(); ++t)
-      if (input.tet_labels[t] != label)
-        return Status(StatusCode::kInvalidArgument,
-                      "the layered method simplifies one label at a time; tet 0 has label " +
-                          std::to_string(label) + " and tet " + std::to_string(t) + " label " +
-                          std::to_string(input.tet_labels[t]) +
-                          " (select one label when meshing)");
-  }
-  auto model = analyzeLayeredModel(input);
-  if (!model) return model.status();
+  auto prepared = cache.prepared(original);
+  if (!prepared) return prepared.status();
+  const PreparedInput& prep = **prepared;
+  const MeshReport& input_report = prep.report;
+  const double lattice_unit = prep.lattice_unit;
+  const TetMesh& input = lattice_unit > 0 ? prep.snapped : original;
+  const int32_t label = prep.label;
+  const LayeredModel* model = &prep.model;
   auto grouping = groupLayers(options.rate, model->tets_per_layer);
   if (!grouping) return grouping.status();
   const size_t paper_slabs = grouping->slabs;
@@ -1147,8 +1181,10 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
     steps += filled.steps;
     report.search_steps = steps;
     if (filled.accepted && filled.best->pinch.notches_filled > 0) {
-      const SurfaceDistance with = boundaryDistance(original, filled.best->mesh, distance);
-      const SurfaceDistance without = boundaryDistance(original, chosen.mesh, distance);
+      const SurfaceDistance with =
+          surfaceDistance(prep.original_surface, boundarySurface(filled.best->mesh), distance);
+      const SurfaceDistance without =
+          surfaceDistance(prep.original_surface, boundarySurface(chosen.mesh), distance);
       if (options.trace)
         options.trace("carved triangles given back: " +
                       std::to_string(filled.best->pinch.notches_filled) + ", " +
@@ -1177,7 +1213,9 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
   report.volume = level_report.tet_volume;
   report.volume_error =
       report.input_volume > 0 ? (report.volume - report.input_volume) / report.input_volume : 0;
-  report.distance = measured ? *measured : boundaryDistance(original, chosen.mesh, distance);
+  report.distance = measured ? *measured
+                             : surfaceDistance(prep.original_surface,
+                                               boundarySurface(chosen.mesh), distance);
   report.hausdorff_mm = report.distance.hausdorff;
   report.hausdorff_percent = diag > 0 ? 100.0 * report.hausdorff_mm / diag : 0;
   report.dihedral_min = level_report.dihedral_min;
@@ -1518,9 +1556,9 @@ StatusOr<LayeredLevel> simplifyUnfitted(const TetMesh& input,
   if (!options.adaptive_planes || options.extra_slabs == 0) return first;
   // More slabs than the paper's, on planes chosen the same way: the closest level within the
   // budget is kept.
-  auto model = analyzeLayeredModel(input);
-  if (!model) return first;
-  auto grouping = groupLayers(options.rate, model->tets_per_layer);
+  auto prepared = cache.prepared(input);
+  if (!prepared) return first;
+  auto grouping = groupLayers(options.rate, (*prepared)->model.tets_per_layer);
   if (!grouping) return first;
   const size_t most = std::min(options.extra_slabs, grouping->input_layers - grouping->slabs);
   if (most == 0) return first;
@@ -1557,10 +1595,16 @@ StatusOr<LayeredLevel> simplifyUnfitted(const TetMesh& input,
 
 StatusOr<LayeredLevel> simplifyLayered(const TetMesh& input, const LayeredSimplifyOptions& options) {
   const double t_start = nowSeconds();
-  LayeringCache cache;
-  auto level = simplifyUnfitted(input, options, cache);
+  double layering_seconds = 0;
+  // The cache (the search's layered slabs, levels and prepared input) is gone before the fitting.
+  StatusOr<LayeredLevel> level = [&] {
+    LayeringCache cache;
+    auto unfitted = simplifyUnfitted(input, options, cache);
+    layering_seconds = cache.seconds();
+    return unfitted;
+  }();
   if (!level) return level;
-  level->report.layering_seconds = cache.seconds();
+  level->report.layering_seconds = layering_seconds;
   level->report.quality_min_after = level->report.dihedral_min;
   fitBoundary(input, *level, options);
   const double t_smooth = nowSeconds();
