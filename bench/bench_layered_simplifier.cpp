@@ -4,7 +4,7 @@
 // (bench/peers/vtk_decimate.py, python3-vtk9) on the same inputs and rates.
 //
 // Ours: each case runs in a fresh child process (fork). The input is meshed, then for each rate
-// the peak resident set is reset (/proc/self/clear_refs) and simplifyLayered runs; "peak" is the
+// the peak resident set is reset (/proc/self/clear_refs) and simplifyLayeredInPlace runs; "peak" is the
 // high-water mark above the RSS before the call, compared with the input mesh and the level.
 // "build" is the final level's construction (thinning, core, hole filling, conformity) and
 // "total" includes the budget search and the level's checks and Hausdorff distance; input tets/s
@@ -131,7 +131,7 @@ CaseResult runCase(const std::string& path, std::array<int, 3> f) {
     options.threads = 1;  // the per-core throughput
     options.extra_slabs = g_extra_slabs;
     options.fixed_scale = g_scale;
-    auto level = lod::simplifyLayered(*mesh, options);
+    auto level = lod::simplifyLayeredInPlace(*mesh, options);
     const double peak = procStatusMiB("VmHWM");
     if (!level) {
       std::snprintf(rr.error, sizeof rr.error, "%s", level.status().toString().c_str());

@@ -110,7 +110,7 @@ int runSimplify(const SimplifyArgs& args) {
                                args.dump_invalid.c_str());
     };
   }
-  auto level = lod::simplifyLayered(*input, options);
+  auto level = lod::simplifyLayeredInPlace(*input, options);
   if (!level) return reportError(cmd, level.status().withContext(args.input));
   std::printf("\n%s\n", lod::formatLevelReport(level->report).c_str());
   Status written = io::writeTetMesh(args.output, level->mesh, *format);
@@ -169,7 +169,7 @@ int runTable(const TableArgs& args) {
     if (args.extra_slabs) options.extra_slabs = *args.extra_slabs;
     if (args.no_fitting) options.fit_boundary = false;
     if (args.no_smoothing) options.smooth_slivers = false;
-    auto level = lod::simplifyLayered(*input, options);
+    auto level = lod::simplifyLayeredInPlace(*input, options);
     if (!level) {
       std::printf("%-9.4g %s\n", rates[i], level.status().message().c_str());
       status = kExitError;

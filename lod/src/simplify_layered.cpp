@@ -189,21 +189,33 @@ struct LayeredOne {
 // the surface options, fixed for one simplifyLayered call), and the plane variants, the other
 // objective's planes and the refined choices of one call ask for the same slabs again and
 // again; stuck slabs, split and moved, are the most expensive of them.
-TetMesh snapToLattice(const TetMesh& mesh, double* unit);
+std::vector<float> latticePositions(const TetMesh& mesh, double* unit);
 
 // What every build of one simplifyLayered call reads of its input, made once: the input's check,
-// its copy on exact lattice coordinates (when it has them), its label, layer model and the
-// original's boundary surface (the levels are measured against the original).
+// the mesh the pipeline works on (the input on exact lattice coordinates when it has them), its
+// label, layer model and the original's boundary surface (the levels are measured against the
+// original).
 struct PreparedInput {
   MeshReport report;           ///< checkTetMesh of the original (no quality)
-  TetMesh snapped;             ///< the input on lattice coordinates, when lattice_unit > 0
-  double lattice_unit = 0;     ///< 0: the pipeline works on the original
+  double lattice_unit = 0;     ///< 0: the pipeline works on the original as given
+  /// The input on lattice coordinates: a copy of its positions and tets (no labels), unless the
+  /// caller handed the input over (then snapped in place).
+  TetMesh snapped;
+  /// The original positions of an input snapped in place, restored by restoreInput.
+  std::vector<float> original_positions;
+  TetMesh* in_place = nullptr;
   int32_t label = 0;
   LayeredModel model;
   TriangleMesh original_surface;  ///< boundarySurface(original)
+
+  /// The mesh the pipeline works on, given the original passed to prepareInput.
+  const TetMesh& work(const TetMesh& original) const {
+    return lattice_unit > 0 && in_place == nullptr ? snapped : original;
+  }
 };
 
-StatusOr<PreparedInput> prepareInput(const TetMesh& original) {
+// `in_place`: the caller's mesh (the same as `original`) may be snapped in place.
+StatusOr<PreparedInput> prepareInput(const TetMesh& original, TetMesh* in_place) {
   PreparedInput prep;
   CheckOptions quick;
   quick.quality = false;
@@ -214,35 +226,65 @@ StatusOr<PreparedInput> prepareInput(const TetMesh& original) {
                   "the input mesh is not valid: " + (problems.empty() ? std::string("?")
                                                                       : problems.front()));
   }
-  // The pipeline works on exact lattice coordinates when the input has them (voxel meshes);
-  // the level is compared with the original.
-  prep.snapped = snapToLattice(original, &prep.lattice_unit);
-  if (prep.lattice_unit > 0 && !checkTetMesh(prep.snapped, quick).valid()) prep.lattice_unit = 0;
-  if (prep.lattice_unit == 0) prep.snapped = TetMesh();
-  const TetMesh& input = prep.lattice_unit > 0 ? prep.snapped : original;
-  if (!input.tet_labels.empty()) {
-    prep.label = input.tet_labels.front();
-    for (size_t t = 0; t < input.tet_labels.size(); ++t)
-      if (input.tet_labels[t] != prep.label)
+  if (!original.tet_labels.empty()) {
+    prep.label = original.tet_labels.front();
+    for (size_t t = 0; t < original.tet_labels.size(); ++t)
+      if (original.tet_labels[t] != prep.label)
         return Status(StatusCode::kInvalidArgument,
                       "the layered method simplifies one label at a time; tet 0 has label " +
                           std::to_string(prep.label) + " and tet " + std::to_string(t) +
-                          " label " + std::to_string(input.tet_labels[t]) +
+                          " label " + std::to_string(original.tet_labels[t]) +
                           " (select one label when meshing)");
   }
-  auto model = analyzeLayeredModel(input);
-  if (!model) return model.status();
-  prep.model = std::move(*model);
   prep.original_surface = boundarySurface(original);
+  // The pipeline works on exact lattice coordinates when the input has them (voxel meshes);
+  // the level is compared with the original.
+  std::vector<float> lattice = latticePositions(original, &prep.lattice_unit);
+  if (prep.lattice_unit > 0) {
+    if (in_place != nullptr) {
+      prep.original_positions = std::move(in_place->positions);
+      in_place->positions = std::move(lattice);
+      prep.in_place = in_place;
+      if (!checkTetMesh(*in_place, quick).valid()) {
+        in_place->positions = std::move(prep.original_positions);
+        prep.original_positions.clear();
+        prep.in_place = nullptr;
+        prep.lattice_unit = 0;
+      }
+    } else {
+      prep.snapped.positions = std::move(lattice);
+      prep.snapped.tets = original.tets;
+      if (!checkTetMesh(prep.snapped, quick).valid()) {
+        prep.snapped = TetMesh();
+        prep.lattice_unit = 0;
+      }
+    }
+  }
+  auto model = analyzeLayeredModel(prep.work(original));
+  if (!model) {
+    if (prep.in_place != nullptr) prep.in_place->positions = std::move(prep.original_positions);
+    return model.status();
+  }
+  prep.model = std::move(*model);
   return prep;
 }
 
 class LayeringCache {
  public:
+  /// `in_place`: the caller handed its input over; prepareInput may snap it in place, and it is
+  /// restored when the cache goes.
+  explicit LayeringCache(TetMesh* in_place = nullptr) : in_place_(in_place) {}
+  ~LayeringCache() {
+    if (prepared_ && *prepared_ && (*prepared_)->in_place != nullptr)
+      (*prepared_)->in_place->positions = std::move((*prepared_)->original_positions);
+  }
+  LayeringCache(const LayeringCache&) = delete;
+  LayeringCache& operator=(const LayeringCache&) = delete;
+
   /// The input prepared (prepareInput), on the first call; its error on every call when it
   /// cannot be. `original` must be the same mesh on every call.
   StatusOr<const PreparedInput*> prepared(const TetMesh& original) {
-    if (!prepared_) prepared_.emplace(prepareInput(original));
+    if (!prepared_) prepared_.emplace(prepareInput(original, in_place_));
     if (!*prepared_) return prepared_->status();
     return &**prepared_;
   }
@@ -290,6 +332,7 @@ class LayeringCache {
   double seconds_ = 0;
   std::map<std::pair<std::vector<size_t>, double>, StatusOr<LayeredLevel>> levels_;
   std::optional<StatusOr<PreparedInput>> prepared_;
+  TetMesh* in_place_ = nullptr;
 };
 
 // Stage 1: extract each slab and remove its intermediate vertices; a slab that cannot be
@@ -655,8 +698,8 @@ double meanSectionArea(const std::vector<PlaneSection>& sections) {
 // power-of-two unit small enough that every value is an exact float; collinear lattice points
 // are then exactly collinear. Moves are below ~1e-5 of the bounding box. `unit` is the coarser
 // unit of the x and y axes snapped (0 when neither was).
-TetMesh snapToLattice(const TetMesh& mesh, double* unit) {
-  TetMesh out = mesh;
+std::vector<float> latticePositions(const TetMesh& mesh, double* unit) {
+  std::vector<float> out = mesh.positions;
   *unit = 0;
   const size_t n = mesh.vertexCount();
   for (int axis = 0; axis < 3; ++axis) {
@@ -692,7 +735,7 @@ TetMesh snapToLattice(const TetMesh& mesh, double* unit) {
     }
     if (!small_moves) continue;
     for (size_t v = 0; v < n; ++v) {
-      float& c = out.positions[3 * v + size_t(axis)];
+      float& c = out[3 * v + size_t(axis)];
       c = to[coordinateBits(c)];
     }
     if (axis < 2) *unit = std::max(*unit, step);
@@ -718,16 +761,16 @@ struct PlaneHints {
   std::vector<size_t> layered_planes;
 };
 
-/// The largest distance (mm) between the boundaries of `input` and `level` seen inside each
-/// slab [planes[k], planes[k + 1]] (z of the input planes `plane_z`): samples of either surface
+/// The largest distance (mm) between the input's boundary surface `a` and the boundary of
+/// `level` seen inside each slab [planes[k], planes[k + 1]] (z of the input planes `plane_z`): samples of either surface
 /// at `spacing` against the other's closest points, a sample on a kept plane counting for both
 /// slabs there.
-std::vector<double> slabDistances(const TetMesh& input, const TetMesh& level,
+std::vector<double> slabDistances(const TriangleMesh& a, const TetMesh& level,
                                   const std::vector<double>& plane_z,
                                   const std::vector<size_t>& planes, double spacing) {
   std::vector<double> out(planes.size() > 1 ? planes.size() - 1 : 0, 0.0);
   if (out.empty()) return out;
-  const TriangleMesh a = boundarySurface(input), b = boundarySurface(level);
+  const TriangleMesh b = boundarySurface(level);
   std::vector<double> z(planes.size());
   for (size_t k = 0; k < planes.size(); ++k) z[k] = plane_z[planes[k]];
   const double on_plane = 1e-6 * std::max(1.0, std::abs(z.back() - z.front()));
@@ -779,7 +822,7 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
   const PreparedInput& prep = **prepared;
   const MeshReport& input_report = prep.report;
   const double lattice_unit = prep.lattice_unit;
-  const TetMesh& input = lattice_unit > 0 ? prep.snapped : original;
+  const TetMesh& input = prep.work(original);
   const int32_t label = prep.label;
   const LayeredModel* model = &prep.model;
   auto grouping = groupLayers(options.rate, model->tets_per_layer);
@@ -1369,9 +1412,12 @@ StatusOr<LayeredLevel> levelOnSlabCount(const TetMesh& input, const LayeredSimpl
       const LayeredLevel* last = &*level;
       std::vector<size_t> last_planes = level_planes;
       std::optional<LayeredLevel> farther;
+      auto prepared = cache.prepared(input);  // made by the build above
+      if (!prepared) return prepared.status();
+      const TriangleMesh& input_surface = (*prepared)->original_surface;
       for (int r = 0; r < options.plane_refinements; ++r) {
         const std::vector<double> measured =
-            slabDistances(input, last->mesh, hints.plane_z, last_planes, spacing);
+            slabDistances(input_surface, last->mesh, hints.plane_z, last_planes, spacing);
         for (size_t k = 0; k < measured.size(); ++k) {
           const size_t a = last_planes[k], b = last_planes[k + 1];
           if (b - a > table.span) continue;
@@ -1593,12 +1639,17 @@ StatusOr<LayeredLevel> simplifyUnfitted(const TetMesh& input,
 
 }  // namespace
 
-StatusOr<LayeredLevel> simplifyLayered(const TetMesh& input, const LayeredSimplifyOptions& options) {
+namespace {
+
+// simplifyLayered; `in_place` is `input` when the caller handed it over.
+StatusOr<LayeredLevel> simplifyLayeredImpl(const TetMesh& input, TetMesh* in_place,
+                                           const LayeredSimplifyOptions& options) {
   const double t_start = nowSeconds();
   double layering_seconds = 0;
-  // The cache (the search's layered slabs, levels and prepared input) is gone before the fitting.
+  // The cache (the search's layered slabs, levels and prepared input) is gone before the
+  // fitting; an input snapped in place has its positions back by then.
   StatusOr<LayeredLevel> level = [&] {
-    LayeringCache cache;
+    LayeringCache cache(in_place);
     auto unfitted = simplifyUnfitted(input, options, cache);
     layering_seconds = cache.seconds();
     return unfitted;
@@ -1612,6 +1663,17 @@ StatusOr<LayeredLevel> simplifyLayered(const TetMesh& input, const LayeredSimpli
   level->report.smooth_seconds = nowSeconds() - t_smooth;
   level->report.seconds = nowSeconds() - t_start;
   return level;
+}
+
+}  // namespace
+
+StatusOr<LayeredLevel> simplifyLayered(const TetMesh& input, const LayeredSimplifyOptions& options) {
+  return simplifyLayeredImpl(input, nullptr, options);
+}
+
+StatusOr<LayeredLevel> simplifyLayeredInPlace(TetMesh& input,
+                                              const LayeredSimplifyOptions& options) {
+  return simplifyLayeredImpl(input, &input, options);
 }
 
 std::string formatLevelReport(const LevelReport& r) {

@@ -221,6 +221,39 @@ TEST_CASE("simplify_layered: a level the quality pass takes below the budget is 
   requireGoodLevel(liver->mesh, *level, 0.9);
 }
 
+TEST_CASE("simplify_layered: in place gives the same level and leaves the input as it was") {
+  // The liver's voxel mesh is on a lattice, so the in-place call snaps it for the search and
+  // must put the positions back before the fitting (which measures against the original).
+  const lod::VoxelMeshResult* liver = test::liverVoxelMesh({12, 12, 5});
+  if (!liver) return;
+  lod::LayeredSimplifyOptions options{0.9};
+  options.fixed_scale = 30;
+  options.extra_slabs = 1;
+  options.plane_refinements = 1;
+  auto copied = lod::simplifyLayered(liver->mesh, options);
+  INFO(copied.status().toString());
+  REQUIRE(copied.isOk());
+  lod::TetMesh mesh = liver->mesh;
+  auto in_place = lod::simplifyLayeredInPlace(mesh, options);
+  REQUIRE(in_place.isOk());
+  CHECK(mesh.positions == liver->mesh.positions);
+  CHECK(mesh.tets == liver->mesh.tets);
+  CHECK(mesh.tet_labels == liver->mesh.tet_labels);
+  CHECK(in_place->mesh.positions == copied->mesh.positions);
+  CHECK(in_place->mesh.tets == copied->mesh.tets);
+  CHECK(in_place->report.hausdorff_mm == copied->report.hausdorff_mm);
+  CHECK(in_place->report.hausdorff_before_fit_mm == copied->report.hausdorff_before_fit_mm);
+  CHECK(in_place->report.boundary_fitted == copied->report.boundary_fitted);
+  // An input the method refuses is left as it was too.
+  lod::TetMesh two_labels = liver->mesh;
+  two_labels.tet_labels.assign(two_labels.tetCount(), 1);
+  two_labels.tet_labels.back() = 2;
+  const lod::TetMesh before = two_labels;
+  auto refused = lod::simplifyLayeredInPlace(two_labels, options);
+  CHECK(refused.status().code() == StatusCode::kInvalidArgument);
+  CHECK(two_labels.positions == before.positions);
+}
+
 TEST_CASE("simplify_layered: bad input gets one clear error") {
   // Not layered: a single tet spanning three planes.
   lod::TetMesh skew;

@@ -257,6 +257,14 @@ struct LayeredLevel {
 StatusOr<LayeredLevel> simplifyLayered(const TetMesh& input,
                                        const LayeredSimplifyOptions& options = {});
 
+/// The same level (byte for byte), with `input` as the search's working mesh: it is snapped to
+/// its lattice in place instead of copied (at fine resolution the copy is the largest single
+/// allocation: 2.3 M tets are 37 MiB) and its positions are put back before the fitting, so it
+/// holds the same mesh again when the call returns. No other thread may read `input` during
+/// the call.
+StatusOr<LayeredLevel> simplifyLayeredInPlace(TetMesh& input,
+                                              const LayeredSimplifyOptions& options = {});
+
 /// The level report as text lines (the CLI prints them).
 std::string formatLevelReport(const LevelReport& report);
 
