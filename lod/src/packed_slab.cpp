@@ -69,11 +69,7 @@ StatusOr<PackedSlab> PackedSlab::pack(const SlabMesh& slab) {
   putDeltas(slab.vertex_plane, raw);
   putRaw(slab.vertex_flags, raw);
   PackedSlab out;
-  out.slab_index_ = slab.slab_index;
-  out.bottom_plane_ = slab.bottom_plane;
-  out.top_plane_ = slab.top_plane;
-  out.z_bottom_ = slab.z_bottom;
-  out.z_top_ = slab.z_top;
+  out.header_ = emptyLike(slab);
   out.vertices_ = n;
   out.tets_ = slab.tets.size() / 4;
   out.raw_bytes_ = raw.size();
@@ -97,12 +93,7 @@ StatusOr<SlabMesh> PackedSlab::unpack() const {
     return Status(StatusCode::kInternal, "PackedSlab: the packed slab does not inflate to its " +
                                              std::to_string(raw_bytes_) + " bytes (zlib " +
                                              std::to_string(rc) + ")");
-  SlabMesh slab;
-  slab.slab_index = slab_index_;
-  slab.bottom_plane = bottom_plane_;
-  slab.top_plane = top_plane_;
-  slab.z_bottom = z_bottom_;
-  slab.z_top = z_top_;
+  SlabMesh slab = header_;
   const uint8_t* p = raw.data();
   getRaw(p, 3 * vertices_, slab.positions);
   getDeltas(p, 4 * tets_, slab.tets);

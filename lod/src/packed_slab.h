@@ -29,9 +29,9 @@ class PackedSlab {
   /// The slab as packed. kInternal when the data does not inflate to the recorded sizes.
   StatusOr<SlabMesh> unpack() const;
 
-  size_t slabIndex() const { return slab_index_; }
-  size_t bottomPlane() const { return bottom_plane_; }
-  size_t topPlane() const { return top_plane_; }
+  size_t slabIndex() const { return header_.slab_index; }
+  size_t bottomPlane() const { return header_.bottom_plane; }
+  size_t topPlane() const { return header_.top_plane; }
   size_t vertexCount() const { return vertices_; }
   size_t tetCount() const { return tets_; }
   /// Bytes held (the compressed data).
@@ -40,8 +40,7 @@ class PackedSlab {
   size_t unpackedBytes() const { return raw_bytes_; }
 
  private:
-  size_t slab_index_ = 0, bottom_plane_ = 0, top_plane_ = 0;
-  float z_bottom_ = 0, z_top_ = 0;
+  SlabMesh header_;  ///< the slab's planes and index, no vertex or tet (emptyLike)
   size_t vertices_ = 0, tets_ = 0;
   size_t raw_bytes_ = 0;
   std::vector<uint8_t> data_;
