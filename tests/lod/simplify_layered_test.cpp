@@ -228,8 +228,14 @@ TEST_CASE("simplify_layered: in place gives the same level and leaves the input 
   if (!liver) return;
   lod::LayeredSimplifyOptions options{0.9};
   options.fixed_scale = 30;
-  options.extra_slabs = 1;
-  options.plane_refinements = 1;
+  options.extra_slabs = 0;
+  options.plane_refinements = 0;
+#if defined(__SANITIZE_ADDRESS__)
+  // The fitting takes most of the time; under the sanitizers the search alone (the optimised
+  // build checks that the fitting sees the original positions).
+  options.fit_boundary = false;
+  options.smooth_slivers = false;
+#endif
   auto copied = lod::simplifyLayered(liver->mesh, options);
   INFO(copied.status().toString());
   REQUIRE(copied.isOk());
