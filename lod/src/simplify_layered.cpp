@@ -185,10 +185,6 @@ struct LayeredOne {
   std::shared_ptr<const detail::PackedSlab> slab;  ///< the layered slab when status is ok, else null
 };
 
-// The layerings of one input by their input layers. A layering depends only on the layers (and
-// the surface options, fixed for one simplifyLayered call), and the plane variants, the other
-// objective's planes and the refined choices of one call ask for the same slabs again and
-// again; stuck slabs, split and moved, are the most expensive of them.
 std::vector<float> latticePositions(const TetMesh& mesh, double* unit);
 
 // What every build of one simplifyLayered call reads of its input, made once: the input's check,
@@ -201,7 +197,7 @@ struct PreparedInput {
   /// The input on lattice coordinates: a copy of its positions and tets (no labels), unless the
   /// caller handed the input over (then snapped in place).
   TetMesh snapped;
-  /// The original positions of an input snapped in place, restored by restoreInput.
+  /// The original positions of an input snapped in place (LayeringCache puts them back).
   std::vector<float> original_positions;
   TetMesh* in_place = nullptr;
   int32_t label = 0;
@@ -269,6 +265,10 @@ StatusOr<PreparedInput> prepareInput(const TetMesh& original, TetMesh* in_place)
   return prep;
 }
 
+// The layerings of one input by their input layers. A layering depends only on the layers (and
+// the surface options, fixed for one simplifyLayered call), and the plane variants, the other
+// objective's planes and the refined choices of one call ask for the same slabs again and
+// again; stuck slabs, split and moved, are the most expensive of them.
 class LayeringCache {
  public:
   /// `in_place`: the caller handed its input over; prepareInput may snap it in place, and it is
