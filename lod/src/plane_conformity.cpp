@@ -494,7 +494,11 @@ Status conformSlabs(std::vector<SlabMesh>& input_slabs, PlaneConformityStats* st
   }
   if (status.isOk()) {
     local = flipped_stats;
-    local.planes_overlay_only = overlay_only.size();
+    // Shared planes only (a slab's other plane taken along may be a cap of the level).
+    for (size_t i = 0; i + 1 < input_slabs.size(); ++i)
+      if (input_slabs[i].top_plane == input_slabs[i + 1].bottom_plane &&
+          overlay_only.count(input_slabs[i].top_plane))
+        ++local.planes_overlay_only;
   } else {
     std::vector<SlabMesh> plain = input_slabs;
     size_t plain_failed = SIZE_MAX;
