@@ -253,6 +253,16 @@ std::string levelReportToJson(const lod::LevelReport& r, int indent) {
                        {"tets_after", r.coarsening.tets_after},
                        {"goal", r.coarsening_goal},
                        {"rounds", r.coarsening_rounds}};
+  doc["sliver_collapses"] = {{"removed_shared", r.sliver_collapses.removed_shared},
+                             {"removed_single", r.sliver_collapses.removed_single},
+                             {"tets_before", r.sliver_collapses.tets_before},
+                             {"tets_after", r.sliver_collapses.tets_after}};
+  doc["plane_refinement"] = {{"edges_split", r.refinement.edges_split},
+                             {"refused_quality", r.refinement.refused_quality},
+                             {"refused_midpoint", r.refinement.refused_midpoint},
+                             {"rounds", r.refinement.rounds},
+                             {"tets_before", r.refinement.tets_before},
+                             {"tets_after", r.refinement.tets_after}};
   const lod::BuildTimes& b = r.build_times;
   doc["time"] = {{"seconds", number(r.seconds)},
                  {"build_seconds", number(r.build_seconds)},

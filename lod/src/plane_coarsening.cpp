@@ -14,6 +14,7 @@
 #include <tuple>
 
 #include "plane_geometry.h"
+#include "slab_quality.h"
 #include "tet_collapse.h"
 #include "tetlod/lod/predicates.h"
 
@@ -331,6 +332,96 @@ class LevelCoarsener {
     return any;
   }
 
+ public:
+  /// The sliver collapses (collapsePlaneSlivers): passes over the vertices inside the plane
+  /// regions whose star has a tet below `target_deg`, worst star first; each is collapsed into
+  /// the plane neighbour that gives the best smallest angle of the renamed tets, when that beats
+  /// the star's (on every side of a shared plane together).
+  Status sliverPasses(double target_deg, size_t min_tets, int max_passes) {
+    for (int pass = 0; pass < max_passes && tets_ > min_tets; ++pass) {
+      std::vector<std::tuple<double, size_t, uint32_t>> candidates;  // (worst, slab, v)
+      for (size_t i = 0; i < slabs_.size(); ++i) {
+        TetCollapser& e = engines_[i];
+        for (uint32_t v = 0; v < uint32_t(e.vertexCount()); ++v) {
+          if (!e.used(v) || slabs_[i].vertex_flags[v] != 0 || !e.insidePlaneRegion(v)) continue;
+          size_t j;
+          uint32_t pv;
+          if (partner(i, v, &j, &pv) && j < i) continue;  // taken from the lower slab
+          if (!sidesOf(i, v, v, sides_)) continue;
+          const double worst = worstAround(sides_, false);
+          if (worst < target_deg) candidates.emplace_back(worst, i, v);
+        }
+      }
+      std::sort(candidates.begin(), candidates.end());
+      bool changed = false;
+      for (const auto& [queued, i, v] : candidates) {
+        (void)queued;
+        if (tets_ <= min_tets) break;
+        TetCollapser& e = engines_[i];
+        if (!e.used(v) || !sidesOf(i, v, v, sides_)) continue;
+        bool ok = true;
+        for (const Side& s : sides_)
+          ok = ok && movable(s) && engines_[s.slab].insidePlaneRegion(s.v);
+        if (!ok) continue;
+        const double before = worstAround(sides_, false);
+        if (before >= target_deg) continue;
+        e.neighbours(v, nb_);
+        std::vector<std::pair<double, uint32_t>> options;  // (-angle after, u)
+        for (uint32_t u : nb_) {
+          if (e.plane(u) != e.plane(v) || !sidesOf(i, v, u, sides_)) continue;
+          const double after = worstAround(sides_, true);
+          if (after > before) options.emplace_back(-after, u);
+        }
+        std::sort(options.begin(), options.end());
+        for (const auto& [negative_after, u] : options) {
+          (void)negative_after;
+          if (!sidesOf(i, v, u, sides_)) continue;
+          // The tets on the edge go: never below min_tets.
+          size_t on_edge = 0;
+          for (const Side& s : sides_) {
+            TetCollapser& se = engines_[s.slab];
+            for (uint32_t t : se.star(s.v)) {
+              const uint32_t* q = se.tet(t);
+              on_edge += q[0] == s.u || q[1] == s.u || q[2] == s.u || q[3] == s.u;
+            }
+          }
+          if (tets_ < min_tets + on_edge) continue;
+          auto done = commit(sides_);
+          if (!done) return done.status();
+          if (*done) {
+            changed = true;
+            break;
+          }
+        }
+      }
+      if (!changed) break;
+    }
+    for (size_t i = 0; i < slabs_.size(); ++i) engines_[i].writeBack(slabs_[i]);
+    stats_.tets_after = tets_;
+    return Status::ok();
+  }
+
+ private:
+  /// The smallest dihedral angle of the tets of v on every side (`collapsed`: of the tets
+  /// v -> u leaves, renamed; the tets on the edge vanish).
+  double worstAround(const std::vector<Side>& sides, bool collapsed) {
+    double worst = 180;
+    for (const Side& s : sides) {
+      TetCollapser& e = engines_[s.slab];
+      for (uint32_t t : e.star(s.v)) {
+        const uint32_t* q = e.tet(t);
+        const double* p[4];
+        bool on_edge = false;
+        for (int k = 0; k < 4; ++k) {
+          on_edge = on_edge || (collapsed && q[k] == s.u);
+          p[k] = e.pos(collapsed && q[k] == s.v ? s.u : q[k]);
+        }
+        if (!on_edge) worst = std::min(worst, detail::minDihedralDeg(p[0], p[1], p[2], p[3]));
+      }
+    }
+    return worst;
+  }
+
   std::vector<SlabMesh>& slabs_;
   const PlaneCoarseningOptions& options_;
   PlaneCoarseningStats& stats_;
@@ -356,6 +447,23 @@ Status coarsenLevelPlanes(std::vector<SlabMesh>& slabs, const PlaneCoarseningOpt
   LevelCoarsener coarsener(slabs, options, local);
   TETLOD_RETURN_IF_ERROR(coarsener.build());
   TETLOD_RETURN_IF_ERROR(coarsener.run());
+  local.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (stats) *stats = local;
+  return Status::ok();
+}
+
+Status collapsePlaneSlivers(std::vector<SlabMesh>& slabs, double target_deg, size_t min_tets,
+                            PlaneCoarseningStats* stats) {
+  if (!(target_deg >= 0) || !(target_deg <= 180))
+    return Status(StatusCode::kInvalidArgument,
+                  "collapsePlaneSlivers: the angle must be in [0, 180] degrees, got " +
+                      std::to_string(target_deg));
+  const auto start = std::chrono::steady_clock::now();
+  PlaneCoarseningOptions options;
+  PlaneCoarseningStats local;
+  LevelCoarsener coarsener(slabs, options, local);
+  TETLOD_RETURN_IF_ERROR(coarsener.build());
+  TETLOD_RETURN_IF_ERROR(coarsener.sliverPasses(target_deg, min_tets, 4));
   local.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (stats) *stats = local;
   return Status::ok();

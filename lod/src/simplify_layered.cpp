@@ -471,6 +471,8 @@ struct Attempt {
   HoleFillingStats fill;
   PlaneConformityStats conformity;
   PlaneCoarseningStats coarsening;
+  PlaneCoarseningStats sliver_collapses;
+  PlaneRefinementStats refinement;
   detail::SlabQualityStats quality;
   detail::PlaneQualityStats plane_quality;
   detail::PinchRepairStats pinch;
@@ -506,6 +508,23 @@ Status coarsenAndImprove(std::vector<SlabMesh>& slabs, const std::vector<SlabMes
     const MeshReport pinch = checkTetMesh(assembleLevel(slabs, label), quick);
     if (pinch.non_manifold_edges.first.empty() && pinch.non_manifold_vertices.first.empty())
       break;
+  }
+  // Then the vertices of slivers inside the planes' regions collapsed (no boundary geometry
+  // changes), and the tets that took given back by plane edge splits, so that the count the
+  // search steers by stays where the coarsening left it.
+  attempt.sliver_collapses = PlaneCoarseningStats{};
+  attempt.refinement = PlaneRefinementStats{};
+  if (options.sliver_collapse_deg > 0) {
+    size_t before = 0;
+    for (const SlabMesh& slab : slabs) before += slab.tetCount();
+    TETLOD_RETURN_IF_ERROR(
+        collapsePlaneSlivers(slabs, options.sliver_collapse_deg, 0, &attempt.sliver_collapses));
+    if (attempt.sliver_collapses.tets_after < before) {
+      PlaneRefinementOptions refine;
+      refine.target_tets = before;
+      refine.min_dihedral_deg = options.refine_min_deg;
+      TETLOD_RETURN_IF_ERROR(refinePlaneEdges(slabs, refine, &attempt.refinement));
+    }
   }
   laps.lap(attempt.times.coarsening);
   // Then the quality pass: flips of plane edges off the contours (on both slabs of a shared
@@ -1279,6 +1298,8 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
   report.coarsening = chosen.coarsening;
   report.coarsening_goal = chosen.coarsening_goal;
   report.coarsening_rounds = chosen.coarsening_rounds;
+  report.sliver_collapses = chosen.sliver_collapses;
+  report.refinement = chosen.refinement;
   report.quality_flips23 = chosen.quality.flips23;
   report.quality_flips32 = chosen.quality.flips32;
   report.quality_edge_removals = chosen.quality.edge_removals;
@@ -1768,6 +1789,15 @@ std::string formatLevelReport(const LevelReport& r) {
     out += buf;
   }
   out += "\n";
+  const size_t sliver_vertices = r.sliver_collapses.removed_shared + r.sliver_collapses.removed_single;
+  if (sliver_vertices > 0) {
+    std::snprintf(buf, sizeof buf,
+                  "Slivers out %zu plane vertices of slivers collapsed (tets %zu -> %zu), %zu plane "
+                  "edges split to give the tets back (tets -> %zu, %zu refused for quality)\n",
+                  sliver_vertices, r.sliver_collapses.tets_before, r.sliver_collapses.tets_after,
+                  r.refinement.edges_split, r.refinement.tets_after, r.refinement.refused_quality);
+    out += buf;
+  }
   std::snprintf(buf, sizeof buf,
                 "Quality pass %zu plane edge flips, %zu 2-3 and %zu 3-2 flips and %zu edge "
                 "removals inside the slabs; min dihedral %.2f -> %.2f deg\n",

@@ -2,13 +2,19 @@
 #include "tetlod/lod/plane_coarsening.h"
 
 #include <catch2/catch.hpp>
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <map>
+#include <set>
 
+#include "../../lod/src/slab_quality.h"
 #include "liver_fixture.h"
 #include "mesh_asserts.h"
 #include "tetlod/lod/layered_model.h"
 #include "tetlod/lod/mesh_check.h"
 #include "tetlod/lod/plane_conformity.h"
+#include "tetlod/lod/predicates.h"
 #include "tetlod/lod/slab_mesh.h"
 #include "tetlod/lod/surface_distance.h"
 
@@ -123,4 +129,125 @@ TEST_CASE("plane_coarsening: contour vertices move along their contours within t
   std::vector<SlabMesh> copy = liverSlabs();
   CHECK(coarsenLevelPlanes(copy, {0, -1.0}).code() == StatusCode::kInvalidArgument);
   CHECK(coarsenLevelPlanes(copy, {0, std::nan("")}).code() == StatusCode::kInvalidArgument);
+}
+
+namespace {
+
+// Tets of the level with a dihedral angle below `deg`.
+size_t countBelow(const TetMesh& mesh, double deg) {
+  size_t n = 0;
+  for (size_t t = 0; t < mesh.tetCount(); ++t) {
+    double p[4][3];
+    for (int k = 0; k < 4; ++k)
+      for (int x = 0; x < 3; ++x) p[k][x] = mesh.positions[3 * size_t(mesh.tets[4 * t + k]) + x];
+    if (detail::minDihedralDeg(p[0], p[1], p[2], p[3]) < deg) ++n;
+  }
+  return n;
+}
+
+// Makes slivers: every third vertex inside a shared plane's regions moves 92 % of the way to
+// its first plane neighbour, on both slabs, where every tet of it stays positive.
+size_t makeSlivers(std::vector<SlabMesh>& slabs) {
+  const TetMesh level = assembleLevel(slabs, 1);
+  std::map<std::array<uint32_t, 3>, int> faces;
+  for (size_t t = 0; t < level.tetCount(); ++t)
+    for (int f = 0; f < 4; ++f) {
+      std::array<uint32_t, 3> key;
+      for (int k = 0, n = 0; k < 4; ++k)
+        if (k != f) key[n++] = level.tets[4 * t + k];
+      std::sort(key.begin(), key.end());
+      ++faces[key];
+    }
+  std::set<std::array<float, 3>> boundary;  // the level's boundary vertices
+  for (const auto& [key, count] : faces)
+    if (count == 1)
+      for (uint32_t v : key)
+        boundary.insert({level.positions[3 * size_t(v)], level.positions[3 * size_t(v) + 1],
+                         level.positions[3 * size_t(v) + 2]});
+  size_t moved = 0, seen = 0;
+  for (size_t i = 0; i + 1 < slabs.size(); ++i) {
+    SlabMesh& below = slabs[i];
+    SlabMesh& above = slabs[i + 1];
+    const uint32_t plane = below.top_plane;
+    for (uint32_t v = 0; v < below.vertexCount(); ++v) {
+      if (below.vertex_plane[v] != plane || boundary.count(below.position(v))) continue;
+      if (seen++ % 3 != 0) continue;
+      uint32_t u = UINT32_MAX;  // the first plane neighbour in below's tets
+      for (size_t t = 0; t < below.tetCount() && u == UINT32_MAX; ++t) {
+        const uint32_t* q = &below.tets[4 * t];
+        if (std::find(q, q + 4, v) == q + 4) continue;
+        for (int k = 0; k < 4; ++k)
+          if (q[k] != v && below.vertex_plane[q[k]] == plane) u = q[k];
+      }
+      if (u == UINT32_MAX) continue;
+      const std::array<float, 3> from = below.position(v), to = below.position(u);
+      const std::array<float, 3> at = {from[0] + 0.92f * (to[0] - from[0]),
+                                       from[1] + 0.92f * (to[1] - from[1]), from[2]};
+      // Every tet of either slab at this point must stay positive.
+      bool ok = true;
+      std::vector<std::pair<SlabMesh*, uint32_t>> copies;
+      for (SlabMesh* s : {&below, &above})
+        for (uint32_t w = 0; w < s->vertexCount(); ++w)
+          if (s->position(w) == from) copies.push_back({s, w});
+      for (auto [s, w] : copies)
+        for (size_t t = 0; t < s->tetCount() && ok; ++t) {
+          const uint32_t* q = &s->tets[4 * t];
+          if (std::find(q, q + 4, w) == q + 4) continue;
+          double p[4][3];
+          for (int k = 0; k < 4; ++k)
+            for (int x = 0; x < 3; ++x)
+              p[k][x] = q[k] == w ? double(at[x]) : double(s->positions[3 * size_t(q[k]) + x]);
+          ok = orient3d(p[0], p[1], p[2], p[3]) > 0;
+        }
+      if (!ok) continue;
+      for (auto [s, w] : copies)
+        for (int x = 0; x < 3; ++x) s->positions[3 * size_t(w) + x] = at[x];
+      ++moved;
+    }
+  }
+  return moved;
+}
+
+}  // namespace
+
+TEST_CASE("plane_coarsening: sliver collapses remove slivers and keep the boundary") {
+  std::vector<SlabMesh> slabs = liverSlabs();
+  if (slabs.empty()) return;
+  REQUIRE(makeSlivers(slabs) > 10);
+  const TetMesh before = assembleLevel(slabs, 1);
+  test::requireValidTetMesh(before);
+  const size_t bad_before = countBelow(before, 10);
+  REQUIRE(bad_before > 20);
+  std::vector<SlabMesh> again = slabs;
+  PlaneCoarseningStats stats;
+  REQUIRE(collapsePlaneSlivers(slabs, 10, 0, &stats).isOk());
+  REQUIRE(collapsePlaneSlivers(again, 10).isOk());
+  const TetMesh after = assembleLevel(slabs, 1);
+  test::requireValidTetMesh(after);
+  const MeshReport a = checkTetMesh(before), b = checkTetMesh(after);
+  const size_t bad_after = countBelow(after, 10);
+  // Each collapse replaces a vertex's tets by tets whose smallest angle is larger than theirs.
+  CHECK(bad_after < bad_before / 2);
+  CHECK(b.dihedral_min > a.dihedral_min);
+  CHECK(stats.removed_shared + stats.removed_single > 0);
+  CHECK(after.vertexCount() + stats.removed_shared + stats.removed_single == before.vertexCount());
+  CHECK(stats.tets_before == before.tetCount());
+  CHECK(stats.tets_after == after.tetCount());
+  // Only vertices inside the plane regions move: the solid and its boundary are the same.
+  CHECK(volume(after) == Approx(volume(before)).epsilon(1e-9));
+  CHECK(boundaryDistance(before, after, {}).hausdorff < 1e-6);  // mm (the samples round)
+  CHECK(b.components == a.components);
+  CHECK(b.layers.planes == a.layers.planes);
+  for (size_t i = 0; i < slabs.size(); ++i) CHECK(again[i].tets == slabs[i].tets);
+  std::printf("sliver collapses on the liver layers 9-11: tets below 10 deg %zu -> %zu, min %.2f "
+              "-> %.2f deg, %zu + %zu vertices collapsed, tets %zu -> %zu\n",
+              bad_before, bad_after, a.dihedral_min, b.dihedral_min, stats.removed_shared,
+              stats.removed_single, stats.tets_before, stats.tets_after);
+  // Nothing below the angle: nothing changes; a bad angle is refused.
+  std::vector<SlabMesh> clean = liverSlabs();
+  const std::vector<SlabMesh> clean_copy = clean;
+  REQUIRE(collapsePlaneSlivers(clean, 0.5).isOk());
+  for (size_t i = 0; i < clean.size(); ++i) CHECK(clean[i].tets == clean_copy[i].tets);
+  CHECK(collapsePlaneSlivers(clean, -1).code() == StatusCode::kInvalidArgument);
+  CHECK(collapsePlaneSlivers(clean, std::nan("")).code() == StatusCode::kInvalidArgument);
 }

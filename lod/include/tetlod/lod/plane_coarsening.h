@@ -59,4 +59,17 @@ struct PlaneCoarseningStats {
 Status coarsenLevelPlanes(std::vector<SlabMesh>& slabs, const PlaneCoarseningOptions& options,
                           PlaneCoarseningStats* stats = nullptr);
 
+/// Sliver collapses on a conforming level: a vertex inside the kept planes' regions (off every
+/// contour, not flagged) whose tets include one with a dihedral angle below `target_deg` is
+/// collapsed into the plane neighbour whose collapse leaves the best smallest angle among the
+/// renamed tets, when that is larger than the smallest angle of the vertex's tets before; on
+/// both slabs of a shared plane at once, with the rules of coarsenLevelPlanes (so the boundary's
+/// geometry does not change and the two sides stay identical). Worst star first, at most four
+/// passes; a collapse that would leave fewer than `min_tets` tets (it removes the tets on its
+/// edge) is not taken. The stats count the collapses (removed_shared, removed_single, refused,
+/// tets_before, tets_after). Deterministic. kInvalidArgument for an angle outside [0, 180] or a
+/// malformed slab.
+Status collapsePlaneSlivers(std::vector<SlabMesh>& slabs, double target_deg, size_t min_tets = 0,
+                            PlaneCoarseningStats* stats = nullptr);
+
 }  // namespace tetlod::lod
