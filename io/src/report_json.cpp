@@ -256,7 +256,8 @@ std::string levelReportToJson(const lod::LevelReport& r, int indent) {
   doc["sliver_collapses"] = {{"removed_shared", r.sliver_collapses.removed_shared},
                              {"removed_single", r.sliver_collapses.removed_single},
                              {"tets_before", r.sliver_collapses.tets_before},
-                             {"tets_after", r.sliver_collapses.tets_after}};
+                             {"tets_after", r.sliver_collapses.tets_after},
+                             {"rounds", r.sliver_rounds}};
   doc["plane_refinement"] = {{"edges_split", r.refinement.edges_split},
                              {"refused_quality", r.refinement.refused_quality},
                              {"refused_midpoint", r.refinement.refused_midpoint},

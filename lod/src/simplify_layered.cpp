@@ -473,6 +473,7 @@ struct Attempt {
   PlaneCoarseningStats coarsening;
   PlaneCoarseningStats sliver_collapses;
   PlaneRefinementStats refinement;
+  int sliver_rounds = 0;
   detail::SlabQualityStats quality;
   detail::PlaneQualityStats plane_quality;
   detail::PinchRepairStats pinch;
@@ -485,6 +486,7 @@ struct Attempt {
 // The budget's last step (buildLevel): from the conformed slabs, in-plane collapses down to
 // `goal` tets, then the quality pass, into `slabs`. The attempt's coarsening and quality
 // statistics are those of this call.
+
 Status coarsenAndImprove(std::vector<SlabMesh>& slabs, const std::vector<SlabMesh>& conformed,
                          size_t goal, int32_t label, const LayeredSimplifyOptions& options,
                          Attempt& attempt, Laps& laps) {
@@ -509,27 +511,11 @@ Status coarsenAndImprove(std::vector<SlabMesh>& slabs, const std::vector<SlabMes
     if (pinch.non_manifold_edges.first.empty() && pinch.non_manifold_vertices.first.empty())
       break;
   }
-  // Then the vertices of slivers inside the planes' regions collapsed (no boundary geometry
-  // changes), and the tets that took given back by plane edge splits, so that the count the
-  // search steers by stays where the coarsening left it.
-  attempt.sliver_collapses = PlaneCoarseningStats{};
-  attempt.refinement = PlaneRefinementStats{};
-  if (options.sliver_collapse_deg > 0) {
-    size_t before = 0;
-    for (const SlabMesh& slab : slabs) before += slab.tetCount();
-    TETLOD_RETURN_IF_ERROR(
-        collapsePlaneSlivers(slabs, options.sliver_collapse_deg, 0, &attempt.sliver_collapses));
-    if (attempt.sliver_collapses.tets_after < before) {
-      PlaneRefinementOptions refine;
-      refine.target_tets = before;
-      refine.min_dihedral_deg = options.refine_min_deg;
-      TETLOD_RETURN_IF_ERROR(refinePlaneEdges(slabs, refine, &attempt.refinement));
-    }
-  }
   laps.lap(attempt.times.coarsening);
-  // Then the quality pass: flips of plane edges off the contours (on both slabs of a shared
-  // plane), then flips inside each slab; neither changes the boundary's geometry.
-  if (options.quality_target_deg > 0) {
+  // The quality pass: flips of plane edges off the contours (on both slabs of a shared plane),
+  // then flips inside each slab; neither changes the boundary's geometry.
+  auto qualityPass = [&]() -> Status {
+    if (options.quality_target_deg <= 0) return Status::ok();
     for (size_t i = 0; i < slabs.size(); ++i) {
       if (slabs[i].tetCount() == 0) continue;
       SlabMesh* below = i > 0 && slabs[i - 1].tetCount() > 0 &&
@@ -552,6 +538,41 @@ Status coarsenAndImprove(std::vector<SlabMesh>& slabs, const std::vector<SlabMes
           detail::improveSlabQuality(slab, options.quality_target_deg, 8, &attempt.quality));
       TETLOD_RETURN_IF_ERROR(checkSlab(slab, options, "improveSlabQuality"));
     }
+    return Status::ok();
+  };
+  TETLOD_RETURN_IF_ERROR(qualityPass());
+  // Then the vertices of slivers inside the planes' regions collapsed (no boundary geometry
+  // changes), and the tets that took given back by plane edge splits, so that the count the
+  // search steers by stays where the coarsening left it; then the flips again.
+  attempt.sliver_collapses = PlaneCoarseningStats{};
+  attempt.refinement = PlaneRefinementStats{};
+  attempt.sliver_rounds = 0;
+  // Up to three times: each round's flips make collapses possible that were not before.
+  PlaneCoarseningStats& collapsed = attempt.sliver_collapses;
+  PlaneRefinementStats& refined = attempt.refinement;
+  for (int round = 0; options.sliver_collapse_deg > 0 && round < 3; ++round) {
+    size_t before = 0;
+    for (const SlabMesh& slab : slabs) before += slab.tetCount();
+    PlaneCoarseningStats c;
+    TETLOD_RETURN_IF_ERROR(collapsePlaneSlivers(slabs, options.sliver_collapse_deg, 0, &c));
+    if (round == 0) collapsed.tets_before = refined.tets_before = before;
+    collapsed.removed_shared += c.removed_shared;
+    collapsed.removed_single += c.removed_single;
+    collapsed.refused += c.refused;
+    collapsed.tets_after = c.tets_after;
+    if (c.tets_after >= before) break;
+    PlaneRefinementOptions refine;
+    refine.target_tets = before;
+    refine.min_dihedral_deg = options.refine_min_deg;
+    PlaneRefinementStats r;
+    TETLOD_RETURN_IF_ERROR(refinePlaneEdges(slabs, refine, &r));
+    refined.edges_split += r.edges_split;
+    refined.refused_quality += r.refused_quality;
+    refined.refused_midpoint += r.refused_midpoint;
+    refined.rounds += r.rounds;
+    refined.tets_after = r.tets_after;
+    ++attempt.sliver_rounds;
+    TETLOD_RETURN_IF_ERROR(qualityPass());
   }
   laps.lap(attempt.times.quality);
   return Status::ok();
@@ -1300,6 +1321,7 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
   report.coarsening_rounds = chosen.coarsening_rounds;
   report.sliver_collapses = chosen.sliver_collapses;
   report.refinement = chosen.refinement;
+  report.sliver_rounds = chosen.sliver_rounds;
   report.quality_flips23 = chosen.quality.flips23;
   report.quality_flips32 = chosen.quality.flips32;
   report.quality_edge_removals = chosen.quality.edge_removals;
@@ -1792,10 +1814,10 @@ std::string formatLevelReport(const LevelReport& r) {
   const size_t sliver_vertices = r.sliver_collapses.removed_shared + r.sliver_collapses.removed_single;
   if (sliver_vertices > 0) {
     std::snprintf(buf, sizeof buf,
-                  "Slivers out %zu plane vertices of slivers collapsed (tets %zu -> %zu), %zu plane "
-                  "edges split to give the tets back (tets -> %zu, %zu refused for quality)\n",
-                  sliver_vertices, r.sliver_collapses.tets_before, r.sliver_collapses.tets_after,
-                  r.refinement.edges_split, r.refinement.tets_after, r.refinement.refused_quality);
+                  "Slivers out %zu plane vertices of slivers collapsed and %zu plane edges split "
+                  "to give their tets back, in %d rounds with the quality pass (tets %zu -> %zu)\n",
+                  sliver_vertices, r.refinement.edges_split, r.sliver_rounds,
+                  r.sliver_collapses.tets_before, r.refinement.tets_after);
     out += buf;
   }
   std::snprintf(buf, sizeof buf,

@@ -101,10 +101,11 @@ struct LayeredSimplifyOptions {
   /// The quality pass flips inside each slab while a tet has a dihedral angle below this
   /// (degrees) that a flip can raise; 0 turns it off.
   double quality_target_deg = 20.0;
-  /// In every build, after the budget coarsening: a vertex inside the kept planes' regions with
-  /// a tet below this (degrees) is collapsed into a plane neighbour when that raises the
-  /// smallest angle of its tets (collapsePlaneSlivers), and the tets this takes are given back
-  /// by splitting plane edges (refinePlaneEdges), so the count stays; 0 turns both off.
+  /// In every build, after the budget coarsening and the quality pass: a vertex inside the kept
+  /// planes' regions with a tet below this (degrees) is collapsed into a plane neighbour when
+  /// that raises the smallest angle of its tets (collapsePlaneSlivers), the tets this takes are
+  /// given back by splitting plane edges (refinePlaneEdges), so the count stays, and the quality
+  /// pass runs again; up to three rounds. 0 turns it off.
   double sliver_collapse_deg = 10.0;
   /// The plane edge splits that give the tets back keep every child at this angle or above.
   double refine_min_deg = 15.0;
@@ -226,10 +227,12 @@ struct LevelReport {
   /// pass took a level coarsened to the target below the budget, so that it stopped earlier.
   size_t coarsening_goal = 0;
   int coarsening_rounds = 0;
-  /// The sliver collapses after the coarsening (sliver_collapse_deg) and the plane edge splits
-  /// that gave their tets back.
+  /// The sliver collapses after the coarsening and its quality pass (sliver_collapse_deg), the
+  /// plane edge splits that gave their tets back, summed over the rounds (each followed by the
+  /// quality pass again); tets_before is the count before the first round.
   PlaneCoarseningStats sliver_collapses;
   PlaneRefinementStats refinement;
+  int sliver_rounds = 0;
   /// The quality pass (flips inside the slabs, which change no plane or boundary triangle).
   size_t quality_plane_flips = 0;  ///< plane edges flipped (both slabs of a shared plane)
   size_t quality_flips23 = 0, quality_flips32 = 0;
