@@ -221,6 +221,45 @@ TEST_CASE("simplify_layered: a level the quality pass takes below the budget is 
   requireGoodLevel(liver->mesh, *level, 0.9);
 }
 
+TEST_CASE("simplify_layered: sliver collapses and plane edge splits leave fewer slivers, the "
+          "count and the boundary") {
+  // The liver at 90 % on a 30 mm core, with and without the sliver rounds (no fitting or
+  // smoothing, which would move the boundary and the vertices afterwards).
+  const lod::VoxelMeshResult* liver = test::liverVoxelMesh({12, 12, 5});
+  if (!liver) return;
+  lod::LayeredSimplifyOptions options{0.9};
+  options.fixed_scale = 30;
+  options.extra_slabs = 0;
+  options.plane_refinements = 0;
+  options.fit_boundary = false;
+  options.smooth_slivers = false;
+  lod::LayeredSimplifyOptions off = options;
+  off.sliver_collapse_deg = 0;
+  auto with = lod::simplifyLayered(liver->mesh, options);
+  auto without = lod::simplifyLayered(liver->mesh, off);
+  REQUIRE(with.isOk());
+  REQUIRE(without.isOk());
+  INFO(lod::formatLevelReport(with->report));
+  INFO(lod::formatLevelReport(without->report));
+  requireGoodLevel(liver->mesh, *with, 0.9);
+  const lod::LevelReport& w = with->report;
+  const lod::LevelReport& wo = without->report;
+  CHECK(w.sliver_rounds >= 1);
+  CHECK(w.sliver_collapses.removed_shared + w.sliver_collapses.removed_single > 0);
+  CHECK(w.refinement.edges_split > 0);
+  CHECK(wo.sliver_rounds == 0);
+  CHECK(wo.refinement.edges_split == 0);
+  // The splits gave the collapses' tets back: the count the search steers by stays.
+  CHECK(w.refinement.tets_after >= w.sliver_collapses.tets_before);
+  CHECK(w.refinement.tets_after <= w.sliver_collapses.tets_before + 16);
+  // Fewer tets below 5 and 10 degrees, and the same boundary (collapses inside the planes'
+  // regions, splits at exact midpoints): the same volume and distance, up to the sampling.
+  CHECK(w.tets_below[1] < wo.tets_below[1]);
+  CHECK(w.tets_below[2] < wo.tets_below[2]);
+  CHECK(w.volume == Approx(wo.volume).epsilon(1e-9));
+  CHECK(w.hausdorff_mm == Approx(wo.hausdorff_mm).epsilon(0.02));
+}
+
 TEST_CASE("simplify_layered: in place gives the same level and leaves the input as it was") {
   // The liver's voxel mesh is on a lattice, so the in-place call snaps it for the search and
   // must put the positions back before the fitting (which measures against the original).
