@@ -343,7 +343,8 @@ class LevelCoarsener {
       for (size_t i = 0; i < slabs_.size(); ++i) {
         TetCollapser& e = engines_[i];
         for (uint32_t v = 0; v < uint32_t(e.vertexCount()); ++v) {
-          if (!e.used(v) || slabs_[i].vertex_flags[v] != 0 || !e.insidePlaneRegion(v)) continue;
+          if (!e.used(v) || slabs_[i].vertex_flags[v] != 0) continue;
+          if (!e.insidePlaneRegion(v) && !(options_.contour_tolerance_mm > 0)) continue;
           size_t j;
           uint32_t pv;
           if (partner(i, v, &j, &pv) && j < i) continue;  // taken from the lower slab
@@ -359,23 +360,35 @@ class LevelCoarsener {
         if (tets_ <= min_tets) break;
         TetCollapser& e = engines_[i];
         if (!e.used(v) || !sidesOf(i, v, v, sides_)) continue;
-        bool ok = true;
-        for (const Side& s : sides_)
-          ok = ok && movable(s) && engines_[s.slab].insidePlaneRegion(s.v);
-        if (!ok) continue;
+        bool ok = true, inside = true;
+        for (const Side& s : sides_) {
+          ok = ok && movable(s);
+          inside = inside && engines_[s.slab].insidePlaneRegion(s.v);
+        }
+        if (!ok || (!inside && !(options_.contour_tolerance_mm > 0))) continue;
         const double before = worstAround(sides_, false);
         if (before >= target_deg) continue;
+        // Inside every region: any plane neighbour. On a contour: along it, within the contour
+        // tolerance (contourCost: the pinch rules, and the error the vertex already carries).
+        auto sidesFor = [&](uint32_t u) {
+          if (inside) return sidesOf(i, v, u, sides_);
+          return contourCost(i, v, u, nullptr) != kNever;
+        };
         e.neighbours(v, nb_);
+        const std::vector<uint32_t> around = nb_;
         std::vector<std::pair<double, uint32_t>> options;  // (-angle after, u)
-        for (uint32_t u : nb_) {
-          if (e.plane(u) != e.plane(v) || !sidesOf(i, v, u, sides_)) continue;
+        for (uint32_t u : around) {
+          if (e.plane(u) != e.plane(v) || !sidesFor(u)) continue;
           const double after = worstAround(sides_, true);
           if (after > before) options.emplace_back(-after, u);
         }
         std::sort(options.begin(), options.end());
+        std::vector<PointKey> others;
         for (const auto& [negative_after, u] : options) {
           (void)negative_after;
-          if (!sidesOf(i, v, u, sides_)) continue;
+          const double cost = inside ? 0 : contourCost(i, v, u, &others);
+          if (!inside && cost == kNever) continue;
+          if (inside && !sidesOf(i, v, u, sides_)) continue;
           // The tets on the edge go: never below min_tets.
           size_t on_edge = 0;
           for (const Side& s : sides_) {
@@ -386,10 +399,19 @@ class LevelCoarsener {
             }
           }
           if (tets_ < min_tets + on_edge) continue;
+          const PointKey ku = keyOf(i, u);
           auto done = commit(sides_);
           if (!done) return done.status();
           if (*done) {
             changed = true;
+            if (!inside) {
+              ++stats_.removed_contour;
+              others.push_back(ku);
+              for (const PointKey& k : others) {
+                double& carried = carried_[k];
+                carried = std::max(carried, cost);
+              }
+            }
             break;
           }
         }
@@ -453,13 +475,18 @@ Status coarsenLevelPlanes(std::vector<SlabMesh>& slabs, const PlaneCoarseningOpt
 }
 
 Status collapsePlaneSlivers(std::vector<SlabMesh>& slabs, double target_deg, size_t min_tets,
-                            PlaneCoarseningStats* stats) {
+                            PlaneCoarseningStats* stats, double contour_tolerance_mm) {
   if (!(target_deg >= 0) || !(target_deg <= 180))
     return Status(StatusCode::kInvalidArgument,
                   "collapsePlaneSlivers: the angle must be in [0, 180] degrees, got " +
                       std::to_string(target_deg));
   const auto start = std::chrono::steady_clock::now();
+  if (!(contour_tolerance_mm >= 0) || !std::isfinite(contour_tolerance_mm))
+    return Status(StatusCode::kInvalidArgument,
+                  "collapsePlaneSlivers: the contour tolerance must be finite and >= 0, got " +
+                      std::to_string(contour_tolerance_mm));
   PlaneCoarseningOptions options;
+  options.contour_tolerance_mm = contour_tolerance_mm;
   PlaneCoarseningStats local;
   LevelCoarsener coarsener(slabs, options, local);
   TETLOD_RETURN_IF_ERROR(coarsener.build());

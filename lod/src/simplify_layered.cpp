@@ -554,10 +554,13 @@ Status coarsenAndImprove(std::vector<SlabMesh>& slabs, const std::vector<SlabMes
     size_t before = 0;
     for (const SlabMesh& slab : slabs) before += slab.tetCount();
     PlaneCoarseningStats c;
-    TETLOD_RETURN_IF_ERROR(collapsePlaneSlivers(slabs, options.sliver_collapse_deg, 0, &c));
+    TETLOD_RETURN_IF_ERROR(collapsePlaneSlivers(
+        slabs, options.sliver_collapse_deg, 0, &c,
+        coarsen.contour_tolerance_mm > 0 ? options.sliver_contour_ratio * attempt.tolerance : 0));
     if (round == 0) collapsed.tets_before = refined.tets_before = before;
     collapsed.removed_shared += c.removed_shared;
     collapsed.removed_single += c.removed_single;
+    collapsed.removed_contour += c.removed_contour;
     collapsed.refused += c.refused;
     collapsed.tets_after = c.tets_after;
     if (c.tets_after >= before) break;

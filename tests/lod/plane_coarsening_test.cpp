@@ -251,3 +251,40 @@ TEST_CASE("plane_coarsening: sliver collapses remove slivers and keep the bounda
   CHECK(collapsePlaneSlivers(clean, -1).code() == StatusCode::kInvalidArgument);
   CHECK(collapsePlaneSlivers(clean, std::nan("")).code() == StatusCode::kInvalidArgument);
 }
+
+TEST_CASE("plane_coarsening: sliver collapses along the contours stay within their tolerance") {
+  // A level coarsened inside its plane regions has slivers at its contours too, whose straight
+  // runs of voxel steps can move along themselves.
+  std::vector<SlabMesh> slabs = liverSlabs();
+  if (slabs.empty()) return;
+  REQUIRE(coarsenLevelPlanes(slabs, {}).isOk());
+  const TetMesh before = assembleLevel(slabs, 1);
+  test::requireValidTetMesh(before);
+  std::vector<SlabMesh> inside_only = slabs;
+  PlaneCoarseningStats inside_stats, stats;
+  const double tolerance = 1.0;  // mm
+  REQUIRE(collapsePlaneSlivers(inside_only, 10, 0, &inside_stats).isOk());
+  REQUIRE(collapsePlaneSlivers(slabs, 10, 0, &stats, tolerance).isOk());
+  const TetMesh inside = assembleLevel(inside_only, 1), after = assembleLevel(slabs, 1);
+  test::requireValidTetMesh(after);
+  CHECK(inside_stats.removed_contour == 0);
+  CHECK(boundaryDistance(before, inside, {}).hausdorff < 1e-4);  // mm (the samples round)
+  CHECK(stats.removed_contour > 0);
+  CHECK(countBelow(after, 10) < countBelow(inside, 10));
+  const MeshReport a = checkTetMesh(before), b = checkTetMesh(after);
+  CHECK(b.components == a.components);
+  CHECK(b.boundary_components == a.boundary_components);
+  CHECK(b.layers.planes == a.layers.planes);
+  // The contours moved in their planes by at most the tolerance (the error each collapse adds
+  // to its neighbours is carried, so a chain of them stays within it too).
+  const SurfaceDistance d = boundaryDistance(before, after, {});
+  CHECK(d.hausdorff <= tolerance * (1 + 1e-6));
+  std::printf("sliver collapses along the contours (%.1f mm): tets below 10 deg %zu (inside only "
+              "%zu, before %zu), %zu contour vertices collapsed, Hausdorff %.3f mm\n",
+              tolerance, countBelow(after, 10), countBelow(inside, 10), countBelow(before, 10),
+              stats.removed_contour, d.hausdorff);
+  std::vector<SlabMesh> copy = liverSlabs();
+  CHECK(collapsePlaneSlivers(copy, 10, 0, nullptr, -1.0).code() == StatusCode::kInvalidArgument);
+  CHECK(collapsePlaneSlivers(copy, 10, 0, nullptr, std::nan("")).code() ==
+        StatusCode::kInvalidArgument);
+}

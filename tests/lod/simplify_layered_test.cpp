@@ -235,10 +235,14 @@ TEST_CASE("simplify_layered: sliver collapses and plane edge splits leave fewer 
   options.smooth_slivers = false;
   lod::LayeredSimplifyOptions off = options;
   off.sliver_collapse_deg = 0;
-  auto with = lod::simplifyLayered(liver->mesh, options);
+  lod::LayeredSimplifyOptions inside_only = options;  // contour vertices stay
+  inside_only.sliver_contour_ratio = 0;
+  auto with = lod::simplifyLayered(liver->mesh, inside_only);
   auto without = lod::simplifyLayered(liver->mesh, off);
+  auto along = lod::simplifyLayered(liver->mesh, options);
   REQUIRE(with.isOk());
   REQUIRE(without.isOk());
+  REQUIRE(along.isOk());
   INFO(lod::formatLevelReport(with->report));
   INFO(lod::formatLevelReport(without->report));
   requireGoodLevel(liver->mesh, *with, 0.9);
@@ -258,6 +262,18 @@ TEST_CASE("simplify_layered: sliver collapses and plane edge splits leave fewer 
   CHECK(w.tets_below[2] < wo.tets_below[2]);
   CHECK(w.volume == Approx(wo.volume).epsilon(1e-9));
   CHECK(w.hausdorff_mm == Approx(wo.hausdorff_mm).epsilon(0.02));
+  // Along the contours too (the default): fewer slivers still, the contours moved by at most
+  // the ratio of the thinning tolerance, the count within 1 % (the flips after each round take
+  // a few tets).
+  INFO(lod::formatLevelReport(along->report));
+  requireGoodLevel(liver->mesh, *along, 0.9);
+  const lod::LevelReport& a = along->report;
+  CHECK(a.sliver_collapses.removed_contour > 0);
+  CHECK(a.tets_below[1] <= w.tets_below[1]);
+  CHECK(std::abs(double(a.refinement.tets_after) - double(a.sliver_collapses.tets_before)) <=
+        0.01 * double(a.sliver_collapses.tets_before));
+  CHECK(a.hausdorff_mm <=
+        wo.hausdorff_mm * 1.02 + options.sliver_contour_ratio * a.tolerance);
 }
 
 TEST_CASE("simplify_layered: in place gives the same level and leaves the input as it was") {

@@ -66,10 +66,14 @@ Status coarsenLevelPlanes(std::vector<SlabMesh>& slabs, const PlaneCoarseningOpt
 /// both slabs of a shared plane at once, with the rules of coarsenLevelPlanes (so the boundary's
 /// geometry does not change and the two sides stay identical). Worst star first, at most four
 /// passes; a collapse that would leave fewer than `min_tets` tets (it removes the tets on its
-/// edge) is not taken. The stats count the collapses (removed_shared, removed_single, refused,
-/// tets_before, tets_after). Deterministic. kInvalidArgument for an angle outside [0, 180] or a
-/// malformed slab.
+/// edge) is not taken. With `contour_tolerance_mm` > 0, a contour vertex of a sliver may also be
+/// collapsed along its contour, into a contour neighbour, with coarsenLevelPlanes' contour rules
+/// (the contour moves by at most that much in its plane, the regions do not come to pinch). The
+/// stats count the collapses (removed_shared, removed_single, removed_contour of them along a
+/// contour, refused, tets_before, tets_after). Deterministic. kInvalidArgument for an angle
+/// outside [0, 180], a negative or non-finite tolerance or a malformed slab.
 Status collapsePlaneSlivers(std::vector<SlabMesh>& slabs, double target_deg, size_t min_tets = 0,
-                            PlaneCoarseningStats* stats = nullptr);
+                            PlaneCoarseningStats* stats = nullptr,
+                            double contour_tolerance_mm = 0);
 
 }  // namespace tetlod::lod

@@ -107,6 +107,9 @@ struct LayeredSimplifyOptions {
   /// given back by splitting plane edges (refinePlaneEdges), so the count stays, and the quality
   /// pass runs again; up to three rounds. 0 turns it off.
   double sliver_collapse_deg = 10.0;
+  /// The sliver collapses may move a contour along itself by this fraction of the contour
+  /// thinning tolerance (0: contour vertices stay).
+  double sliver_contour_ratio = 0.1;
   /// The plane edge splits that give the tets back keep every child at this angle or above.
   double refine_min_deg = 15.0;
   /// Contour thinning: a contour corner turning by more than this (degrees) is kept.
