@@ -474,6 +474,8 @@ struct Attempt {
   PlaneCoarseningStats sliver_collapses;
   PlaneRefinementStats refinement;
   int sliver_rounds = 0;
+  std::vector<SlabMesh> slabs;    // the level's slabs (mesh is their assembly)
+  bool contours_movable = false;  // the coarsening could move contours (no pinch made it stop)
   detail::SlabQualityStats quality;
   detail::PlaneQualityStats plane_quality;
   detail::PinchRepairStats pinch;
@@ -482,6 +484,77 @@ struct Attempt {
   double seconds = 0;
   BuildTimes times;
 };
+
+// The quality pass: flips of plane edges off the contours (on both slabs of a shared plane),
+// then flips inside each slab; neither changes the boundary's geometry. Adds to the attempt's
+// quality statistics.
+Status qualityPass(std::vector<SlabMesh>& slabs, const LayeredSimplifyOptions& options,
+                   Attempt& attempt) {
+  if (options.quality_target_deg <= 0) return Status::ok();
+  for (size_t i = 0; i < slabs.size(); ++i) {
+    if (slabs[i].tetCount() == 0) continue;
+    SlabMesh* below = i > 0 && slabs[i - 1].tetCount() > 0 &&
+                              slabs[i - 1].top_plane == slabs[i].bottom_plane
+                          ? &slabs[i - 1]
+                          : nullptr;
+    TETLOD_RETURN_IF_ERROR(detail::improvePlaneQuality(below, &slabs[i], options.quality_target_deg,
+                                                       &attempt.plane_quality));
+    const bool shared_top = i + 1 < slabs.size() && slabs[i + 1].tetCount() > 0 &&
+                            slabs[i + 1].bottom_plane == slabs[i].top_plane;
+    if (!shared_top)
+      TETLOD_RETURN_IF_ERROR(detail::improvePlaneQuality(
+          &slabs[i], nullptr, options.quality_target_deg, &attempt.plane_quality));
+  }
+  for (SlabMesh& slab : slabs) {
+    if (slab.tetCount() == 0) continue;
+    TETLOD_RETURN_IF_ERROR(checkSlab(slab, options, "improvePlaneQuality"));
+    TETLOD_RETURN_IF_ERROR(
+        detail::improveSlabQuality(slab, options.quality_target_deg, 8, &attempt.quality));
+    TETLOD_RETURN_IF_ERROR(checkSlab(slab, options, "improveSlabQuality"));
+  }
+  return Status::ok();
+}
+
+// The sliver rounds on the chosen level (sliver_collapse_deg): the vertices of slivers
+// collapsed in their planes (inside the regions, and along the contours within
+// `contour_tolerance_mm`), the tets that took given back by plane edge splits, then the quality
+// pass again; up to three rounds, as each round's flips make collapses possible that were not
+// before. Statistics into the attempt's sliver_collapses, refinement and sliver_rounds.
+Status sliverRounds(std::vector<SlabMesh>& slabs, double contour_tolerance_mm,
+                    const LayeredSimplifyOptions& options, Attempt& attempt) {
+  PlaneCoarseningStats& collapsed = attempt.sliver_collapses;
+  PlaneRefinementStats& refined = attempt.refinement;
+  collapsed = PlaneCoarseningStats{};
+  refined = PlaneRefinementStats{};
+  attempt.sliver_rounds = 0;
+  for (int round = 0; options.sliver_collapse_deg > 0 && round < 3; ++round) {
+    size_t before = 0;
+    for (const SlabMesh& slab : slabs) before += slab.tetCount();
+    PlaneCoarseningStats c;
+    TETLOD_RETURN_IF_ERROR(
+        collapsePlaneSlivers(slabs, options.sliver_collapse_deg, 0, &c, contour_tolerance_mm));
+    if (round == 0) collapsed.tets_before = refined.tets_before = before;
+    collapsed.removed_shared += c.removed_shared;
+    collapsed.removed_single += c.removed_single;
+    collapsed.removed_contour += c.removed_contour;
+    collapsed.refused += c.refused;
+    collapsed.tets_after = c.tets_after;
+    if (c.tets_after >= before) break;
+    PlaneRefinementOptions refine;
+    refine.target_tets = before;
+    refine.min_dihedral_deg = options.refine_min_deg;
+    PlaneRefinementStats r;
+    TETLOD_RETURN_IF_ERROR(refinePlaneEdges(slabs, refine, &r));
+    refined.edges_split += r.edges_split;
+    refined.refused_quality += r.refused_quality;
+    refined.refused_midpoint += r.refused_midpoint;
+    refined.rounds += r.rounds;
+    refined.tets_after = r.tets_after;
+    ++attempt.sliver_rounds;
+    TETLOD_RETURN_IF_ERROR(qualityPass(slabs, options, attempt));
+  }
+  return Status::ok();
+}
 
 // The budget's last step (buildLevel): from the conformed slabs, in-plane collapses down to
 // `goal` tets, then the quality pass, into `slabs`. The attempt's coarsening and quality
@@ -511,72 +584,9 @@ Status coarsenAndImprove(std::vector<SlabMesh>& slabs, const std::vector<SlabMes
     if (pinch.non_manifold_edges.first.empty() && pinch.non_manifold_vertices.first.empty())
       break;
   }
+  attempt.contours_movable = coarsen.contour_tolerance_mm > 0;
   laps.lap(attempt.times.coarsening);
-  // The quality pass: flips of plane edges off the contours (on both slabs of a shared plane),
-  // then flips inside each slab; neither changes the boundary's geometry.
-  auto qualityPass = [&]() -> Status {
-    if (options.quality_target_deg <= 0) return Status::ok();
-    for (size_t i = 0; i < slabs.size(); ++i) {
-      if (slabs[i].tetCount() == 0) continue;
-      SlabMesh* below = i > 0 && slabs[i - 1].tetCount() > 0 &&
-                                slabs[i - 1].top_plane == slabs[i].bottom_plane
-                            ? &slabs[i - 1]
-                            : nullptr;
-      TETLOD_RETURN_IF_ERROR(detail::improvePlaneQuality(below, &slabs[i],
-                                                         options.quality_target_deg,
-                                                         &attempt.plane_quality));
-      const bool shared_top = i + 1 < slabs.size() && slabs[i + 1].tetCount() > 0 &&
-                              slabs[i + 1].bottom_plane == slabs[i].top_plane;
-      if (!shared_top)
-        TETLOD_RETURN_IF_ERROR(detail::improvePlaneQuality(
-            &slabs[i], nullptr, options.quality_target_deg, &attempt.plane_quality));
-    }
-    for (SlabMesh& slab : slabs) {
-      if (slab.tetCount() == 0) continue;
-      TETLOD_RETURN_IF_ERROR(checkSlab(slab, options, "improvePlaneQuality"));
-      TETLOD_RETURN_IF_ERROR(
-          detail::improveSlabQuality(slab, options.quality_target_deg, 8, &attempt.quality));
-      TETLOD_RETURN_IF_ERROR(checkSlab(slab, options, "improveSlabQuality"));
-    }
-    return Status::ok();
-  };
-  TETLOD_RETURN_IF_ERROR(qualityPass());
-  // Then the vertices of slivers inside the planes' regions collapsed (no boundary geometry
-  // changes), and the tets that took given back by plane edge splits, so that the count the
-  // search steers by stays where the coarsening left it; then the flips again.
-  attempt.sliver_collapses = PlaneCoarseningStats{};
-  attempt.refinement = PlaneRefinementStats{};
-  attempt.sliver_rounds = 0;
-  // Up to three times: each round's flips make collapses possible that were not before.
-  PlaneCoarseningStats& collapsed = attempt.sliver_collapses;
-  PlaneRefinementStats& refined = attempt.refinement;
-  for (int round = 0; options.sliver_collapse_deg > 0 && round < 3; ++round) {
-    size_t before = 0;
-    for (const SlabMesh& slab : slabs) before += slab.tetCount();
-    PlaneCoarseningStats c;
-    TETLOD_RETURN_IF_ERROR(collapsePlaneSlivers(
-        slabs, options.sliver_collapse_deg, 0, &c,
-        coarsen.contour_tolerance_mm > 0 ? options.sliver_contour_ratio * attempt.tolerance : 0));
-    if (round == 0) collapsed.tets_before = refined.tets_before = before;
-    collapsed.removed_shared += c.removed_shared;
-    collapsed.removed_single += c.removed_single;
-    collapsed.removed_contour += c.removed_contour;
-    collapsed.refused += c.refused;
-    collapsed.tets_after = c.tets_after;
-    if (c.tets_after >= before) break;
-    PlaneRefinementOptions refine;
-    refine.target_tets = before;
-    refine.min_dihedral_deg = options.refine_min_deg;
-    PlaneRefinementStats r;
-    TETLOD_RETURN_IF_ERROR(refinePlaneEdges(slabs, refine, &r));
-    refined.edges_split += r.edges_split;
-    refined.refused_quality += r.refused_quality;
-    refined.refused_midpoint += r.refused_midpoint;
-    refined.rounds += r.rounds;
-    refined.tets_after = r.tets_after;
-    ++attempt.sliver_rounds;
-    TETLOD_RETURN_IF_ERROR(qualityPass());
-  }
+  TETLOD_RETURN_IF_ERROR(qualityPass(slabs, options, attempt));
   laps.lap(attempt.times.quality);
   return Status::ok();
 }
@@ -717,6 +727,7 @@ StatusOr<Attempt> buildLevel(const TetMesh& input, const LayeredSlabs& layered,
     goal = static_cast<size_t>(std::ceil(double(goal) * target_tets / double(count)));
   }
   attempt.mesh = assembleLevel(slabs, label);
+  attempt.slabs = std::move(slabs);  // for the sliver rounds on the chosen level
   laps.lap(attempt.times.quality);
   attempt.seconds = nowSeconds() - t0;
   return attempt;
@@ -1288,6 +1299,47 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
       }
     } else if (options.trace) {
       options.trace("carved triangles given back: no level within the budget with them");
+    }
+  }
+  // The sliver rounds on the chosen level (sliverRounds). The plane edge splits give back the
+  // tets the collapses take, so the count the search found stays (within the flips' few); kept
+  // when the level is still valid with the input's parts and within the budget.
+  if (options.sliver_collapse_deg > 0 && !chosen.slabs.empty()) {
+    std::vector<SlabMesh> slabs = chosen.slabs;
+    Attempt rounds;
+    const double contour_tolerance =
+        chosen.contours_movable ? options.sliver_contour_ratio * chosen.tolerance : 0.0;
+    TETLOD_RETURN_IF_ERROR(sliverRounds(slabs, contour_tolerance, options, rounds));
+    if (rounds.sliver_rounds > 0) {
+      TetMesh improved = assembleLevel(slabs, label);
+      MeshReport check = checkTetMesh(improved);
+      const double count = double(improved.tetCount());
+      const bool same_parts = check.components == input_report.components &&
+                              check.boundary_components == input_report.boundary_components;
+      if (check.valid() && same_parts && count >= lo_ok && count <= hi_ok) {
+        if (options.trace)
+          options.trace("sliver rounds: tets below 5 deg " +
+                        std::to_string(best_report->tets_below[1]) + " -> " +
+                        std::to_string(check.tets_below[1]) + ", min dihedral " +
+                        fmt("%.3g", best_report->dihedral_min) + " -> " +
+                        fmt("%.3g", check.dihedral_min) + " deg");
+        chosen.mesh = std::move(improved);
+        chosen.slabs = std::move(slabs);
+        chosen.sliver_collapses = rounds.sliver_collapses;
+        chosen.refinement = rounds.refinement;
+        chosen.sliver_rounds = rounds.sliver_rounds;
+        chosen.quality.flips23 += rounds.quality.flips23;
+        chosen.quality.flips32 += rounds.quality.flips32;
+        chosen.quality.edge_removals += rounds.quality.edge_removals;
+        chosen.plane_quality.flips += rounds.plane_quality.flips;
+        best_report = std::move(check);
+        // Contour moves change the boundary: measure it again.
+        if (rounds.sliver_collapses.removed_contour > 0) measured.reset();
+      } else {
+        report.fallbacks.push_back(
+            {"sliver rounds undone: the level failed the checker, lost a part or left the budget",
+             1});
+      }
     }
   }
   const MeshReport& level_report = *best_report;

@@ -253,9 +253,10 @@ TEST_CASE("simplify_layered: sliver collapses and plane edge splits leave fewer 
   CHECK(w.refinement.edges_split > 0);
   CHECK(wo.sliver_rounds == 0);
   CHECK(wo.refinement.edges_split == 0);
-  // The splits gave the collapses' tets back: the count the search steers by stays.
-  CHECK(w.refinement.tets_after >= w.sliver_collapses.tets_before);
-  CHECK(w.refinement.tets_after <= w.sliver_collapses.tets_before + 16);
+  // The splits gave the collapses' tets back: the count the search found stays, within the
+  // few tets the flips after each round take.
+  CHECK(std::abs(double(w.refinement.tets_after) - double(w.sliver_collapses.tets_before)) <=
+        0.01 * double(w.sliver_collapses.tets_before));
   // Fewer tets below 5 and 10 degrees, and the same boundary (collapses inside the planes'
   // regions, splits at exact midpoints): the same volume and distance, up to the sampling.
   CHECK(w.tets_below[1] < wo.tets_below[1]);
@@ -263,8 +264,7 @@ TEST_CASE("simplify_layered: sliver collapses and plane edge splits leave fewer 
   CHECK(w.volume == Approx(wo.volume).epsilon(1e-9));
   CHECK(w.hausdorff_mm == Approx(wo.hausdorff_mm).epsilon(0.02));
   // Along the contours too (the default): fewer slivers still, the contours moved by at most
-  // the ratio of the thinning tolerance, the count within 1 % (the flips after each round take
-  // a few tets).
+  // the ratio of the thinning tolerance, the count within 1 %.
   INFO(lod::formatLevelReport(along->report));
   requireGoodLevel(liver->mesh, *along, 0.9);
   const lod::LevelReport& a = along->report;
