@@ -540,8 +540,10 @@ Status sliverRounds(std::vector<SlabMesh>& slabs, double contour_tolerance_mm,
     collapsed.refused += c.refused;
     collapsed.tets_after = c.tets_after;
     if (c.tets_after >= before) break;
+    // Back to the count before the first round (the flips of a round may add tets or take
+    // them: the next round's splits make up for it).
     PlaneRefinementOptions refine;
-    refine.target_tets = before;
+    refine.target_tets = collapsed.tets_before;
     refine.min_dihedral_deg = options.refine_min_deg;
     PlaneRefinementStats r;
     TETLOD_RETURN_IF_ERROR(refinePlaneEdges(slabs, refine, &r));
@@ -1316,7 +1318,11 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
       const double count = double(improved.tetCount());
       const bool same_parts = check.components == input_report.components &&
                               check.boundary_components == input_report.boundary_components;
-      if (check.valid() && same_parts && count >= lo_ok && count <= hi_ok) {
+      // Within the budget; at a fixed scale (whose level may miss it), within 1 % of the count.
+      const double was = double(chosen.mesh.tetCount());
+      const bool on_budget = options.fixed_scale > 0 ? std::abs(count - was) <= 0.01 * was
+                                                     : count >= lo_ok && count <= hi_ok;
+      if (check.valid() && same_parts && on_budget) {
         if (options.trace)
           options.trace("sliver rounds: tets below 5 deg " +
                         std::to_string(best_report->tets_below[1]) + " -> " +
@@ -1336,9 +1342,19 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
         // Contour moves change the boundary: measure it again.
         if (rounds.sliver_collapses.removed_contour > 0) measured.reset();
       } else {
-        report.fallbacks.push_back(
-            {"sliver rounds undone: the level failed the checker, lost a part or left the budget",
-             1});
+        std::string why;
+        if (!check.valid()) {
+          const auto problems = check.problems();
+          why = "the level failed the checker (" +
+                (problems.empty() ? std::string("?") : problems.front()) + ")";
+        } else if (!same_parts) {
+          why = "the level lost or split a part";
+        } else {
+          why = "the count went from " + std::to_string(size_t(was)) + " to " +
+                std::to_string(size_t(count)) +
+                (options.fixed_scale > 0 ? " (more than 1 %)" : " (out of the budget)");
+        }
+        report.fallbacks.push_back({"sliver rounds undone: " + why, 1});
       }
     }
   }
