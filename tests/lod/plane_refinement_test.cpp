@@ -22,20 +22,8 @@ namespace {
 // Three one-layer slabs of the liver at 12 x 12 x 5 (layers 9, 10, 11), coarsened inside their
 // plane regions: a conforming level with long plane edges.
 std::vector<SlabMesh> coarsenedLiverSlabs() {
-  const VoxelMeshResult* liver = test::liverVoxelMesh({12, 12, 5});
-  if (!liver) return {};
-  auto model = analyzeLayeredModel(liver->mesh);
-  REQUIRE(model.isOk());
-  std::vector<SlabMesh> slabs;
-  for (size_t layer = 9; layer < 12; ++layer) {
-    LayerSlab one;
-    one.first_layer = layer;
-    one.layer_count = 1;
-    one.input_tets = model->tets_per_layer[layer];
-    auto slab = extractSlab(liver->mesh, *model, one, slabs.size());
-    REQUIRE(slab.isOk());
-    slabs.push_back(std::move(*slab));
-  }
+  std::vector<SlabMesh> slabs = test::liverOneLayerSlabs();
+  if (slabs.empty()) return {};
   REQUIRE(coarsenLevelPlanes(slabs, {}).isOk());
   return slabs;
 }

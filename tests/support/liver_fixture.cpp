@@ -5,6 +5,7 @@
 #include <memory>
 
 #include "test_support.h"
+#include "tetlod/lod/layered_model.h"
 #include "tetlod/io/volume_io.h"
 
 namespace tetlod::test {
@@ -45,6 +46,24 @@ const lod::LayeredLevel* liverLevelAsBuilt() {
   REQUIRE(built.isOk());
   level = std::make_unique<lod::LayeredLevel>(std::move(built).value());
   return level.get();
+}
+
+std::vector<lod::SlabMesh> liverOneLayerSlabs() {
+  const lod::VoxelMeshResult* liver = liverVoxelMesh({12, 12, 5});
+  if (!liver) return {};
+  auto model = lod::analyzeLayeredModel(liver->mesh);
+  REQUIRE(model.isOk());
+  std::vector<lod::SlabMesh> slabs;
+  for (size_t layer = 9; layer < 12; ++layer) {
+    lod::LayerSlab one;
+    one.first_layer = layer;
+    one.layer_count = 1;
+    one.input_tets = model->tets_per_layer[layer];
+    auto slab = lod::extractSlab(liver->mesh, *model, one, slabs.size());
+    REQUIRE(slab.isOk());
+    slabs.push_back(std::move(*slab));
+  }
+  return slabs;
 }
 
 }  // namespace tetlod::test

@@ -2,8 +2,10 @@
 #pragma once
 
 #include <array>
+#include <vector>
 
 #include "tetlod/lod/simplify_layered.h"
+#include "tetlod/lod/slab_mesh.h"
 #include "tetlod/lod/voxel_mesher.h"
 
 namespace tetlod::test {
@@ -18,5 +20,9 @@ const lod::VoxelMeshResult* liverVoxelMesh(std::array<int, 3> downsample);
 /// smoothing: a level as the method builds it, for the tests of those two passes. Built once per
 /// process; nullptr when the liver is not fetched (see liverVoxelMesh).
 const lod::LayeredLevel* liverLevelAsBuilt();
+
+/// The one-layer slabs of the liver at 12 x 12 x 5 for layers 9, 10 and 11, in order: they
+/// conform on their two shared planes, as the input does. Empty when the liver is not fetched.
+std::vector<lod::SlabMesh> liverOneLayerSlabs();
 
 }  // namespace tetlod::test
