@@ -527,7 +527,7 @@ Status sliverRounds(std::vector<SlabMesh>& slabs, double contour_tolerance_mm,
   collapsed = PlaneCoarseningStats{};
   refined = PlaneRefinementStats{};
   attempt.sliver_rounds = 0;
-  for (int round = 0; options.sliver_collapse_deg > 0 && round < 3; ++round) {
+  for (int round = 0; round < 3; ++round) {
     size_t before = 0;
     for (const SlabMesh& slab : slabs) before += slab.tetCount();
     PlaneCoarseningStats c;
@@ -561,7 +561,6 @@ Status sliverRounds(std::vector<SlabMesh>& slabs, double contour_tolerance_mm,
 // The budget's last step (buildLevel): from the conformed slabs, in-plane collapses down to
 // `goal` tets, then the quality pass, into `slabs`. The attempt's coarsening and quality
 // statistics are those of this call.
-
 Status coarsenAndImprove(std::vector<SlabMesh>& slabs, const std::vector<SlabMesh>& conformed,
                          size_t goal, int32_t label, const LayeredSimplifyOptions& options,
                          Attempt& attempt, Laps& laps) {
