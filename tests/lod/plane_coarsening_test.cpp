@@ -115,16 +115,10 @@ TEST_CASE("plane_coarsening: contour vertices move along their contours within t
 
 namespace {
 
-// Tets of the level with a dihedral angle below `deg`.
-size_t countBelow(const TetMesh& mesh, double deg) {
-  size_t n = 0;
-  for (size_t t = 0; t < mesh.tetCount(); ++t) {
-    double p[4][3];
-    for (int k = 0; k < 4; ++k)
-      for (int x = 0; x < 3; ++x) p[k][x] = mesh.positions[3 * size_t(mesh.tets[4 * t + k]) + x];
-    if (detail::minDihedralDeg(p[0], p[1], p[2], p[3]) < deg) ++n;
-  }
-  return n;
+// Tets of the level with a dihedral angle below 10 degrees, as the checker counts them.
+size_t below10(const TetMesh& mesh) {
+  static_assert(kSliverDegrees[2] == 10.0, "the checker's third sliver angle");
+  return checkTetMesh(mesh).tets_below[2];
 }
 
 // Makes slivers: every third vertex inside a shared plane's regions moves 92 % of the way to
@@ -198,7 +192,7 @@ TEST_CASE("plane_coarsening: sliver collapses remove slivers and keep the bounda
   REQUIRE(makeSlivers(slabs) > 10);
   const TetMesh before = assembleLevel(slabs, 1);
   test::requireValidTetMesh(before);
-  const size_t bad_before = countBelow(before, 10);
+  const size_t bad_before = below10(before);
   REQUIRE(bad_before > 20);
   std::vector<SlabMesh> again = slabs;
   PlaneCoarseningStats stats;
@@ -207,7 +201,7 @@ TEST_CASE("plane_coarsening: sliver collapses remove slivers and keep the bounda
   const TetMesh after = assembleLevel(slabs, 1);
   test::requireValidTetMesh(after);
   const MeshReport a = checkTetMesh(before), b = checkTetMesh(after);
-  const size_t bad_after = countBelow(after, 10);
+  const size_t bad_after = below10(after);
   // Each collapse replaces a vertex's tets by tets whose smallest angle is larger than theirs.
   CHECK(bad_after < bad_before / 2);
   CHECK(b.dihedral_min > a.dihedral_min);
@@ -252,7 +246,7 @@ TEST_CASE("plane_coarsening: sliver collapses along the contours stay within the
   CHECK(inside_stats.removed_contour == 0);
   CHECK(boundaryDistance(before, inside, {}).hausdorff < 1e-4);  // mm (the samples round)
   CHECK(stats.removed_contour > 0);
-  CHECK(countBelow(after, 10) < countBelow(inside, 10));
+  CHECK(below10(after) < below10(inside));
   const MeshReport a = checkTetMesh(before), b = checkTetMesh(after);
   CHECK(b.components == a.components);
   CHECK(b.boundary_components == a.boundary_components);
@@ -263,7 +257,7 @@ TEST_CASE("plane_coarsening: sliver collapses along the contours stay within the
   CHECK(d.hausdorff <= tolerance * (1 + 1e-6));
   std::printf("sliver collapses along the contours (%.1f mm): tets below 10 deg %zu (inside only "
               "%zu, before %zu), %zu contour vertices collapsed, Hausdorff %.3f mm\n",
-              tolerance, countBelow(after, 10), countBelow(inside, 10), countBelow(before, 10),
+              tolerance, below10(after), below10(inside), below10(before),
               stats.removed_contour, d.hausdorff);
   std::vector<SlabMesh> copy = liverSlabs();
   CHECK(collapsePlaneSlivers(copy, 10, 0, nullptr, -1.0).code() == StatusCode::kInvalidArgument);
