@@ -454,25 +454,48 @@ Status conformSlabs(std::vector<SlabMesh>& input_slabs, PlaneConformityStats* st
   // rounding cannot split), that plane is left to the overlay alone and the others are flipped
   // again; the planes are independent, so one such plane does not cost the others their flips.
   // If the overlay fails on a plane that was not flipped, it is tried on the slabs as given.
+  //
+  // The flips of the pair of slabs (i, i + 1) read slab i as the pair below left it, so a round
+  // repeats the last one's flips up to the first pair whose plane joined `overlay_only`: those
+  // pairs are kept (their slabs and counts), and the round starts there, from that slab as it
+  // was before its pair's flips.
+  const size_t n = input_slabs.size();
   std::vector<SlabMesh> slabs;
+  std::vector<SlabMesh> before_flips(n);  // slab i after pair i - 1's flips, before pair i's
+  std::vector<detail::PlaneFlipStats> pair_flips(n);
   std::set<size_t> overlay_only;  // planes (input plane index) not flipped
   PlaneConformityStats flipped_stats;
   Status status;
   size_t failed = SIZE_MAX;
-  for (size_t round = 0; round <= input_slabs.size(); ++round) {
-    slabs = input_slabs;
-    flipped_stats = local;
+  size_t kept_pairs = 0;  // pairs [0, kept_pairs) as in the last round
+  size_t last_done = 0;   // pairs the last round flipped (or passed over)
+  for (size_t round = 0; round <= n; ++round) {
+    if (kept_pairs == 0) {
+      slabs = input_slabs;
+    } else {
+      // Slabs past the last round's pairs are as given; slab kept_pairs is then too when no
+      // pair of the last round touched its top.
+      if (kept_pairs < last_done) slabs[kept_pairs] = before_flips[kept_pairs];
+      for (size_t k = kept_pairs + 1; k <= last_done && k < n; ++k) slabs[k] = input_slabs[k];
+    }
     status = Status::ok();
     failed = SIZE_MAX;
-    for (size_t i = 0; i + 1 < slabs.size() && status.isOk(); ++i) {
+    size_t pairs_done = kept_pairs;
+    for (size_t i = kept_pairs; i + 1 < n && status.isOk(); ++i) {
+      pairs_done = i + 1;
+      before_flips[i] = slabs[i];
+      pair_flips[i] = detail::PlaneFlipStats{};
       if (slabs[i].top_plane != slabs[i + 1].bottom_plane) continue;
       if (overlay_only.count(slabs[i].top_plane)) continue;
-      detail::PlaneFlipStats flips;
-      status = detail::flipSharedPlane(slabs[i], slabs[i + 1], &flips);
+      status = detail::flipSharedPlane(slabs[i], slabs[i + 1], &pair_flips[i]);
       if (!status.isOk()) {
         status = status.withContext(planeName(slabs[i].top_plane, slabs[i].z_top));
         failed = slabs[i].top_plane;
       }
+    }
+    flipped_stats = local;
+    for (size_t i = 0; i < pairs_done; ++i) {
+      const detail::PlaneFlipStats& flips = pair_flips[i];
       flipped_stats.inserted_vertices += flips.inserted_in_faces + flips.inserted_on_edges;
       flipped_stats.flips += flips.flips;
       flipped_stats.flips_refused += flips.flips_refused;
@@ -483,6 +506,7 @@ Status conformSlabs(std::vector<SlabMesh>& input_slabs, PlaneConformityStats* st
     if (status.isOk() || failed == SIZE_MAX) break;
     // A refinement that fails is reported on one of its slab's planes; the fault may come from
     // the other one, so a plane that fails again takes its slabs' other planes with it.
+    const std::set<size_t> was = overlay_only;
     if (!overlay_only.insert(failed).second) {
       bool more = false;
       for (const SlabMesh& slab : input_slabs) {
@@ -490,6 +514,15 @@ Status conformSlabs(std::vector<SlabMesh>& input_slabs, PlaneConformityStats* st
         if (slab.bottom_plane == failed) more = overlay_only.insert(slab.top_plane).second || more;
       }
       if (!more) break;
+    }
+    last_done = pairs_done;
+    kept_pairs = pairs_done;
+    for (size_t i = 0; i < pairs_done; ++i) {
+      const size_t plane = input_slabs[i].top_plane;
+      if (overlay_only.count(plane) && !was.count(plane)) {
+        kept_pairs = i;
+        break;
+      }
     }
   }
   if (status.isOk()) {
