@@ -27,6 +27,18 @@ std::vector<SlabMesh> liverSlabs() { return test::liverOneLayerSlabs(); }
 
 double volume(const TetMesh& mesh) { return checkTetMesh(mesh).tet_volume; }
 
+/// `after` has the parts, boundary shells and planes of `before`, and its boundary is within
+/// `tolerance` (mm) of before's; returns that distance.
+double requireSamePartsWithin(const TetMesh& before, const TetMesh& after, double tolerance) {
+  const MeshReport a = checkTetMesh(before), b = checkTetMesh(after);
+  CHECK(b.components == a.components);
+  CHECK(b.boundary_components == a.boundary_components);
+  CHECK(b.layers.planes == a.layers.planes);
+  const double d = boundaryDistance(before, after, {}).hausdorff;
+  CHECK(d <= tolerance * (1 + 1e-6));
+  return d;
+}
+
 }  // namespace
 
 TEST_CASE("plane_coarsening: collapsing plane vertices keeps a conforming, valid level and its "
@@ -94,19 +106,14 @@ TEST_CASE("plane_coarsening: contour vertices move along their contours within t
   CHECK(stats.removed_contour > 0);
   CHECK(stats.tets_after < inside_stats.tets_after);
   CHECK(inside_stats.removed_contour == 0);
-  const MeshReport a = checkTetMesh(before), b = checkTetMesh(after);
-  CHECK(b.components == a.components);
-  CHECK(b.boundary_components == a.boundary_components);
-  CHECK(b.layers.planes == a.layers.planes);
   // The boundary moved by at most the tolerance: every contour point stays within it in its
   // plane, and the lateral triangles between two planes follow their contours.
-  const SurfaceDistance d = boundaryDistance(before, after, {});
-  CHECK(d.hausdorff <= tolerance * (1 + 1e-6));
-  CHECK(d.hausdorff > 0);
+  const double hausdorff = requireSamePartsWithin(before, after, tolerance);
+  CHECK(hausdorff > 0);
   std::printf("plane coarsening with contours (%.1f mm): tets %zu -> %zu (inside only %zu), %zu "
               "contour vertices moved, Hausdorff %.3f mm\n",
               tolerance, stats.tets_before, stats.tets_after, inside_stats.tets_after,
-              stats.removed_contour, d.hausdorff);
+              stats.removed_contour, hausdorff);
   // Bad tolerances are refused.
   std::vector<SlabMesh> copy = liverSlabs();
   CHECK(coarsenLevelPlanes(copy, {0, -1.0}).code() == StatusCode::kInvalidArgument);
@@ -247,18 +254,13 @@ TEST_CASE("plane_coarsening: sliver collapses along the contours stay within the
   CHECK(boundaryDistance(before, inside, {}).hausdorff < 1e-4);  // mm (the samples round)
   CHECK(stats.removed_contour > 0);
   CHECK(below10(after) < below10(inside));
-  const MeshReport a = checkTetMesh(before), b = checkTetMesh(after);
-  CHECK(b.components == a.components);
-  CHECK(b.boundary_components == a.boundary_components);
-  CHECK(b.layers.planes == a.layers.planes);
   // The contours moved in their planes by at most the tolerance (the error each collapse adds
   // to its neighbours is carried, so a chain of them stays within it too).
-  const SurfaceDistance d = boundaryDistance(before, after, {});
-  CHECK(d.hausdorff <= tolerance * (1 + 1e-6));
+  const double hausdorff = requireSamePartsWithin(before, after, tolerance);
   std::printf("sliver collapses along the contours (%.1f mm): tets below 10 deg %zu (inside only "
               "%zu, before %zu), %zu contour vertices collapsed, Hausdorff %.3f mm\n",
               tolerance, below10(after), below10(inside), below10(before),
-              stats.removed_contour, d.hausdorff);
+              stats.removed_contour, hausdorff);
   std::vector<SlabMesh> copy = liverSlabs();
   CHECK(collapsePlaneSlivers(copy, 10, 0, nullptr, -1.0).code() == StatusCode::kInvalidArgument);
   CHECK(collapsePlaneSlivers(copy, 10, 0, nullptr, std::nan("")).code() ==
