@@ -452,13 +452,13 @@ Status conformSlabs(std::vector<SlabMesh>& input_slabs, PlaneConformityStats* st
   // were; the overlay then resolves what they could not. Where the flips or the overlay after
   // them fail on a plane (the flips' inserted vertices can leave thin faces that the overlay's
   // rounding cannot split), that plane is left to the overlay alone and the others are flipped
-  // again; the planes are independent, so one such plane does not cost the others their flips.
-  // If the overlay fails on a plane that was not flipped, it is tried on the slabs as given.
+  // again, so one such plane does not cost the others their flips. If the overlay fails on a
+  // plane that was not flipped, it is tried on the slabs as given.
   //
-  // The flips of the pair of slabs (i, i + 1) read slab i as the pair below left it, so a round
-  // repeats the last one's flips up to the first pair whose plane joined `overlay_only`: those
-  // pairs are kept (their slabs and counts), and the round starts there, from that slab as it
-  // was before its pair's flips.
+  // The planes are not independent in time: the flips of the pair of slabs (i, i + 1) read
+  // slab i as the pair below left it. So a round repeats the last one's flips up to the first
+  // pair whose plane joined `overlay_only`: those pairs are kept (their slabs and counts), and
+  // the round starts there, from that slab as it was before its pair's flips.
   const size_t n = input_slabs.size();
   std::vector<SlabMesh> slabs;
   std::vector<SlabMesh> before_flips(n);  // slab i after pair i - 1's flips, before pair i's
@@ -476,7 +476,7 @@ Status conformSlabs(std::vector<SlabMesh>& input_slabs, PlaneConformityStats* st
       // Slabs past the last round's pairs are as given; slab kept_pairs is then too when no
       // pair of the last round touched its top.
       if (kept_pairs < last_done) slabs[kept_pairs] = before_flips[kept_pairs];
-      for (size_t k = kept_pairs + 1; k <= last_done && k < n; ++k) slabs[k] = input_slabs[k];
+      for (size_t k = kept_pairs + 1; k <= last_done; ++k) slabs[k] = input_slabs[k];
     }
     status = Status::ok();
     failed = SIZE_MAX;
