@@ -183,6 +183,8 @@ std::string levelReportToJson(const lod::LevelReport& r, int indent) {
                    {"thinning_tolerance_mm", number(r.tolerance)},
                    {"search_steps", r.search_steps},
                    {"slab_splits", r.slab_splits},
+                   {"layered_slabs", r.layered_slabs},
+                   {"unlayered_slabs", r.unlayered_slabs},
                    {"plane_shifts", r.plane_shifts}};
   doc["surface_simplification"] = {
       {"intermediate_vertices", r.surface.intermediate_vertices},
@@ -268,6 +270,7 @@ std::string levelReportToJson(const lod::LevelReport& r, int indent) {
   doc["time"] = {{"seconds", number(r.seconds)},
                  {"build_seconds", number(r.build_seconds)},
                  {"layering_seconds", number(r.layering_seconds)},
+                 {"unlayered_seconds", number(r.unlayered_seconds)},
                  {"build_steps",
                   {{"thinning", number(b.thinning)},
                    {"slabs", number(b.slabs)},

@@ -302,7 +302,13 @@ class LayeringCache {
     if (!extracted) return extracted.status();
     LayeredOne one;
     one.status = removeIntermediateVertices(*extracted, options, &one.stats);
-    seconds_ += nowSeconds() - t0;
+    const double spent = nowSeconds() - t0;
+    seconds_ += spent;
+    ++slabs_;
+    if (!one.status.isOk()) {
+      ++failed_;
+      failed_seconds_ += spent;
+    }
     // Kept only when layered: a slab that failed is split or moved, never used (and is the
     // extraction's full input tets).
     if (one.status.isOk()) {
@@ -314,6 +320,11 @@ class LayeringCache {
   }
   /// Wall time spent extracting and layering slabs (each once).
   double seconds() const { return seconds_; }
+  /// The slabs extracted and layered (each once); of them, those that could not be layered,
+  /// and the wall time they took.
+  size_t slabs() const { return slabs_; }
+  size_t failed() const { return failed_; }
+  double failedSeconds() const { return failed_seconds_; }
 
   /// The outcome of a level built on slabs with these kept planes, its budget search started
   /// at `start_scale`; null when there is none. The level depends on nothing else, so a plane
@@ -330,6 +341,8 @@ class LayeringCache {
  private:
   std::map<std::pair<size_t, size_t>, LayeredOne> done_;
   double seconds_ = 0;
+  size_t slabs_ = 0, failed_ = 0;
+  double failed_seconds_ = 0;
   std::map<std::pair<std::vector<size_t>, double>, StatusOr<LayeredLevel>> levels_;
   std::optional<StatusOr<PreparedInput>> prepared_;
   TetMesh* in_place_ = nullptr;
@@ -1758,17 +1771,24 @@ namespace {
 StatusOr<LayeredLevel> simplifyLayeredImpl(const TetMesh& input, TetMesh* in_place,
                                            const LayeredSimplifyOptions& options) {
   const double t_start = nowSeconds();
-  double layering_seconds = 0;
+  double layering_seconds = 0, unlayered_seconds = 0;
+  size_t layered_slabs = 0, unlayered_slabs = 0;
   // The cache (the search's layered slabs, levels and prepared input) is gone before the
   // fitting; an input snapped in place has its positions back by then.
   StatusOr<LayeredLevel> level = [&] {
     LayeringCache cache(in_place);
     auto unfitted = simplifyUnfitted(input, options, cache);
     layering_seconds = cache.seconds();
+    layered_slabs = cache.slabs();
+    unlayered_slabs = cache.failed();
+    unlayered_seconds = cache.failedSeconds();
     return unfitted;
   }();
   if (!level) return level;
   level->report.layering_seconds = layering_seconds;
+  level->report.layered_slabs = layered_slabs;
+  level->report.unlayered_slabs = unlayered_slabs;
+  level->report.unlayered_seconds = unlayered_seconds;
   level->report.quality_min_after = level->report.dihedral_min;
   fitBoundary(input, *level, options);
   const double t_smooth = nowSeconds();
@@ -1923,11 +1943,13 @@ std::string formatLevelReport(const LevelReport& r) {
   out += buf;
   const BuildTimes& b = r.build_times;
   std::snprintf(buf, sizeof buf,
-                "Steps       layering %.2f s (all slabs of the search, once each); final build: "
+                "Steps       layering %.2f s (all slabs of the search, once each: %zu slabs, "
+                "%zu of them not layerable, %.2f s); final build: "
                 "thinning %.2f, slabs %.2f (summed over them: contours %.2f, filling %.2f, "
                 "fallback %.2f), conformity %.2f, repair %.2f, coarsening %.2f, quality %.2f s; "
                 "fitting %.2f s, smoothing %.2f s\n",
-                r.layering_seconds, b.thinning, b.slabs, b.slab_contours, b.slab_fill,
+                r.layering_seconds, r.layered_slabs, r.unlayered_slabs, r.unlayered_seconds,
+                b.thinning, b.slabs, b.slab_contours, b.slab_fill,
                 b.slab_fallback, b.conformity, b.repair, b.coarsening, b.quality, r.fit_seconds,
                 r.smooth_seconds);
   out += buf;

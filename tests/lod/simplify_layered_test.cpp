@@ -178,6 +178,13 @@ TEST_CASE("simplify_layered: the liver at 90 % is valid, on budget, layered on i
   CHECK(a->report.layering_seconds > 0);
   CHECK(a->report.layering_seconds + a->report.fit_seconds + a->report.smooth_seconds <=
         a->report.seconds);
+  // Each slab of the level was layered once (cached), and a split or a moved plane follows a
+  // slab that could not be layered; the failures' time is part of the layering's.
+  CHECK(a->report.layered_slabs >= a->report.layers);
+  CHECK(a->report.unlayered_slabs < a->report.layered_slabs);
+  if (a->report.slab_splits + a->report.plane_shifts > 0) CHECK(a->report.unlayered_slabs > 0);
+  CHECK((a->report.unlayered_slabs > 0) == (a->report.unlayered_seconds > 0));
+  CHECK(a->report.unlayered_seconds <= a->report.layering_seconds);
 #if defined(__SANITIZE_ADDRESS__)
   CHECK_FALSE(a->report.boundary_fitted);
   // Under the sanitizers one level is enough (a search takes minutes there); the optimised

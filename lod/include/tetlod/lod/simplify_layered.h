@@ -220,6 +220,12 @@ struct LevelReport {
   /// Wall time of removeIntermediateVertices over the whole search (each layering once: they
   /// are cached), of the sliver smoothing and of the level's final measurement.
   double layering_seconds = 0;
+  /// The layerings behind layering_seconds: the slabs extracted and layered (each once), those
+  /// of them that could not be layered between their planes (split, moved or merged instead),
+  /// and the wall time those failures took (part of layering_seconds).
+  size_t layered_slabs = 0;
+  size_t unlayered_slabs = 0;
+  double unlayered_seconds = 0;
   double smooth_seconds = 0;
   SurfaceSimplificationStats surface;
   ContourThinningStats thinning;  ///< summed over the kept planes
