@@ -58,9 +58,10 @@ struct RateResult {
   char error[400] = {0};
   size_t layers = 0, vertices = 0, tets = 0;
   double target = 0, volume_error = 0, hausdorff_pct = 0, dihedral_min = 0;
-  double total_s = 0, build_s = 0, surface_s = 0, conform_s = 0, fit_s = 0, smooth_s = 0;
+  double total_s = 0, build_s = 0, surface_s = 0, unlayered_s = 0, conform_s = 0, fit_s = 0, smooth_s = 0;
   double peak_over_baseline_mib = 0, level_mib = 0;
   size_t fallbacks = 0, splits = 0, steiner = 0;
+  size_t layered = 0, unlayered = 0;  // slabs layered over the search, and those that failed
   size_t below5 = 0;  // tets with a dihedral angle below 5 degrees
 };
 
@@ -150,6 +151,9 @@ CaseResult runCase(const std::string& path, std::array<int, 3> f) {
     rr.total_s = rep.seconds;
     rr.build_s = rep.build_seconds;
     rr.surface_s = rep.layering_seconds;
+    rr.unlayered_s = rep.unlayered_seconds;
+    rr.unlayered = rep.unlayered_slabs;
+    rr.layered = rep.layered_slabs;
     rr.conform_s = rep.build_times.conformity + rep.build_times.coarsening;
     rr.fit_s = rep.fit_seconds;
     rr.smooth_s = rep.smooth_seconds;
@@ -358,11 +362,11 @@ int main(int argc, char** argv) {
   std::printf("\n\n");
   std::printf("| input | N0 | layers | rate | target | tets | reached | layers out | valid | "
               "Hausdorff | volume | min dihedral | tets < 5° | total (s) | layering (s) | "
-              "build (s) | "
+              "slabs not layerable / layered | of the layering, theirs (s) | build (s) | "
               "of it conformity + coarsening (s) | fitting (s) | smoothing (s) | "
               "N0/total (M/s) | N0/(layering+build) (M/s) | peak - base (MiB) | input (MiB) | "
               "level (MiB) | fallbacks | splits | Steiner |\n");
-  std::printf("|---|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+  std::printf("|---|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
   int failures = 0;
   for (const auto& f : cases) {
     const CaseResult r = inChild<CaseResult>([&] { return runCase(path, f); });
@@ -384,13 +388,13 @@ int main(int argc, char** argv) {
       }
       const double n0 = double(r.input_tets);
       std::printf("| %s | %zu | %zu | %g %% | %.0f | %zu | %.1f %% | %zu | yes | %.2f %% | %+.2f %% | "
-                  "%.1f | %zu | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | %.4f | %.4f | %.1f | "
+                  "%.1f | %zu | %.2f | %.2f | %zu / %zu | %.2f | %.2f | %.2f | %.2f | %.2f | %.4f | %.4f | %.1f | "
                   "%.1f | "
                   "%.2f | %zu | %zu | %zu |\n",
                   label, r.input_tets, r.input_layers, 100 * g_rates[size_t(i)], rr.target, rr.tets,
                   100.0 * (1.0 - double(rr.tets) / n0), rr.layers, rr.hausdorff_pct,
                   100 * rr.volume_error, rr.dihedral_min, rr.below5, rr.total_s, rr.surface_s,
-                  rr.build_s,
+                  rr.unlayered, rr.layered, rr.unlayered_s, rr.build_s,
                   rr.conform_s, rr.fit_s, rr.smooth_s,
                   n0 / rr.total_s / 1e6, n0 / (rr.surface_s + rr.build_s) / 1e6,
                   rr.peak_over_baseline_mib, r.input_mib, rr.level_mib, rr.fallbacks, rr.splits,
