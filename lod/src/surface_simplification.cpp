@@ -5,6 +5,7 @@
 #include "tetlod/lod/surface_simplification.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <map>
@@ -355,6 +356,15 @@ class IntermediateRemover {
   /// Tries the collapses of v in order of preference; true when one was done. `sharp_only`:
   /// only along v's sharp edges; `vertical_only`: only into a vertex with the same (x, y).
   bool remove(uint32_t v, bool sharp_only, bool vertical_only, Reasons* reasons) {
+    // Every rule of a collapse v -> u but the intersection test reads only the stars of v and
+    // of its neighbours (the link and dead-end rules), which change only with their stamps. So
+    // a call that failed without a refusal by intersection fails again, the same way, as long
+    // as neither v nor a neighbour has changed since it started: it is skipped then (its
+    // refusals are not counted again). Calls that collect reasons always run.
+    uint64_t& tried = memo(v).tried[(sharp_only ? 2 : 0) + (vertical_only ? 1 : 0)];
+    if (reasons == nullptr && tried != 0 && unchangedSince(v, tried - 1)) return false;
+    const uint64_t start = engine_.stamp();
+    bool geometric = false;  // a refusal by the intersection test
     engine_.neighbours(v, neighbours_);
     candidates_.clear();
     const bool boundary = engine_.isBoundary(v);
@@ -385,7 +395,10 @@ class IntermediateRemover {
       const CollapseRefusal r = engine_.collapse(v, c.u, PlaneFaceRule::kKeepKeptPlaneFaces);
       count(r, stats_, reasons);
       if (r == CollapseRefusal::kNone) return true;
+      geometric = geometric || r == CollapseRefusal::kIntersection;
     }
+    // (The flips a refused collapse leaves done are changes of v: the next call runs.)
+    tried = geometric ? 0 : start + 1;
     return false;
   }
 
@@ -551,7 +564,19 @@ class IntermediateRemover {
   };
 
   /// The carving candidates of v: its star, then the blockers of each neighbour, fewest first.
+  /// They depend on v's star only (and on which of its tets were filled, a change of v too):
+  /// kept from the last call while v has not changed.
   void carveOptions(uint32_t v, std::vector<CarveOption>& out) {
+    Memo& m = memo(v);
+    if (m.options_at != 0 && engine_.changedAt(v) <= m.options_at - 1) {
+      out = m.options;
+      return;
+    }
+    m.options_at = engine_.stamp() + 1;
+    computeCarveOptions(v, m.options);
+    out = m.options;
+  }
+  void computeCarveOptions(uint32_t v, std::vector<CarveOption>& out) {
     out.clear();
     if (!engine_.isBoundary(v)) return;
     auto filled = [&](const std::vector<uint32_t>& tets) {
@@ -580,9 +605,11 @@ class IntermediateRemover {
   }
 
   /// Carves one option; for a blocker set, tries the collapse it unblocks.
-  bool applyCarve(const CarveOption& o, bool allow_plane_faces) {
+  bool applyCarve(const CarveOption& o, bool allow_plane_faces,
+                  detail::CarveRefusal* refusal = nullptr) {
     detail::CarveResult carved;
     const detail::CarveRefusal r = engine_.carveTets(o.tets, allow_plane_faces, &carved);
+    if (refusal) *refusal = r;
     if (r != detail::CarveRefusal::kNone) {
       ++stats_.rejected_carve;
       return false;
@@ -626,11 +653,26 @@ class IntermediateRemover {
         continue;
       }
       carveOptions(v, options);
-      for (const CarveOption& o : options)
-        if (o.area == 0 && applyCarve(o, false)) {
-          changed = true;
-          break;
+      // The carves that keep the kept-plane faces: their tets lie in star(v), and every rule
+      // but the intersection test and the part's plane faces reads only the stars of v and its
+      // neighbours. Skipped, like remove(), while they were refused for such reasons and
+      // nothing around v has changed.
+      uint64_t& refused = memo(v).carves_refused;
+      if (refused == 0 || !unchangedSince(v, refused - 1)) {
+        const uint64_t start = engine_.stamp();
+        bool local = true;  // every refusal read only the stars around v
+        for (const CarveOption& o : options) {
+          if (o.area != 0) continue;
+          detail::CarveRefusal r = detail::CarveRefusal::kNone;
+          if (applyCarve(o, false, &r)) {
+            changed = true;
+            break;
+          }
+          local = local && r != detail::CarveRefusal::kIntersection &&
+                  r != detail::CarveRefusal::kPlaneRegion;
         }
+        refused = !changed && local ? start + 1 : 0;
+      }
       if (!changed && ++looked <= kMaxAreaSearch)
         for (CarveOption& o : options)
           if (o.area > 0) all.push_back(std::move(o));
@@ -698,6 +740,28 @@ class IntermediateRemover {
   void setRegionArea(double area) { region_area_ = area; }
 
  private:
+  /// What the last calls for one vertex found, to skip calls that would find it again. Each
+  /// stamp is 1 + TetCollapser::stamp() when that call started (0: none kept).
+  struct Memo {
+    /// remove() that failed, by variant: 2 * sharp_only + vertical_only.
+    std::array<uint64_t, 4> tried{};
+    uint64_t options_at = 0;  ///< carveOptions, with its result
+    std::vector<CarveOption> options;
+    uint64_t carves_refused = 0;  ///< the star-local carves of fallback(), all refused
+  };
+  Memo& memo(uint32_t v) {
+    if (memo_.size() != engine_.vertexCount()) memo_.resize(engine_.vertexCount());
+    return memo_[v];
+  }
+  /// Neither v nor a neighbour changed after stamp `since`.
+  bool unchangedSince(uint32_t v, uint64_t since) {
+    if (engine_.changedAt(v) > since) return false;
+    engine_.neighbours(v, around_);
+    for (uint32_t w : around_)
+      if (engine_.changedAt(w) > since) return false;
+    return true;
+  }
+
   const SlabMesh& slab_;
   TetCollapser& engine_;
   SurfaceSimplificationStats& stats_;
@@ -708,6 +772,8 @@ class IntermediateRemover {
   double region_area_ = 0;
   int order_ = 0;
   std::vector<uint32_t> filled_;  ///< tets added by filling (never carved)
+  std::vector<Memo> memo_;
+  std::vector<uint32_t> around_;
   std::vector<uint32_t> neighbours_;
   std::vector<Candidate> candidates_;
 };

@@ -221,6 +221,8 @@ Status TetCollapser::build(const SlabMesh& slab) {
   std::vector<uint32_t> count(n, 0);
   for (uint32_t i : tets_) ++count[i];
   vertex_tets_.assign(n, {});
+  changed_at_.assign(n, 0);
+  change_stamp_ = 0;
   for (size_t v = 0; v < n; ++v) vertex_tets_[v].reserve(count[v]);
   for (size_t t = 0; t < tc; ++t)
     for (int k = 0; k < 4; ++k) vertex_tets_[tets_[4 * t + k]].push_back(uint32_t(t));
@@ -280,6 +282,7 @@ Status TetCollapser::build(const SlabMesh& slab) {
 
 void TetCollapser::killTet(uint32_t t) {
   if (!tet_alive_[t]) return;
+  touchTet(t);
   tet_alive_[t] = 0;
   --alive_tets_;
 }
@@ -611,6 +614,7 @@ uint32_t TetCollapser::addTet(uint32_t a, uint32_t b, uint32_t c, uint32_t d) {
   tet_alive_.push_back(1);
   ++alive_tets_;
   for (uint32_t x : {a, b, c, d}) vertex_tets_[x].push_back(t);
+  touchTet(t);
   return t;
 }
 
@@ -1051,13 +1055,16 @@ CollapseRefusal TetCollapser::collapseOnce(uint32_t v, uint32_t u, PlaneFaceRule
   if (dry_run_) return CollapseRefusal::kNone;
   // Commit.
   for (uint32_t t : s_uv_) {
+    touchTet(t);
     tet_alive_[t] = 0;
     --alive_tets_;
   }
   std::vector<uint32_t>& ulist = vertex_tets_[u];
   for (uint32_t t : s_v_) {
+    touchTet(t);  // v and the tet's other vertices; u below
     for (int k = 0; k < 4; ++k)
       if (tets_[4 * size_t(t) + k] == v) tets_[4 * size_t(t) + k] = u;
+    changed_at_[u] = change_stamp_;
     ulist.push_back(t);
   }
   vertex_tets_[v].clear();

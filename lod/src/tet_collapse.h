@@ -182,6 +182,13 @@ class TetCollapser {
   bool hasEdge(uint32_t a, uint32_t b);
 
   size_t flipCount() const { return flips_; }
+  /// Change stamps, for callers that skip a test whose inputs have not changed: every change of
+  /// a tet (removed, added, renamed, flipped) takes the next stamp and gives it to the tet's
+  /// vertices. stamp() is the last one taken, changedAt(v) the last one given to v (0: none
+  /// since build()). v's star, and with it its boundary faces, quadric and sharp edges, change
+  /// only with a stamp of v.
+  uint64_t stamp() const { return change_stamp_; }
+  uint64_t changedAt(uint32_t v) const { return changed_at_[v]; }
   /// Refuse collapses that leave a vertex strictly between the kept planes whose neighbours all
   /// lie on one kept plane (removeIntermediateVertices turns this on).
   void setRefuseDeadEnds(bool on) { refuse_dead_ends_ = on; }
@@ -228,6 +235,13 @@ class TetCollapser {
   std::vector<std::vector<uint32_t>> sharp_;
   size_t sharp_edge_count_ = 0;
   size_t flips_ = 0;
+  uint64_t change_stamp_ = 0;
+  std::vector<uint64_t> changed_at_;
+  /// Takes the next change stamp for tet t's vertices (before or after it changes).
+  void touchTet(uint32_t t) {
+    ++change_stamp_;
+    for (int k = 0; k < 4; ++k) changed_at_[tets_[4 * size_t(t) + k]] = change_stamp_;
+  }
   bool refuse_dead_ends_ = false;
   std::vector<uint32_t> dead_check_;
   std::vector<uint32_t> zero_tets_;

@@ -1,6 +1,6 @@
-// Tests of the collapse engine's interior edge removal (lod/src/tet_collapse.cpp): 2-3 and 3-2
-// flips remove an interior edge and change nothing else (vertices, boundary, volume, validity);
-// boundary edges are refused untouched.
+// Tests of the collapse engine (lod/src/tet_collapse.cpp): 2-3 and 3-2 flips remove an interior
+// edge and change nothing else (vertices, boundary, volume, validity), boundary edges are
+// refused untouched; the change stamps mark the vertices of every changed tet and no other.
 #include "../../lod/src/tet_collapse.h"
 
 #include <algorithm>
@@ -166,4 +166,69 @@ TEST_CASE("tet_collapse: the edge inside a bipyramid goes with k - 3 2-3 flips a
     CHECK(boundaryOf(mesh) == boundaryOf(before));
     CHECK(checkTetMesh(mesh).tet_volume == Approx(before_report.tet_volume).epsilon(1e-12));
   }
+}
+
+TEST_CASE("tet_collapse: the change stamps mark the vertices of the changed tets, and only them") {
+  const SlabMesh slab = blockSlab();
+  auto fresh = [&](detail::TetCollapser& engine) {
+    REQUIRE(engine.build(slab).isOk());
+    REQUIRE(engine.prepare(0).isOk());
+    CHECK(engine.stamp() == 0);
+    for (uint32_t v = 0; v < engine.vertexCount(); ++v) CHECK(engine.changedAt(v) == 0);
+  };
+  auto starVertices = [](detail::TetCollapser& engine, uint32_t v) {
+    std::vector<uint32_t> out;
+    for (uint32_t t : engine.star(v))
+      for (int k = 0; k < 4; ++k) out.push_back(engine.tet(t)[k]);
+    std::sort(out.begin(), out.end());
+    out.erase(std::unique(out.begin(), out.end()), out.end());
+    return out;
+  };
+  const auto rule = detail::PlaneFaceRule::kKeepKeptPlaneFaces;
+  std::vector<uint32_t> nb;
+
+  // A refused collapse that flips nothing changes no stamp; a collapse taken stamps exactly the
+  // vertices of star(v) (u among them).
+  detail::TetCollapser engine;
+  fresh(engine);
+  size_t refused = 0, taken = 0;
+  for (uint32_t v = 0; v < engine.vertexCount(); ++v) {
+    engine.neighbours(v, nb);
+    for (uint32_t u : nb) {
+      const bool ok = engine.tryCollapse(v, u, rule) == detail::CollapseRefusal::kNone;
+      if (ok && taken > 0) continue;
+      const std::vector<uint32_t> star_vertices = starVertices(engine, v);
+      const uint64_t before = engine.stamp();
+      const size_t flips = engine.flipCount();
+      const auto r = engine.collapse(v, u, rule);
+      if (engine.flipCount() != flips) continue;  // flips may touch tets beyond the star
+      INFO("collapse " << v << " -> " << u);
+      if (r != detail::CollapseRefusal::kNone) {
+        CHECK(engine.stamp() == before);
+        ++refused;
+        continue;
+      }
+      CHECK(engine.stamp() > before);
+      for (uint32_t x = 0; x < engine.vertexCount(); ++x) {
+        const bool in_star = std::binary_search(star_vertices.begin(), star_vertices.end(), x);
+        CHECK((engine.changedAt(x) > before) == in_star);
+        CHECK(engine.changedAt(x) <= engine.stamp());
+      }
+      ++taken;
+      break;
+    }
+  }
+  CHECK(refused > 0);
+  CHECK(taken == 1);
+
+  // An interior edge removed by flips (the bipyramid's) stamps the vertices around it.
+  const SlabMesh pyramid = bipyramid(5);
+  detail::TetCollapser flipper;
+  REQUIRE(flipper.build(pyramid).isOk());
+  REQUIRE(flipper.prepare(0).isOk());
+  std::vector<uint32_t> ring_tets, ring;
+  REQUIRE(flipper.edgeRing(0, 1, ring_tets, ring));
+  REQUIRE(flipper.removeInteriorEdge(0, 1, 8));
+  CHECK(flipper.stamp() > 0);
+  for (uint32_t x = 0; x < flipper.vertexCount(); ++x) CHECK(flipper.changedAt(x) > 0);
 }
