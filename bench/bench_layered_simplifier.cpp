@@ -58,7 +58,8 @@ struct RateResult {
   char error[400] = {0};
   size_t layers = 0, vertices = 0, tets = 0;
   double target = 0, volume_error = 0, hausdorff_pct = 0, dihedral_min = 0;
-  double total_s = 0, build_s = 0, surface_s = 0, unlayered_s = 0, conform_s = 0, fit_s = 0, smooth_s = 0;
+  double total_s = 0, build_s = 0, surface_s = 0, unlayered_s = 0, conform_s = 0, fit_s = 0,
+         smooth_s = 0;
   double peak_over_baseline_mib = 0, level_mib = 0;
   size_t fallbacks = 0, splits = 0, steiner = 0;
   size_t layered = 0, unlayered = 0;  // slabs layered over the search, and those that failed
@@ -388,7 +389,8 @@ int main(int argc, char** argv) {
       }
       const double n0 = double(r.input_tets);
       std::printf("| %s | %zu | %zu | %g %% | %.0f | %zu | %.1f %% | %zu | yes | %.2f %% | %+.2f %% | "
-                  "%.1f | %zu | %.2f | %.2f | %zu / %zu | %.2f | %.2f | %.2f | %.2f | %.2f | %.4f | %.4f | %.1f | "
+                  "%.1f | %zu | %.2f | %.2f | %zu / %zu | %.2f | %.2f | %.2f | %.2f | %.2f | "
+                  "%.4f | %.4f | %.1f | "
                   "%.1f | "
                   "%.2f | %zu | %zu | %zu |\n",
                   label, r.input_tets, r.input_layers, 100 * g_rates[size_t(i)], rr.target, rr.tets,

@@ -361,11 +361,12 @@ class IntermediateRemover {
     // a call that failed without a refusal by intersection fails again, the same way, as long
     // as neither v nor a neighbour has changed since it started: it is skipped then (its
     // refusals are not counted again). Calls that collect reasons always run.
+    engine_.neighbours(v, neighbours_);
     uint64_t& tried = memo(v).tried[(sharp_only ? 2 : 0) + (vertical_only ? 1 : 0)];
-    if (reasons == nullptr && tried != 0 && unchangedSince(v, tried - 1)) return false;
+    if (reasons == nullptr && tried != 0 && unchangedSince(v, neighbours_, tried - 1))
+      return false;
     const uint64_t start = engine_.stamp();
     bool geometric = false;  // a refusal by the intersection test
-    engine_.neighbours(v, neighbours_);
     candidates_.clear();
     const bool boundary = engine_.isBoundary(v);
     const double* pv = engine_.pos(v);
@@ -757,7 +758,12 @@ class IntermediateRemover {
   bool unchangedSince(uint32_t v, uint64_t since) {
     if (engine_.changedAt(v) > since) return false;
     engine_.neighbours(v, around_);
-    for (uint32_t w : around_)
+    return unchangedSince(v, around_, since);
+  }
+  /// The same with v's neighbours given.
+  bool unchangedSince(uint32_t v, const std::vector<uint32_t>& neighbours, uint64_t since) const {
+    if (engine_.changedAt(v) > since) return false;
+    for (uint32_t w : neighbours)
       if (engine_.changedAt(w) > since) return false;
     return true;
   }

@@ -229,7 +229,8 @@ TEST_CASE("cli: simplify and table a layered volume") {
   CHECK(time.at("layering_seconds").get<double>() <= time.at("seconds").get<double>());
   CHECK(time.at("unlayered_seconds").get<double>() >= 0);
   CHECK(time.at("unlayered_seconds").get<double>() <= time.at("layering_seconds").get<double>());
-  CHECK(doc.at("method").at("layered_slabs").get<size_t>() >= doc.at("level").at("layers").get<size_t>());
+  CHECK(doc.at("method").at("layered_slabs").get<size_t>() >=
+        doc.at("level").at("layers").get<size_t>());
   CHECK(doc.at("method").at("unlayered_slabs").get<size_t>() <
         doc.at("method").at("layered_slabs").get<size_t>());
   CHECK(s.out.find("Steps       layering") != std::string::npos);
