@@ -27,6 +27,7 @@ struct SimplifyArgs {
   std::optional<double> scale;
   std::optional<double> tolerance_ratio;
   std::string planes = "chosen";
+  std::string layering = "collapses";
   std::optional<size_t> extra_slabs;
   bool no_fitting = false;
   bool no_smoothing = false;
@@ -39,6 +40,7 @@ struct TableArgs {
   std::string rates = "0.5,0.75,0.9,0.95,0.99";
   std::string json;
   std::string planes = "chosen";
+  std::string layering = "collapses";
   std::optional<size_t> extra_slabs;
   bool no_fitting = false;
   bool no_smoothing = false;
@@ -52,6 +54,20 @@ bool parsePlanes(const std::string& value, lod::LayeredSimplifyOptions* options)
   else return false;
   return true;
 }
+
+// --layering: how a slab's intermediate vertices go (lod::SlabLayering).
+bool parseLayering(const std::string& value, lod::LayeredSimplifyOptions* options) {
+  if (value == "collapses") options->layering = lod::SlabLayering::kCollapses;
+  else if (value == "sections") options->layering = lod::SlabLayering::kSections;
+  else if (value == "collapses-only") options->layering = lod::SlabLayering::kCollapsesOnly;
+  else return false;
+  return true;
+}
+
+constexpr const char* kLayeringHelp =
+    "how a slab loses its intermediate planes: collapses (default: the paper's vertex removal, "
+    "a slab they cannot layer built from its two sections), sections (every slab built from its "
+    "two sections, collapses where that is refused) or collapses-only (a stuck slab is split)";
 
 constexpr const char* kNoFittingHelp =
     "keep the level's boundary vertices where the method put them (no in-plane fitting towards "
@@ -94,6 +110,9 @@ int runSimplify(const SimplifyArgs& args) {
   options.rate = args.rate;
   if (!parsePlanes(args.planes, &options))
     return reportError(cmd, "unknown --planes '" + args.planes + "' (chosen or every-m)");
+  if (!parseLayering(args.layering, &options))
+    return reportError(cmd, "unknown --layering '" + args.layering +
+                                "' (collapses, sections or collapses-only)");
   if (args.scale) options.fixed_scale = *args.scale;
   if (args.tolerance_ratio) options.tolerance_ratio = *args.tolerance_ratio;
   if (args.extra_slabs) options.extra_slabs = *args.extra_slabs;
@@ -150,6 +169,9 @@ int runTable(const TableArgs& args) {
   lod::LayeredSimplifyOptions planes;
   if (!parsePlanes(args.planes, &planes))
     return reportError(cmd, "unknown --planes '" + args.planes + "' (chosen or every-m)");
+  if (!parseLayering(args.layering, &planes))
+    return reportError(cmd, "unknown --layering '" + args.layering +
+                                "' (collapses, sections or collapses-only)");
   auto input = loadLayeredInput(args.input, args.mesh, /*verbose=*/true);
   if (!input) return reportError(cmd, input.status());
   lod::CheckOptions quick;
@@ -166,6 +188,7 @@ int runTable(const TableArgs& args) {
     lod::LayeredSimplifyOptions options;
     options.rate = rates[i];
     options.adaptive_planes = planes.adaptive_planes;
+    options.layering = planes.layering;
     if (args.extra_slabs) options.extra_slabs = *args.extra_slabs;
     if (args.no_fitting) options.fit_boundary = false;
     if (args.no_smoothing) options.smooth_slivers = false;
@@ -219,6 +242,7 @@ Command addSimplifyCommand(CLI::App& parent) {
   app->add_option("--scale", args->scale,
                   "fixed core grid spacing in mm instead of the budget search");
   app->add_option("--planes", args->planes, kPlanesHelp);
+  app->add_option("--layering", args->layering, kLayeringHelp);
   app->add_option("--extra-slabs", args->extra_slabs, kExtraSlabsHelp);
   app->add_flag("--no-fitting", args->no_fitting, kNoFittingHelp);
   app->add_flag("--no-smoothing", args->no_smoothing, kNoSmoothingHelp);
@@ -241,6 +265,7 @@ Command addTableCommand(CLI::App& parent) {
   app->add_option("--rates", args->rates, "rates to build, comma separated");
   app->add_option("--json", args->json, "also write every level report as a JSON array");
   app->add_option("--planes", args->planes, kPlanesHelp);
+  app->add_option("--layering", args->layering, kLayeringHelp);
   app->add_option("--extra-slabs", args->extra_slabs, kExtraSlabsHelp);
   app->add_flag("--no-fitting", args->no_fitting, kNoFittingHelp);
   app->add_flag("--no-smoothing", args->no_smoothing, kNoSmoothingHelp);

@@ -185,6 +185,7 @@ std::string levelReportToJson(const lod::LevelReport& r, int indent) {
                    {"slab_splits", r.slab_splits},
                    {"layered_slabs", r.layered_slabs},
                    {"unlayered_slabs", r.unlayered_slabs},
+                   {"section_slabs", r.surface.sections.slabs},
                    {"plane_shifts", r.plane_shifts}};
   doc["surface_simplification"] = {
       {"intermediate_vertices", r.surface.intermediate_vertices},
@@ -206,6 +207,22 @@ std::string levelReportToJson(const lod::LevelReport& r, int indent) {
       {"carved_area_mm2", number(r.surface.carved_bottom_area + r.surface.carved_top_area)},
       {"filled_tets", r.surface.filled_tets},
       {"retries", r.surface.retries}};
+  {
+    const lod::SectionSlabStats& sec = r.surface.sections;
+    doc["section_slabs"] = {{"layering", r.layering == lod::SlabLayering::kCollapses ? "collapses"
+                                         : r.layering == lod::SlabLayering::kSections
+                                             ? "sections"
+                                             : "collapses-only"},
+                            {"slabs", sec.slabs},
+                            {"triangles", sec.triangles},
+                            {"flips", sec.flips},
+                            {"lost_triangles", sec.lost_triangles},
+                            {"lost_area_mm2", number(sec.lost_area)},
+                            {"gained_triangles", sec.gained_triangles},
+                            {"gained_area_mm2", number(sec.gained_area)},
+                            {"dropped_parts", sec.dropped_parts},
+                            {"seconds", number(sec.seconds)}};
+  }
   doc["contour_thinning"] = {{"vertices_before", r.thinning.vertices_before},
                              {"vertices_after", r.thinning.vertices_after},
                              {"kept_junction", r.thinning.kept_junction},

@@ -80,6 +80,7 @@ void addStats(SurfaceSimplificationStats& sum, const SurfaceSimplificationStats&
   sum.filled_tets += s.filled_tets;
   sum.rejected_carve += s.rejected_carve;
   sum.retries += s.retries;
+  addSectionSlabStats(sum.sections, s.sections);
   sum.seconds += s.seconds;
 }
 
@@ -289,8 +290,10 @@ class LayeringCache {
     return &**prepared_;
   }
 
+  /// The slab extracted and layered as options.layering says (once per slab: later calls get
+  /// the first outcome).
   StatusOr<LayeredOne> get(const TetMesh& input, const LayeredModel& model, const LayerSlab& slab,
-                           const SurfaceSimplificationOptions& options) {
+                           const LayeredSimplifyOptions& options) {
     const auto key = std::make_pair(slab.first_layer, slab.layer_count);
     if (auto it = done_.find(key); it != done_.end()) {
       LayeredOne hit = it->second;
@@ -301,7 +304,43 @@ class LayeringCache {
     auto extracted = extractSlab(input, model, slab, 0);
     if (!extracted) return extracted.status();
     LayeredOne one;
-    one.status = removeIntermediateVertices(*extracted, options, &one.stats);
+    // A slab of one layer has no intermediate vertex: its input tets are already layered.
+    const bool sections = options.layering != SlabLayering::kCollapsesOnly && slab.layer_count > 1;
+    bool from_sections = false;
+    if (sections && options.layering == SlabLayering::kSections) {
+      auto built = buildSlabFromSections(*extracted, options.sections, &one.stats.sections);
+      if (built) {
+        *extracted = std::move(*built);
+        from_sections = true;
+      } else if (built.status().code() != StatusCode::kUnreachable) {
+        return built.status();
+      }
+    }
+    if (!from_sections) {
+      SurfaceSimplificationOptions collapse = options.surface;
+      if (sections && options.layering == SlabLayering::kCollapses)
+        collapse.visiting_orders =
+            std::min(collapse.visiting_orders, options.collapse_orders_before_sections);
+      const SectionSlabStats built_stats = one.stats.sections;
+      one.status = removeIntermediateVertices(*extracted, collapse, &one.stats);
+      one.stats.sections = built_stats;
+    }
+    if (one.status.code() == StatusCode::kUnreachable && sections &&
+        options.layering == SlabLayering::kCollapses) {
+      // Stuck collapses: the slab built from its two sections instead, on a fresh extraction.
+      auto input_slab = extractSlab(input, model, slab, 0);
+      if (!input_slab) return input_slab.status();
+      SurfaceSimplificationStats kept;  // the collapses' work is not in the slab, their time is
+      kept.seconds = one.stats.seconds;
+      auto built = buildSlabFromSections(*input_slab, options.sections, &kept.sections);
+      if (built) {
+        *extracted = std::move(*built);
+        one.status = Status::ok();
+        one.stats = kept;
+      } else if (built.status().code() != StatusCode::kUnreachable) {
+        return built.status();
+      }
+    }
     const double spent = nowSeconds() - t0;
     seconds_ += spent;
     ++slabs_;
@@ -359,7 +398,7 @@ StatusOr<LayeredSlabs> layerSlabs(const TetMesh& input, const LayeredModel& mode
     LayerSlab slab = todo.back();
     todo.pop_back();
     if (slab.input_tets == 0) continue;
-    auto layered = cache.get(input, model, slab, options.surface);
+    auto layered = cache.get(input, model, slab, options);
     if (!layered) return layered.status();
     std::shared_ptr<const detail::PackedSlab> extracted = layered->slab;
     SurfaceSimplificationStats stats = layered->stats;
@@ -381,7 +420,7 @@ StatusOr<LayeredSlabs> layerSlabs(const TetMesh& input, const LayeredModel& mode
         if (moved < long(a) + 1 || moved >= long(next_top) || moved == long(b)) continue;
         if (moved == long(a) + 1 && moved != long(stats.stuck_plane)) continue;
         const LayerSlab shifted = layersBetween(model, a, size_t(moved));
-        auto other = cache.get(input, model, shifted, options.surface);
+        auto other = cache.get(input, model, shifted, options);
         if (!other) return other.status();
         if (other->status.code() == StatusCode::kUnreachable) continue;
         if (options.trace)
@@ -459,7 +498,7 @@ Status dropKeptPlane(const TetMesh& input, const LayeredModel& model, size_t pla
   merged.first_layer = layered.slabs[i]->bottomPlane();
   merged.layer_count = layered.slabs[i + 1]->topPlane() - layered.slabs[i]->bottomPlane();
   merged.input_tets = layered.slab_tets[i] + layered.slab_tets[i + 1];
-  auto extracted = cache.get(input, model, merged, options.surface);
+  auto extracted = cache.get(input, model, merged, options);
   if (!extracted) return extracted.status();
   TETLOD_RETURN_IF_ERROR(extracted->status);
   TETLOD_RETURN_IF_ERROR(checkPacked(*extracted->slab, options, "removeIntermediateVertices", i));
@@ -1423,11 +1462,24 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
                fmt("%.4g", chosen.pinch.notch_area_mm2) + " mm^2, " +
                std::to_string(chosen.pinch.notch_tets) + " tets)",
            chosen.pinch.notches_filled);
-  fallback("slab split: a part of the model starts and ends between its kept planes",
+  fallback("slab split: its intermediate vertices could not all be removed (nor the slab built "
+           "from its sections)",
            report.slab_splits);
   fallback("kept plane dropped: its two slabs could not be made to conform there (rebuilt as one)",
            report.planes_dropped);
-  fallback("lobe end dropped: a slab part touching one kept plane only", report.surface.dropped_parts);
+  fallback("lobe end dropped: a slab part touching one kept plane only",
+           report.surface.dropped_parts + report.surface.sections.dropped_parts);
+  {
+    const SectionSlabStats& sec = report.surface.sections;
+    fallback(std::string(options.layering == SlabLayering::kSections
+                             ? "slab built from its two sections"
+                             : "slab built from its two sections: the collapses could not remove "
+                               "its intermediate vertices") +
+                 " (" + fmt("%.4g", sec.lost_area) + " mm^2 of kept-plane region lost, " +
+                 fmt("%.4g", sec.gained_area) + " mm^2 gained, in " +
+                 std::to_string(sec.lost_triangles + sec.gained_triangles) + " ring triangles)",
+             sec.slabs);
+  }
   fallback("contour vertex kept: its collapse was refused", report.surface.contour_kept);
   fallback("stuck intermediate vertex: its star carved (" +
                fmt("%.4g", report.surface.carved_bottom_area + report.surface.carved_top_area) +
@@ -1787,6 +1839,7 @@ StatusOr<LayeredLevel> simplifyLayeredImpl(const TetMesh& input, TetMesh* in_pla
   if (!level) return level;
   level->report.layering_seconds = layering_seconds;
   level->report.layered_slabs = layered_slabs;
+  level->report.layering = options.layering;
   level->report.unlayered_slabs = unlayered_slabs;
   level->report.unlayered_seconds = unlayered_seconds;
   level->report.quality_min_after = level->report.dihedral_min;

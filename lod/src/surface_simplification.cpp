@@ -146,6 +146,7 @@ void addStats(SurfaceSimplificationStats* out, const SurfaceSimplificationStats&
   out->filled_tets += s.filled_tets;
   out->rejected_carve += s.rejected_carve;
   out->retries += s.retries;
+  addSectionSlabStats(out->sections, s.sections);
   out->seconds += s.seconds;
 }
 
@@ -808,7 +809,10 @@ Status removeIntermediateVertices(SlabMesh& slab, const SurfaceSimplificationOpt
   // order. Refusals of a failed attempt were real work and are summed; the rest is the last one.
   const double region_area = regionArea(slab);
   Status status;
-  for (int attempt = 0; attempt < 4; ++attempt) {
+  if (options.visiting_orders < 1 || options.visiting_orders > 4)
+    return Status(StatusCode::kInvalidArgument,
+                  "visiting_orders must be 1 .. 4, got " + std::to_string(options.visiting_orders));
+  for (int attempt = 0; attempt < options.visiting_orders; ++attempt) {
     SurfaceSimplificationStats one;
     TetCollapser engine;
     Status built = engine.build(slab);

@@ -266,6 +266,12 @@ TEST_CASE("cli: simplify and table a layered volume") {
   CHECK(bad.err.find("--planes") != std::string::npos);
   CHECK(lineCount(bad.err) == 1);
   CHECK_FALSE(test::fileExists(none));
+  Run bad_layering =
+      runCli("simplify " + q(vol) + " --label 3 --rate 0.75 --layering sideways -o " + q(none));
+  CHECK(bad_layering.exit_code == 2);
+  CHECK(bad_layering.err.find("--layering 'sideways'") != std::string::npos);
+  CHECK(lineCount(bad_layering.err) == 1);
+  CHECK_FALSE(test::fileExists(none));
   Run bad_extra =
       runCli("simplify " + q(vol) + " --label 3 --rate 0.75 --extra-slabs many -o " + q(none));
   CHECK(bad_extra.exit_code == 2);

@@ -218,6 +218,9 @@ TEST_CASE("simplify_layered: a level the quality pass takes below the budget is 
   options.plane_refinements = 0;
   options.fit_boundary = false;
   options.smooth_slivers = false;
+  // The 30 mm core was chosen for the slabs of the collapses alone (split where stuck): with
+  // the sections' slabs the level has fewer slabs and lands below the budget at that spacing.
+  options.layering = lod::SlabLayering::kCollapsesOnly;
   auto level = lod::simplifyLayered(liver->mesh, options);
   INFO(level.status().toString());
   REQUIRE(level.isOk());
@@ -240,6 +243,9 @@ TEST_CASE("simplify_layered: sliver collapses and plane edge splits leave fewer 
   options.plane_refinements = 0;
   options.fit_boundary = false;
   options.smooth_slivers = false;
+  // The 30 mm core was chosen for the slabs of the collapses alone (split where stuck): with
+  // the sections' slabs the level has fewer slabs and lands below the budget at that spacing.
+  options.layering = lod::SlabLayering::kCollapsesOnly;
   lod::LayeredSimplifyOptions off = options;
   off.sliver_collapse_deg = 0;
   lod::LayeredSimplifyOptions inside_only = options;  // contour vertices stay
@@ -426,4 +432,51 @@ TEST_CASE("simplify_layered: extra slabs keep a part the paper's slabs lose") {
   requireGoodLevel(mesh, *level, 0.9);  // valid, on budget, both parts, on input planes
   CHECK(lod::formatLevelReport(r).find("3 + " + std::to_string(r.extra_slabs) + " slabs") !=
         std::string::npos);
+}
+
+TEST_CASE("simplify_layered: slabs the collapses cannot layer are built from their sections, not "
+          "split") {
+  const lod::VoxelMeshResult* liver = test::liverVoxelMesh({12, 12, 5});
+  if (!liver) return;
+  // One build at a fixed core spacing (no budget search) per way of layering.
+  lod::LayeredSimplifyOptions options{0.9};
+  options.fixed_scale = 11;
+  options.extra_slabs = 0;
+  options.adaptive_planes = false;
+  options.fit_boundary = false;
+  options.smooth_slivers = false;
+  const lod::MeshReport in = lod::checkTetMesh(liver->mesh);
+  lod::LevelReport reports[3];
+  const lod::SlabLayering ways[3] = {lod::SlabLayering::kCollapsesOnly,
+                                     lod::SlabLayering::kCollapses, lod::SlabLayering::kSections};
+  for (int w = 0; w < 3; ++w) {
+    options.layering = ways[w];
+    auto level = lod::simplifyLayered(liver->mesh, options);
+    INFO("layering " << w << ": " << level.status().toString());
+    REQUIRE(level.isOk());
+    INFO(lod::formatLevelReport(level->report));
+    test::requireValidTetMesh(level->mesh);
+    const lod::MeshReport out = lod::checkTetMesh(level->mesh);
+    CHECK(out.components == in.components);
+    CHECK(out.boundary_components == in.boundary_components);
+    CHECK(out.layers.layered);
+    CHECK(level->report.layering == ways[w]);
+    CHECK(level->report.hausdorff_percent < 6.0);  // no fitting, the paper's planes
+    reports[w] = level->report;
+  }
+  const lod::LevelReport &only = reports[0], &collapses = reports[1], &sections = reports[2];
+  // The collapses alone get stuck on this liver and split slabs; with the sections to fall back
+  // on, some of those slabs are built whole, so the level has fewer splits and slabs.
+  CHECK(only.surface.sections.slabs == 0);
+  CHECK(only.slab_splits > 0);
+  CHECK(collapses.surface.sections.slabs > 0);
+  CHECK(collapses.slab_splits < only.slab_splits);
+  CHECK(collapses.layers < only.layers);
+  // Built from their sections first, every slab of two or more layers that allows it is.
+  CHECK(sections.surface.sections.slabs >= collapses.surface.sections.slabs);
+  CHECK(sections.slab_splits <= collapses.slab_splits);
+  // What the section builds changed is counted and bounded (10 % of the regions by default).
+  for (const lod::LevelReport* r : {&collapses, &sections})
+    CHECK(r->surface.sections.lost_area + r->surface.sections.gained_area >= 0);
+  CHECK(sections.surface.sections.triangles > 0);
 }

@@ -46,6 +46,19 @@
 
 namespace tetlod::lod {
 
+/// How a slab's intermediate vertices are removed (LayeredSimplifyOptions::layering).
+enum class SlabLayering : uint8_t {
+  /// The paper's vertex removal (half-edge collapses, surface_simplification.h); a slab the
+  /// collapses cannot layer is built from its two sections (section_slab.h), and only when that
+  /// fails too is its top plane moved or the slab split.
+  kCollapses = 0,
+  /// Every slab built from its two sections; the collapses where that is refused.
+  kSections = 1,
+  /// The collapses only: a slab they cannot layer is moved or split.
+  kCollapsesOnly = 2,
+};
+
+
 /// Options of simplifyLayered.
 struct LayeredSimplifyOptions {
   /// r: the reduction, in [0, 1). The level keeps (1 - r) * N0 tets.
@@ -137,6 +150,13 @@ struct LayeredSimplifyOptions {
   /// trying its top plane moved by 1 .. this many layers (down, then up) before it is split;
   /// then on every M-th plane (when adaptive_planes), split, and moved. 0: splits only.
   int max_plane_shift = 2;
+  /// How the intermediate vertices of a slab of two or more layers go (see SlabLayering).
+  SlabLayering layering = SlabLayering::kCollapses;
+  /// kCollapses: the visiting orders the collapses get before the slab is built from its
+  /// sections (SurfaceSimplificationOptions::visiting_orders caps it too).
+  int collapse_orders_before_sections = 1;
+  /// The slabs built from their sections (section_slab.h).
+  SectionSlabOptions sections;
   /// Most times a slab is split when it cannot be layered, over the whole level.
   int max_slab_splits = 64;
   /// Most kept planes dropped (their two slabs merged) where the slabs could not be made to
@@ -226,6 +246,9 @@ struct LevelReport {
   size_t layered_slabs = 0;
   size_t unlayered_slabs = 0;
   double unlayered_seconds = 0;
+  /// How the slabs lost their intermediate planes (options.layering); the slabs built from
+  /// their sections are counted in surface.sections.
+  SlabLayering layering = SlabLayering::kCollapses;
   double smooth_seconds = 0;
   SurfaceSimplificationStats surface;
   ContourThinningStats thinning;  ///< summed over the kept planes

@@ -22,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "tetlod/lod/section_slab.h"
 #include "tetlod/lod/slab_mesh.h"
 #include "tetlod/lod/status.h"
 
@@ -33,6 +34,10 @@ struct SurfaceSimplificationOptions {
   /// (degrees; 180 = flat) is a sharp edge: a vertex on sharp edges may only collapse along one of
   /// them, and a sharp corner (three or more sharp edges) is removed last. 0 turns it off.
   double sharp_angle_deg = 60.0;
+  /// When the collapses get stuck, the slab is started again from its input in another visiting
+  /// order, up to this many orders in all (1 .. 4): nearest a kept plane first, the reverse,
+  /// bottom up, top down.
+  int visiting_orders = 4;
 };
 
 /// What the steps did to one slab (summed over slabs for the level report).
@@ -80,6 +85,9 @@ struct SurfaceSimplificationStats {
   size_t stuck_plane = 0;
   /// Every intermediate plane holding a vertex left then, ascending (empty otherwise).
   std::vector<size_t> stuck_planes;
+  /// Slabs the collapses could not layer that the caller built from their two sections
+  /// instead (section_slab.h), and what that changed.
+  SectionSlabStats sections;
   double seconds = 0;              ///< wall time of the calls that filled these stats
 };
 
