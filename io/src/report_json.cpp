@@ -221,6 +221,7 @@ std::string levelReportToJson(const lod::LevelReport& r, int indent) {
                             {"gained_triangles", sec.gained_triangles},
                             {"gained_area_mm2", number(sec.gained_area)},
                             {"dropped_parts", sec.dropped_parts},
+                            {"ears", sec.ears},
                             {"seconds", number(sec.seconds)}};
   }
   doc["contour_thinning"] = {{"vertices_before", r.thinning.vertices_before},

@@ -98,6 +98,7 @@ void addSectionSlabStats(SectionSlabStats& sum, const SectionSlabStats& add) {
   sum.lost_area += add.lost_area;
   sum.gained_area += add.gained_area;
   sum.dropped_parts += add.dropped_parts;
+  sum.ears += add.ears;
   sum.seconds += add.seconds;
 }
 
@@ -351,61 +352,93 @@ StatusOr<SlabMesh> buildSlabFromSections(const SlabMesh& slab, const SectionSlab
   //    have no column (lost), all on it a full one (gained). Flip their inner edges where that
   //    helps: both triangles of an edge are in the same sections, and the flip keeps them
   //    counter-clockwise.
-  auto badness = [&](uint32_t t) {
+  // (A flip keeps both triangles in the sections they were in.)
+  auto badTriangle = [&](const std::array<uint32_t, 3>& tri, uint32_t t) {
     const bool a = in[0][t], b = in[1][t];
     if (a == b) return 0;
     const int other = a ? 1 : 0;
     int count = 0;
-    for (uint32_t p : tris[t]) count += reach[other][p];
+    for (uint32_t p : tri) count += reach[other][p];
     return (count == 0 || count == 3) ? 1 : 0;
   };
+  auto badness = [&](uint32_t t) { return badTriangle(tris[t], t); };
   SectionSlabStats local;
-  constexpr int kFlipPasses = 8;
-  for (int pass = 0; pass < kFlipPasses; ++pass) {
-    bool changed = false;
+  // The edge k of triangle t flipped when `accept(new t, new u)` says so (and the quad is
+  // strictly convex, the edge no constraint): t = (p, q, r), u = (q, p, s) become (p, s, r),
+  // (s, q, r).
+  auto flip = [&](uint32_t t, int k, const auto& accept) {
+    const uint32_t p = tris[t][k], q = tris[t][(k + 1) % 3], r = tris[t][(k + 2) % 3];
+    if (sides.count(undirectedKey(p, q))) return false;
+    const uint32_t u = across(t, p, q);
+    if (u == kNone) return false;
+    uint32_t s = kNone;
+    for (uint32_t x : tris[u])
+      if (x != p && x != q) s = x;
+    if (orient2d(pts[p].xy, pts[s].xy, pts[r].xy) <= 0 ||
+        orient2d(pts[s].xy, pts[q].xy, pts[r].xy) <= 0)
+      return false;
+    const std::array<uint32_t, 3> old_t = tris[t], old_u = tris[u];
+    tris[t] = {p, s, r};
+    tris[u] = {s, q, r};
+    if (!accept(t, u, old_t, old_u)) {
+      tris[t] = old_t;
+      tris[u] = old_u;
+      return false;
+    }
+    edge_tris.erase(undirectedKey(p, q));
+    auto relink = [&](uint32_t a, uint32_t b, uint32_t from, uint32_t to) {
+      auto& e = edge_tris.at(undirectedKey(a, b));
+      (e[0] == from ? e[0] : e[1]) = to;
+    };
+    relink(p, s, u, t);
+    relink(q, r, t, u);
+    edge_tris[undirectedKey(r, s)] = {t, u};
+    ++local.flips;
+    return true;
+  };
+  // First every ring edge joining two points of one kind (both on the other plane, or both off
+  // it) whose flip joins two points of different kinds: each such flip makes both triangles
+  // reach both planes, and there is one such edge less, so this ends. A ring without such
+  // edges is a strip: each triangle joins the two contours.
+  auto kind = [&](uint32_t t, uint32_t p) { return reach[in[0][t] ? 1 : 0][p]; };
+  auto joinsKinds = [&](uint32_t t, uint32_t, const std::array<uint32_t, 3>&,
+                        const std::array<uint32_t, 3>&) {
+    return kind(t, tris[t][1]) != kind(t, tris[t][2]);  // the new edge (s, r)
+  };
+  for (bool changed = true; changed;) {
+    changed = false;
     for (uint32_t t = 0; t < tris.size(); ++t) {
-      if (!badness(t)) continue;
-      for (int k = 0; k < 3 && badness(t); ++k) {
-        const uint32_t p = tris[t][k], q = tris[t][(k + 1) % 3], r = tris[t][(k + 2) % 3];
-        if (sides.count(undirectedKey(p, q))) continue;
-        const uint32_t u = across(t, p, q);
-        if (u == kNone) continue;
-        uint32_t s = kNone;
-        for (uint32_t x : tris[u])
-          if (x != p && x != q) s = x;
-        // t = (p, q, r), u = (q, p, s): the quad p, s, q, r; new triangles (p, s, r), (s, q, r).
-        if (orient2d(pts[p].xy, pts[s].xy, pts[r].xy) <= 0 ||
-            orient2d(pts[s].xy, pts[q].xy, pts[r].xy) <= 0)
-          continue;
-        const int before = badness(t) + badness(u);
-        const std::array<uint32_t, 3> old_t = tris[t], old_u = tris[u];
-        tris[t] = {p, s, r};
-        tris[u] = {s, q, r};
-        if (badness(t) + badness(u) >= before) {
-          tris[t] = old_t;
-          tris[u] = old_u;
-          continue;
+      if (in[0][t] == in[1][t]) continue;
+      for (int k = 0; k < 3; ++k) {
+        if (kind(t, tris[t][k]) != kind(t, tris[t][(k + 1) % 3])) continue;
+        if (flip(t, k, joinsKinds)) {
+          changed = true;
+          k = -1;  // the new triangle's edges
         }
-        // Re-link the four outer edges and the new diagonal.
-        edge_tris.erase(undirectedKey(p, q));
-        auto relink = [&](uint32_t a, uint32_t b, uint32_t from, uint32_t to) {
-          auto& e = edge_tris.at(undirectedKey(a, b));
-          (e[0] == from ? e[0] : e[1]) = to;
-        };
-        relink(p, s, u, t);
-        relink(q, r, t, u);
-        edge_tris[undirectedKey(r, s)] = {t, u};
-        ++local.flips;
-        changed = true;
-        k = -1;  // look at the new triangle's edges again
       }
     }
+  }
+  // Then flips that lower the number of bad triangles directly.
+  constexpr int kFlipPasses = 8;
+  auto fewerBad = [&](uint32_t t, uint32_t u, const std::array<uint32_t, 3>& old_t,
+                      const std::array<uint32_t, 3>& old_u) {
+    return badness(t) + badness(u) < badTriangle(old_t, t) + badTriangle(old_u, u);
+  };
+  for (int pass = 0; pass < kFlipPasses; ++pass) {
+    bool changed = false;
+    for (uint32_t t = 0; t < tris.size(); ++t)
+      for (int k = 0; k < 3 && badness(t); ++k)
+        if (flip(t, k, fewerBad)) {
+          changed = true;
+          k = -1;
+        }
     if (!changed) break;
   }
   // Gains are counted here; losses after the parts are known (the faces of a dropped lobe end
   // are not a loss of the ring).
   double region_area = 0;
   std::vector<uint32_t> lost;
+  std::vector<std::array<uint32_t, 4>> ears;  // (point, plane) ids 2 p + s of each ear's tet
   for (uint32_t t = 0; t < tris.size(); ++t) {
     const double area = triangleArea(pts, tris[t]);
     region_area += (in[0][t] + in[1][t]) * area;
@@ -414,9 +447,32 @@ StatusOr<SlabMesh> buildSlabFromSections(const SlabMesh& slab, const SectionSlab
     if (reach[other][tris[t][0]]) {
       ++local.gained_triangles;
       local.gained_area += area;
-    } else {
-      lost.push_back(t);
+      continue;
     }
+    // An ear of the contour (two contour edges and a chord) whose neighbour across the chord
+    // has its third point w on the other plane: one tet, the ear's triangle and w, fills the
+    // ear's empty column and the space under (or over) the neighbour's slanted face, when the
+    // two triangles form a convex quad; so nothing is lost.
+    bool closed = false;
+    for (int k = 0; k < 3 && !closed; ++k) {
+      const uint32_t p = tris[t][k], q = tris[t][(k + 1) % 3], r = tris[t][(k + 2) % 3];
+      if (sides.count(undirectedKey(p, q)) || !sides.count(undirectedKey(q, r)) ||
+          !sides.count(undirectedKey(r, p)))
+        continue;
+      const uint32_t u = across(t, p, q);
+      if (u == kNone) continue;
+      uint32_t w = kNone;
+      for (uint32_t x : tris[u])
+        if (x != p && x != q) w = x;
+      if (!reach[other][w]) continue;
+      if (orient2d(pts[r].xy, pts[p].xy, pts[w].xy) < 0 ||
+          orient2d(pts[w].xy, pts[q].xy, pts[r].xy) < 0)
+        continue;
+      const uint32_t side = uint32_t(1 - other);
+      ears.push_back({2 * p + side, 2 * q + side, 2 * r + side, 2 * w + uint32_t(other)});
+      closed = true;
+    }
+    if (!closed) lost.push_back(t);
   }
 
   // 7. The columns, split by the order of their points: with points i < j < k and floor / ceiling
@@ -475,6 +531,19 @@ StatusOr<SlabMesh> buildSlabFromSections(const SlabMesh& slab, const SectionSlab
       any = true;
     }
     local.triangles += any ? 1 : 0;
+  }
+  for (auto q : ears) {
+    for (uint32_t& id : q) id = vertexAt(id / 2, int(id % 2));
+    double a[3], b[3], c[3], d[3];
+    point3(q[0], a);
+    point3(q[1], b);
+    point3(q[2], c);
+    point3(q[3], d);
+    const int o = orient3d(a, b, c, d);
+    if (o == 0) return Status(StatusCode::kInternal, slabLabel(slab) + ": a flat ear tet");
+    if (o < 0) std::swap(q[2], q[3]);
+    out.tets.insert(out.tets.end(), q.begin(), q.end());
+    ++local.ears;
   }
   if (out.tets.empty()) return unreachable(slab, "no column has height");
 

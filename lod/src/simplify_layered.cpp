@@ -1477,7 +1477,8 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
                                "its intermediate vertices") +
                  " (" + fmt("%.4g", sec.lost_area) + " mm^2 of kept-plane region lost, " +
                  fmt("%.4g", sec.gained_area) + " mm^2 gained, in " +
-                 std::to_string(sec.lost_triangles + sec.gained_triangles) + " ring triangles)",
+                 std::to_string(sec.lost_triangles + sec.gained_triangles) + " ring triangles; " +
+                 std::to_string(sec.ears) + " ring ears closed by a tet)",
              sec.slabs);
   }
   fallback("contour vertex kept: its collapse was refused", report.surface.contour_kept);

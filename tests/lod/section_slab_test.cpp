@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "atlas_fixture.h"
 #include "liver_fixture.h"
 #include "mesh_asserts.h"
 #include "tetlod/lod/layer_grouping.h"
@@ -103,6 +104,10 @@ TEST_CASE("section_slab: a stepped pyramid (rings wider than the slab is thick) 
   requireTwoPlaneSlab(*out);
   CHECK(stats.slabs == 1);
   CHECK(stats.dropped_parts == 0);
+  // The ring between the two squares is a strip after the flips: nothing lost or gained.
+  CHECK(stats.flips > 0);
+  CHECK(stats.lost_area == 0);
+  CHECK(stats.gained_area == 0);
   // The bottom region is the 16 x 16 square and the top the 4 x 4 one, up to what was counted.
   const double bottom = planeArea(*out, 0), top = planeArea(*out, 4);
   CHECK(std::abs(bottom - 256.0) + std::abs(top - 16.0) <=
@@ -132,12 +137,34 @@ TEST_CASE("section_slab: an overhang (top wider than bottom) and a hole through 
   auto out = buildSlabFromSections(slab, {}, &stats);
   REQUIRE(out.isOk());
   requireTwoPlaneSlab(*out);
+  CHECK(stats.lost_area == 0);
+  CHECK(stats.gained_area == 0);
   const MeshReport report = checkTetMesh(toTetMesh(*out));
   CHECK(report.components == 1);
   CHECK(report.genus == 1);  // the hole goes through
   const double bottom = planeArea(*out, 0), top = planeArea(*out, 3);
   CHECK(std::abs(bottom - (36.0 - 4)) + std::abs(top - (196.0 - 4)) <=
         stats.lost_area + stats.gained_area + 1e-9);
+}
+
+TEST_CASE("section_slab: a wide overhang over a corner block keeps its far corners",
+          "[section_slab]") {
+  // The top is a 10 x 10 square, the bottom a 4 x 4 block in one of its corners: the overhang's
+  // far corners see the block only along the square's own sides.
+  std::vector<std::array<int, 3>> cells;
+  for (int y = 0; y < 4; ++y)
+    for (int x = 6; x < 10; ++x) cells.push_back({x, y, 0});
+  addSquare(cells, 5, 5, 5, 1);
+  addSquare(cells, 5, 5, 5, 2);
+  const Model m = modelOf(test::cubeCellsMesh(cells));
+  SectionSlabStats stats;
+  auto out = buildSlabFromSections(slabOf(m, 0, 3), {}, &stats);
+  REQUIRE(out.isOk());
+  requireTwoPlaneSlab(*out);
+  CHECK(stats.lost_area == 0);
+  CHECK(stats.gained_area == 0);
+  CHECK(planeArea(*out, 0) == 16.0);
+  CHECK(planeArea(*out, 3) == 100.0);
 }
 
 TEST_CASE("section_slab: a branching (one block below, two above) stays one part",
@@ -265,4 +292,28 @@ TEST_CASE("section_slab: the liver slabs the collapses cannot layer, built from 
             << " s)\n";
   CHECK(stuck > 0);
   CHECK(built * 4 >= stuck * 3);
+}
+
+TEST_CASE("section_slab: every slab of 2 to 4 layers of AAL Thalamus_R, with its ears closed",
+          "[section_slab][data]") {
+  const VoxelMeshResult* thalamus = test::atlasVoxelMesh("aal.nii.gz", 78, {2, 2, 1});
+  if (!thalamus) return;
+  const Model m = modelOf(thalamus->mesh);
+  SectionSlabStats stats;
+  size_t slabs = 0;
+  for (size_t layers = 2; layers <= 4; ++layers)
+    for (size_t first = 0; first + layers <= m.layered.layerCount(); ++first) {
+      const SlabMesh slab = slabOf(m, first, layers);
+      INFO("layers " << first << " .. " << first + layers);
+      auto out = buildSlabFromSections(slab, {}, &stats);
+      REQUIRE(out.isOk());
+      requireTwoPlaneSlab(*out);
+      ++slabs;
+    }
+  CHECK(stats.slabs == slabs);
+  // Ears of the rings whose neighbour reaches the other plane are closed by one tet each; the
+  // few left are lost (their area counted), a few mm^2 in all.
+  CHECK(stats.ears > 0);
+  CHECK(stats.gained_area == 0);
+  CHECK(stats.lost_area <= 20.0);
 }

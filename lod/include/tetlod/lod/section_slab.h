@@ -54,6 +54,9 @@ struct SectionSlabStats {
   size_t lost_triangles = 0, gained_triangles = 0;
   double lost_area = 0, gained_area = 0;  ///< mm^2
   size_t dropped_parts = 0;               ///< parts touching one kept plane only, dropped
+  /// Ring ears (two contour edges and a chord, no point on the other plane) closed by one tet
+  /// with the third point of the triangle across the chord, instead of being lost.
+  size_t ears = 0;
   double seconds = 0;
 };
 
