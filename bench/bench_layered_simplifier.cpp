@@ -17,6 +17,7 @@
 //
 // Usage: bench_layered_simplifier [--liver PATH] [--peer-max-tets N] [--no-peer]
 //        [--cases 12x12x5,4x4x5] [--rates 0.9,0.99] [--extra-slabs N] [--scale MM]
+//        [--layering collapses|sections|collapses-only]
 // --scale MM: one build per rate at that core spacing (no budget search): the tet count is then
 // not held to the budget; for the memory growth from 237 k to 2.4 M input tets in one run.
 #include <malloc.h>
@@ -52,6 +53,13 @@ size_t g_extra_slabs = lod::LayeredSimplifyOptions{}.extra_slabs;
 // A fixed core spacing in mm (--scale): one build per rate instead of the budget search, for
 // the memory growth with the input's size (the search repeats builds; it adds time, not input).
 double g_scale = -1.0;
+// How the slabs lose their intermediate planes (--layering; LayeredSimplifyOptions::layering).
+lod::SlabLayering g_layering = lod::LayeredSimplifyOptions{}.layering;
+const char* layeringName(lod::SlabLayering l) {
+  return l == lod::SlabLayering::kCollapses  ? "collapses"
+         : l == lod::SlabLayering::kSections ? "sections"
+                                             : "collapses-only";
+}
 
 struct RateResult {
   int ok = 0;
@@ -63,6 +71,7 @@ struct RateResult {
   double peak_over_baseline_mib = 0, level_mib = 0;
   size_t fallbacks = 0, splits = 0, steiner = 0;
   size_t layered = 0, unlayered = 0;  // slabs layered over the search, and those that failed
+  size_t from_sections = 0;           // slabs of the level built from their two sections
   size_t below5 = 0;  // tets with a dihedral angle below 5 degrees
 };
 
@@ -133,6 +142,7 @@ CaseResult runCase(const std::string& path, std::array<int, 3> f) {
     options.threads = 1;  // the per-core throughput
     options.extra_slabs = g_extra_slabs;
     options.fixed_scale = g_scale;
+    options.layering = g_layering;
     auto level = lod::simplifyLayeredInPlace(*mesh, options);
     const double peak = procStatusMiB("VmHWM");
     if (!level) {
@@ -154,6 +164,7 @@ CaseResult runCase(const std::string& path, std::array<int, 3> f) {
     rr.surface_s = rep.layering_seconds;
     rr.unlayered_s = rep.unlayered_seconds;
     rr.unlayered = rep.unlayered_slabs;
+    rr.from_sections = rep.surface.sections.slabs;
     rr.layered = rep.layered_slabs;
     rr.conform_s = rep.build_times.conformity + rep.build_times.coarsening;
     rr.fit_s = rep.fit_seconds;
@@ -348,16 +359,31 @@ int main(int argc, char** argv) {
         return 2;
       }
       g_scale = scale;
+    } else if (a == "--layering" && i + 1 < argc) {
+      const std::string value = argv[++i];
+      bool known = false;
+      for (auto l : {lod::SlabLayering::kCollapses, lod::SlabLayering::kSections,
+                     lod::SlabLayering::kCollapsesOnly})
+        if (value == layeringName(l)) {
+          g_layering = l;
+          known = true;
+        }
+      if (!known) {
+        std::fprintf(stderr, "--layering: '%s' is not collapses, sections or collapses-only\n",
+                     value.c_str());
+        return 2;
+      }
     } else {
       std::fprintf(stderr, "usage: bench_layered_simplifier [--liver PATH] [--peer-max-tets N] "
                            "[--no-peer] [--cases 12x12x5,4x4x5] [--rates 0.9,0.99] "
-                           "[--extra-slabs N] [--scale MM]\n");
+                           "[--extra-slabs N] [--scale MM] "
+                           "[--layering collapses|sections|collapses-only]\n");
       return 2;
     }
   }
   std::printf("layered simplifier on %s, label 255, largest component, 1 thread, up to %zu slabs "
-              "beyond the paper's",
-              path.c_str(), g_extra_slabs);
+              "beyond the paper's, layering by %s",
+              path.c_str(), g_extra_slabs, layeringName(g_layering));
   if (g_scale > 0)
     std::printf(", one build per rate at a fixed core spacing of %g mm (no budget search)", g_scale);
   std::printf("\n\n");
@@ -366,8 +392,8 @@ int main(int argc, char** argv) {
               "slabs not layerable / layered | of the layering, theirs (s) | build (s) | "
               "of it conformity + coarsening (s) | fitting (s) | smoothing (s) | "
               "N0/total (M/s) | N0/(layering+build) (M/s) | peak - base (MiB) | input (MiB) | "
-              "level (MiB) | fallbacks | splits | Steiner |\n");
-  std::printf("|---|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+              "level (MiB) | fallbacks | splits | level slabs from sections | Steiner |\n");
+  std::printf("|---|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
   int failures = 0;
   for (const auto& f : cases) {
     const CaseResult r = inChild<CaseResult>([&] { return runCase(path, f); });
@@ -392,7 +418,7 @@ int main(int argc, char** argv) {
                   "%.1f | %zu | %.2f | %.2f | %zu / %zu | %.2f | %.2f | %.2f | %.2f | %.2f | "
                   "%.4f | %.4f | %.1f | "
                   "%.1f | "
-                  "%.2f | %zu | %zu | %zu |\n",
+                  "%.2f | %zu | %zu | %zu | %zu |\n",
                   label, r.input_tets, r.input_layers, 100 * g_rates[size_t(i)], rr.target, rr.tets,
                   100.0 * (1.0 - double(rr.tets) / n0), rr.layers, rr.hausdorff_pct,
                   100 * rr.volume_error, rr.dihedral_min, rr.below5, rr.total_s, rr.surface_s,
@@ -400,7 +426,7 @@ int main(int argc, char** argv) {
                   rr.conform_s, rr.fit_s, rr.smooth_s,
                   n0 / rr.total_s / 1e6, n0 / (rr.surface_s + rr.build_s) / 1e6,
                   rr.peak_over_baseline_mib, r.input_mib, rr.level_mib, rr.fallbacks, rr.splits,
-                  rr.steiner);
+                  rr.from_sections, rr.steiner);
       std::fflush(stdout);
     }
   }
