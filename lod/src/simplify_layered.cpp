@@ -270,6 +270,11 @@ StatusOr<PreparedInput> prepareInput(const TetMesh& original, TetMesh* in_place)
 // the surface options, fixed for one simplifyLayered call), and the plane variants, the other
 // objective's planes and the refined choices of one call ask for the same slabs again and
 // again; stuck slabs, split and moved, are the most expensive of them.
+std::string layersName(const LayerSlab& slab) {
+  return "layers " + std::to_string(slab.first_layer) + " .. " +
+         std::to_string(slab.first_layer + slab.layer_count);
+}
+
 class LayeringCache {
  public:
   /// `in_place`: the caller handed its input over; prepareInput may snap it in place, and it is
@@ -309,6 +314,8 @@ class LayeringCache {
     bool from_sections = false;
     if (sections && options.layering == SlabLayering::kSections) {
       auto built = buildSlabFromSections(*extracted, options.sections, &one.stats.sections);
+      if (!built && options.trace)
+        options.trace(layersName(slab) + ": " + built.status().message() + "; collapses instead");
       if (built) {
         *extracted = std::move(*built);
         from_sections = true;
@@ -320,7 +327,9 @@ class LayeringCache {
       SurfaceSimplificationOptions collapse = options.surface;
       if (sections && options.layering == SlabLayering::kCollapses)
         collapse.visiting_orders =
-            std::min(collapse.visiting_orders, options.collapse_orders_before_sections);
+            std::min(collapse.visiting_orders, extracted->tetCount() > options.large_slab_tets
+                                                   ? 1
+                                                   : options.collapse_orders_before_sections);
       const SectionSlabStats built_stats = one.stats.sections;
       one.status = removeIntermediateVertices(*extracted, collapse, &one.stats);
       one.stats.sections = built_stats;
@@ -333,6 +342,9 @@ class LayeringCache {
       SurfaceSimplificationStats kept;  // the collapses' work is not in the slab, their time is
       kept.seconds = one.stats.seconds;
       auto built = buildSlabFromSections(*input_slab, options.sections, &kept.sections);
+      if (options.trace)
+        options.trace(layersName(slab) + (built ? ": built from its two sections (the collapses got stuck)"
+                                                : ": " + built.status().message()));
       if (built) {
         *extracted = std::move(*built);
         one.status = Status::ok();

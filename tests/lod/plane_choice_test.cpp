@@ -233,8 +233,9 @@ TEST_CASE("plane_choice: planes chosen again with measured slab errors give a cl
   options.tolerance_refinements = 0;
   options.plane_refinements = 0;
   options.extra_slabs = 0;  // the paper's count of planes (extra slabs: simplify_layered_test)
-  // Measured for the collapses alone: with slabs built from their sections (the default), this
-  // case's level with the planes chosen again came out farther (1.87 mm against 1.58 mm).
+  // Measured for the collapses alone: with one visiting order before the slabs built from their
+  // sections, this case's level with the planes chosen again came out farther (1.87 mm against
+  // 1.58 mm).
   options.layering = SlabLayering::kCollapsesOnly;
   auto first = simplifyLayered(thalamus->mesh, options);
   REQUIRE(first.isOk());

@@ -153,8 +153,11 @@ struct LayeredSimplifyOptions {
   /// How the intermediate vertices of a slab of two or more layers go (see SlabLayering).
   SlabLayering layering = SlabLayering::kCollapses;
   /// kCollapses: the visiting orders the collapses get before the slab is built from its
-  /// sections (SurfaceSimplificationOptions::visiting_orders caps it too).
-  int collapse_orders_before_sections = 1;
+  /// sections (SurfaceSimplificationOptions::visiting_orders caps it too), and one only for a
+  /// slab of more input tets than large_slab_tets: a failed order costs time in proportion to
+  /// the slab, while on small slabs the other orders often succeed and give better tets.
+  int collapse_orders_before_sections = 4;
+  size_t large_slab_tets = 10000;
   /// The slabs built from their sections (section_slab.h).
   SectionSlabOptions sections;
   /// Most times a slab is split when it cannot be layered, over the whole level.
