@@ -500,6 +500,21 @@ StatusOr<SlabMesh> buildSlabFromSections(const SlabMesh& slab, const SectionSlab
   auto point3 = [&](uint32_t v, double o[3]) {
     for (int k = 0; k < 3; ++k) o[k] = out.positions[3 * size_t(v) + k];
   };
+  // Appends the tet of (point, plane) ids q, its vertices made, positively ordered; false when
+  // it is flat.
+  auto emit = [&](std::array<uint32_t, 4> q) {
+    for (uint32_t& id : q) id = vertexAt(id / 2, int(id % 2));
+    double a[3], b[3], c[3], d[3];
+    point3(q[0], a);
+    point3(q[1], b);
+    point3(q[2], c);
+    point3(q[3], d);
+    const int o = orient3d(a, b, c, d);
+    if (o == 0) return false;
+    if (o < 0) std::swap(q[2], q[3]);
+    out.tets.insert(out.tets.end(), q.begin(), q.end());
+    return true;
+  };
   for (uint32_t t = 0; t < tris.size(); ++t) {
     if (!in[0][t] && !in[1][t]) continue;
     std::array<uint32_t, 3> ord = tris[t];
@@ -518,31 +533,13 @@ StatusOr<SlabMesh> buildSlabFromSections(const SlabMesh& slab, const SectionSlab
       if (q[0] == q[1] || q[0] == q[2] || q[0] == q[3] || q[1] == q[2] || q[1] == q[3] ||
           q[2] == q[3])
         continue;
-      for (uint32_t& id : q) id = vertexAt(id / 2, int(id % 2));
-      double a[3], b[3], c[3], d[3];
-      point3(q[0], a);
-      point3(q[1], b);
-      point3(q[2], c);
-      point3(q[3], d);
-      const int o = orient3d(a, b, c, d);
-      if (o == 0) return Status(StatusCode::kInternal, slabLabel(slab) + ": a flat column tet");
-      if (o < 0) std::swap(q[2], q[3]);
-      out.tets.insert(out.tets.end(), q.begin(), q.end());
+      if (!emit(q)) return Status(StatusCode::kInternal, slabLabel(slab) + ": a flat column tet");
       any = true;
     }
     local.triangles += any ? 1 : 0;
   }
-  for (auto q : ears) {
-    for (uint32_t& id : q) id = vertexAt(id / 2, int(id % 2));
-    double a[3], b[3], c[3], d[3];
-    point3(q[0], a);
-    point3(q[1], b);
-    point3(q[2], c);
-    point3(q[3], d);
-    const int o = orient3d(a, b, c, d);
-    if (o == 0) return Status(StatusCode::kInternal, slabLabel(slab) + ": a flat ear tet");
-    if (o < 0) std::swap(q[2], q[3]);
-    out.tets.insert(out.tets.end(), q.begin(), q.end());
+  for (const auto& q : ears) {
+    if (!emit(q)) return Status(StatusCode::kInternal, slabLabel(slab) + ": a flat ear tet");
     ++local.ears;
   }
   if (out.tets.empty()) return unreachable(slab, "no column has height");
