@@ -266,15 +266,16 @@ StatusOr<PreparedInput> prepareInput(const TetMesh& original, TetMesh* in_place)
   return prep;
 }
 
-// The layerings of one input by their input layers. A layering depends only on the layers (and
-// the surface options, fixed for one simplifyLayered call), and the plane variants, the other
-// objective's planes and the refined choices of one call ask for the same slabs again and
-// again; stuck slabs, split and moved, are the most expensive of them.
+// "layers a .. b" for the trace.
 std::string layersName(const LayerSlab& slab) {
   return "layers " + std::to_string(slab.first_layer) + " .. " +
          std::to_string(slab.first_layer + slab.layer_count);
 }
 
+// The layerings of one input by their input layers. A layering depends only on the layers (and
+// the layering options, fixed for one simplifyLayered call), and the plane variants, the other
+// objective's planes and the refined choices of one call ask for the same slabs again and
+// again; stuck slabs, split and moved, are the most expensive of them.
 class LayeringCache {
  public:
   /// `in_place`: the caller handed its input over; prepareInput may snap it in place, and it is
@@ -343,8 +344,9 @@ class LayeringCache {
       kept.seconds = one.stats.seconds;
       auto built = buildSlabFromSections(*input_slab, options.sections, &kept.sections);
       if (options.trace)
-        options.trace(layersName(slab) + (built ? ": built from its two sections (the collapses got stuck)"
-                                                : ": " + built.status().message()));
+        options.trace(layersName(slab) +
+                      (built ? ": built from its two sections (the collapses got stuck)"
+                             : ": " + built.status().message()));
       if (built) {
         *extracted = std::move(*built);
         one.status = Status::ok();
