@@ -90,18 +90,26 @@ void addSquare(std::vector<std::array<int, 3>>& cells, int cx, int cy, int w, in
     for (int x = cx - w; x < cx + w; ++x) cells.push_back({x, y, z});
 }
 
+/// The slab of layers 0 .. layers of the unit cells, built from its sections: required to
+/// succeed and to be a valid two-plane slab.
+SlabMesh builtFromCells(const std::vector<std::array<int, 3>>& cells, size_t layers,
+                        SectionSlabStats* stats) {
+  const Model m = modelOf(test::cubeCellsMesh(cells));
+  auto out = buildSlabFromSections(slabOf(m, 0, layers), {}, stats);
+  INFO(out.status().toString());
+  REQUIRE(out.isOk());
+  requireTwoPlaneSlab(*out);
+  return std::move(out).value();
+}
+
 }  // namespace
 
 TEST_CASE("section_slab: a stepped pyramid (rings wider than the slab is thick) keeps its regions",
           "[section_slab]") {
   std::vector<std::array<int, 3>> cells;
   for (int z = 0; z < 4; ++z) addSquare(cells, 10, 10, 8 - 2 * z, z);  // 16, 12, 8, 4 wide
-  const Model m = modelOf(test::cubeCellsMesh(cells));
-  const SlabMesh slab = slabOf(m, 0, 4);
   SectionSlabStats stats;
-  auto out = buildSlabFromSections(slab, {}, &stats);
-  REQUIRE(out.isOk());
-  requireTwoPlaneSlab(*out);
+  const SlabMesh out = builtFromCells(cells, 4, &stats);
   CHECK(stats.slabs == 1);
   CHECK(stats.dropped_parts == 0);
   // The ring between the two squares is a strip after the flips: nothing lost or gained.
@@ -109,13 +117,13 @@ TEST_CASE("section_slab: a stepped pyramid (rings wider than the slab is thick) 
   CHECK(stats.lost_area == 0);
   CHECK(stats.gained_area == 0);
   // The bottom region is the 16 x 16 square and the top the 4 x 4 one, up to what was counted.
-  const double bottom = planeArea(*out, 0), top = planeArea(*out, 4);
+  const double bottom = planeArea(out, 0), top = planeArea(out, 4);
   CHECK(std::abs(bottom - 256.0) + std::abs(top - 16.0) <=
         stats.lost_area + stats.gained_area + 1e-9);
   CHECK(stats.lost_area + stats.gained_area <= 0.1 * (256 + 16));
   // A frustum between the two squares: (h / 3) (A + B + sqrt(A B)) = 4 / 3 * 336 = 448, up to the
   // corners the triangulation cuts.
-  const double volume = meshVolume(*out);
+  const double volume = meshVolume(out);
   INFO("volume " << volume << ", lost " << stats.lost_area << ", gained " << stats.gained_area);
   CHECK(std::abs(volume - 448.0) < 0.05 * 448.0);
 }
@@ -131,18 +139,14 @@ TEST_CASE("section_slab: an overhang (top wider than bottom) and a hole through 
         if (x >= 6 && x < 8 && y >= 6 && y < 8) continue;  // a 2 x 2 hole all the way through
         cells.push_back({x, y, z});
       }
-  const Model m = modelOf(test::cubeCellsMesh(cells));
-  const SlabMesh slab = slabOf(m, 0, 3);
   SectionSlabStats stats;
-  auto out = buildSlabFromSections(slab, {}, &stats);
-  REQUIRE(out.isOk());
-  requireTwoPlaneSlab(*out);
+  const SlabMesh out = builtFromCells(cells, 3, &stats);
   CHECK(stats.lost_area == 0);
   CHECK(stats.gained_area == 0);
-  const MeshReport report = checkTetMesh(toTetMesh(*out));
+  const MeshReport report = checkTetMesh(toTetMesh(out));
   CHECK(report.components == 1);
   CHECK(report.genus == 1);  // the hole goes through
-  const double bottom = planeArea(*out, 0), top = planeArea(*out, 3);
+  const double bottom = planeArea(out, 0), top = planeArea(out, 3);
   CHECK(std::abs(bottom - (36.0 - 4)) + std::abs(top - (196.0 - 4)) <=
         stats.lost_area + stats.gained_area + 1e-9);
 }
@@ -156,15 +160,12 @@ TEST_CASE("section_slab: a wide overhang over a corner block keeps its far corne
     for (int x = 6; x < 10; ++x) cells.push_back({x, y, 0});
   addSquare(cells, 5, 5, 5, 1);
   addSquare(cells, 5, 5, 5, 2);
-  const Model m = modelOf(test::cubeCellsMesh(cells));
   SectionSlabStats stats;
-  auto out = buildSlabFromSections(slabOf(m, 0, 3), {}, &stats);
-  REQUIRE(out.isOk());
-  requireTwoPlaneSlab(*out);
+  const SlabMesh out = builtFromCells(cells, 3, &stats);
   CHECK(stats.lost_area == 0);
   CHECK(stats.gained_area == 0);
-  CHECK(planeArea(*out, 0) == 16.0);
-  CHECK(planeArea(*out, 3) == 100.0);
+  CHECK(planeArea(out, 0) == 16.0);
+  CHECK(planeArea(out, 3) == 100.0);
 }
 
 TEST_CASE("section_slab: a branching (one block below, two above) stays one part",
@@ -176,14 +177,10 @@ TEST_CASE("section_slab: a branching (one block below, two above) stays one part
   addSquare(cells, 14, 10, 2, 2);
   addSquare(cells, 6, 10, 2, 3);
   addSquare(cells, 14, 10, 2, 3);
-  const Model m = modelOf(test::cubeCellsMesh(cells));
-  const SlabMesh slab = slabOf(m, 0, 4);
   SectionSlabStats stats;
-  auto out = buildSlabFromSections(slab, {}, &stats);
-  REQUIRE(out.isOk());
-  requireTwoPlaneSlab(*out);
-  CHECK(checkTetMesh(toTetMesh(*out)).components == 1);
-  CHECK(std::abs(planeArea(*out, 4) - 32.0) <= stats.lost_area + stats.gained_area + 1e-9);
+  const SlabMesh out = builtFromCells(cells, 4, &stats);
+  CHECK(checkTetMesh(toTetMesh(out)).components == 1);
+  CHECK(std::abs(planeArea(out, 4) - 32.0) <= stats.lost_area + stats.gained_area + 1e-9);
 }
 
 TEST_CASE("section_slab: parts it would join or split, and lobe ends, are handled and named",
