@@ -324,6 +324,11 @@ class LayeringCache {
         return built.status();
       }
     }
+    // The collapses leave a slab they cannot layer unspecified: the sections then need the input
+    // slab, kept here (a copy of the slab, not a second scan of the whole input).
+    std::optional<SlabMesh> input_slab;
+    if (!from_sections && sections && options.layering == SlabLayering::kCollapses)
+      input_slab = *extracted;
     if (!from_sections) {
       SurfaceSimplificationOptions collapse = options.surface;
       if (sections && options.layering == SlabLayering::kCollapses)
@@ -337,9 +342,7 @@ class LayeringCache {
     }
     if (one.status.code() == StatusCode::kUnreachable && sections &&
         options.layering == SlabLayering::kCollapses) {
-      // Stuck collapses: the slab built from its two sections instead, on a fresh extraction.
-      auto input_slab = extractSlab(input, model, slab, 0);
-      if (!input_slab) return input_slab.status();
+      // Stuck collapses: the slab built from its two sections instead, from the input slab.
       SurfaceSimplificationStats kept;  // the collapses' work is not in the slab, their time is
       kept.seconds = one.stats.seconds;
       auto built = buildSlabFromSections(*input_slab, options.sections, &kept.sections);
