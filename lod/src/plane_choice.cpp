@@ -240,10 +240,6 @@ StatusOr<SlabErrorTable> slabErrorTable(const TetMesh& mesh, const LayeredModel&
                   "plane choice: raster_cells " + std::to_string(options.raster_cells) +
                       " is below 8");
   const size_t planes = model.planes.size();
-  std::vector<size_t> all(planes);
-  for (size_t p = 0; p < planes; ++p) all[p] = p;
-  auto sections = planeSections(mesh, model, all);
-  if (!sections) return sections.status();
 
   double lo[2] = {std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
   double hi[2] = {-lo[0], -lo[1]};
@@ -260,10 +256,19 @@ StatusOr<SlabErrorTable> slabErrorTable(const TetMesh& mesh, const LayeredModel&
   g.ny = size_t(std::ceil((hi[1] - lo[1]) / g.h)) + 4;
   const float far = float(2 * std::hypot(double(g.nx), double(g.ny)) * g.h);
 
+  // The sections are made a few planes at a time and gone once rasterised: the sections of all
+  // planes at once (their faces and arrangements) held four times the rasters' memory.
   std::vector<PlaneRaster> raster(planes);
-  detail::parallelFor(planes, options.threads, [&](size_t p) {
-    raster[p] = rasterPlane(g, mesh, (*sections)[p], far);
-  });
+  const size_t chunk = 8;
+  for (size_t first = 0; first < planes; first += chunk) {
+    std::vector<size_t> some;
+    for (size_t p = first; p < std::min(planes, first + chunk); ++p) some.push_back(p);
+    auto sections = planeSections(mesh, model, some);
+    if (!sections) return sections.status();
+    detail::parallelFor(some.size(), options.threads, [&](size_t i) {
+      raster[some[i]] = rasterPlane(g, mesh, (*sections)[i], far);
+    });
+  }
 
   SlabErrorTable table;
   table.planes = planes;

@@ -340,6 +340,11 @@ class LevelCoarsener {
   Status sliverPasses(double target_deg, size_t min_tets, int max_passes) {
     for (int pass = 0; pass < max_passes && tets_ > min_tets; ++pass) {
       std::vector<std::tuple<double, size_t, uint32_t>> candidates;  // (worst, slab, v)
+      // Each tet's smallest angle is taken once in the scan (a tet is in the stars of its four
+      // vertices, on both sides of a shared plane); nothing changes before the scan ends.
+      std::vector<std::vector<double>> angle(slabs_.size());
+      for (size_t i = 0; i < slabs_.size(); ++i)
+        angle[i].assign(engines_[i].tetSlots(), std::numeric_limits<double>::quiet_NaN());
       for (size_t i = 0; i < slabs_.size(); ++i) {
         TetCollapser& e = engines_[i];
         for (uint32_t v = 0; v < uint32_t(e.vertexCount()); ++v) {
@@ -349,7 +354,18 @@ class LevelCoarsener {
           uint32_t pv;
           if (partner(i, v, &j, &pv) && j < i) continue;  // taken from the lower slab
           if (!sidesOf(i, v, v, sides_)) continue;
-          const double worst = worstAround(sides_, false);
+          double worst = 180;
+          for (const Side& s : sides_) {
+            TetCollapser& se = engines_[s.slab];
+            for (uint32_t t : se.star(s.v)) {
+              double& a = angle[s.slab][t];
+              if (std::isnan(a)) {
+                const uint32_t* q = se.tet(t);
+                a = detail::minDihedralDeg(se.pos(q[0]), se.pos(q[1]), se.pos(q[2]), se.pos(q[3]));
+              }
+              worst = std::min(worst, a);
+            }
+          }
           if (worst < target_deg) candidates.emplace_back(worst, i, v);
         }
       }

@@ -113,6 +113,8 @@ class TetCollapser {
   const std::vector<uint32_t>& star(uint32_t v);
   bool used(uint32_t v) { return !star(v).empty(); }
   const uint32_t* tet(uint32_t t) const { return &tets_[4 * size_t(t)]; }
+  /// One more than the largest tet id so far (ids of removed tets are not reused).
+  size_t tetSlots() const { return tets_.size() / 4; }
   /// The vertices joined to v by an edge, increasing.
   void neighbours(uint32_t v, std::vector<uint32_t>& out);
   /// The outward boundary faces containing v (empty for an interior vertex).
