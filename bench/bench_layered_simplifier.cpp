@@ -17,7 +17,11 @@
 //
 // Usage: bench_layered_simplifier [--liver PATH] [--peer-max-tets N] [--no-peer]
 //        [--cases 12x12x5,4x4x5] [--rates 0.9,0.99] [--extra-slabs N] [--scale MM]
-//        [--layering collapses|sections|collapses-only]
+//        [--layering collapses|sections|collapses-only] [--default-malloc]
+// Like the tetlod CLI, the bench sets glibc's mmap threshold to 128 KiB (mallopt) so that large
+// buffers go back to the system when freed; --default-malloc keeps glibc's sliding threshold,
+// under which freed buffers stay in the heap and the peak resident set grows by the retained
+// memory.
 // --scale MM: one build per rate at that core spacing (no budget search): the tet count is then
 // not held to the budget; for the memory growth from 237 k to 2.4 M input tets in one run.
 #include <malloc.h>
@@ -55,6 +59,7 @@ size_t g_extra_slabs = lod::LayeredSimplifyOptions{}.extra_slabs;
 double g_scale = -1.0;
 // How the slabs lose their intermediate planes (--layering; LayeredSimplifyOptions::layering).
 lod::SlabLayering g_layering = lod::LayeredSimplifyOptions{}.layering;
+bool g_default_malloc = false;  // --default-malloc: keep glibc's sliding mmap threshold
 const char* layeringName(lod::SlabLayering l) {
   return l == lod::SlabLayering::kCollapses  ? "collapses"
          : l == lod::SlabLayering::kSections ? "sections"
@@ -373,17 +378,22 @@ int main(int argc, char** argv) {
                      value.c_str());
         return 2;
       }
+    } else if (a == "--default-malloc") {
+      g_default_malloc = true;
     } else {
       std::fprintf(stderr, "usage: bench_layered_simplifier [--liver PATH] [--peer-max-tets N] "
                            "[--no-peer] [--cases 12x12x5,4x4x5] [--rates 0.9,0.99] "
                            "[--extra-slabs N] [--scale MM] "
-                           "[--layering collapses|sections|collapses-only]\n");
+                           "[--layering collapses|sections|collapses-only] [--default-malloc]\n");
       return 2;
     }
   }
+  if (!g_default_malloc) mallopt(M_MMAP_THRESHOLD, 128 * 1024);
   std::printf("layered simplifier on %s, label 255, largest component, 1 thread, up to %zu slabs "
-              "beyond the paper's, layering by %s",
-              path.c_str(), g_extra_slabs, layeringName(g_layering));
+              "beyond the paper's, layering by %s, %s",
+              path.c_str(), g_extra_slabs, layeringName(g_layering),
+              g_default_malloc ? "glibc's default malloc"
+                               : "glibc's mmap threshold fixed at 128 KiB (as in the CLI)");
   if (g_scale > 0)
     std::printf(", one build per rate at a fixed core spacing of %g mm (no budget search)", g_scale);
   std::printf("\n\n");

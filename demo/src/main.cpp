@@ -1,9 +1,20 @@
 // tetlod command-line tool: one binary, one subcommand per job.
+#if defined(__GLIBC__) || defined(__linux__)
+#include <malloc.h>
+#endif
+
 #include <vector>
 
 #include "commands.h"
 
 int main(int argc, char** argv) {
+#ifdef M_MMAP_THRESHOLD
+  // Buffers of 128 KiB and more are mapped, so that freeing one gives its memory back. glibc's
+  // default threshold slides up to 32 MiB after the first large free, and the search's many
+  // level-sized buffers then stay in the heap: on the liver at 2 x 2 x 2 the peak was a third
+  // higher.
+  mallopt(M_MMAP_THRESHOLD, 128 * 1024);
+#endif
   CLI::App app{"tetlod: layered tetrahedral levels of detail for surgical simulation"};
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string("tetlod ") + TETLOD_VERSION);
