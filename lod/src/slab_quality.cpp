@@ -1,11 +1,12 @@
 // The quality pass of a simplified slab (slab_quality.h).
 #include "slab_quality.h"
 
+#include "face_table.h"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <string>
-#include <unordered_map>
 #include <utility>
 #include <vector>
 
@@ -65,19 +66,10 @@ double minDihedralDeg(const double a[3], const double b[3], const double c[3], c
 namespace {
 
 using Tet = std::array<uint32_t, 4>;
-using FaceKey = std::array<uint32_t, 3>;
-constexpr uint32_t kNone = UINT32_MAX;
+constexpr uint32_t kNone = FaceTable::kNone;
 // Face f of a tet: the three vertices other than local vertex f.
 constexpr int kFace[4][3] = {{1, 2, 3}, {0, 2, 3}, {0, 1, 3}, {0, 1, 2}};
 
-struct FaceHash {
-  size_t operator()(const FaceKey& k) const {
-    uint64_t h = k[0];
-    h = h * 0x9E3779B97F4A7C15ull ^ k[1];
-    h = h * 0x9E3779B97F4A7C15ull ^ k[2];
-    return size_t(h ^ (h >> 29));
-  }
-};
 
 FaceKey keyOf(uint32_t a, uint32_t b, uint32_t c) {
   FaceKey k{a, b, c};
@@ -269,7 +261,7 @@ class SlabFlipper {
           const uint32_t x = ring[s], y = ring[m], z = ring[e];
           const int oa = orient3d(p(x), p(y), p(z), p(a)), ob = orient3d(p(x), p(y), p(z), p(b));
           if (oa == 0 || ob == 0 || (oa > 0) == (ob > 0)) continue;
-          if (faces_.count(keyOf(x, y, z))) continue;
+          if (faces_.contains(keyOf(x, y, z))) continue;
           const double v = std::min({best[s][m], best[m][e], qualityOf(positive(x, y, z, a)),
                                      qualityOf(positive(x, y, z, b))});
           if (v > best[s][e]) best[s][e] = v, split[s][e] = int(m);
@@ -286,7 +278,8 @@ class SlabFlipper {
       // The diagonals' faces with a and b must be new too.
       for (const auto& [u, w] : {std::pair<size_t, size_t>{s, m}, {m, e}})
         if (w - u >= 2 &&
-            (faces_.count(keyOf(a, ring[u], ring[w])) || faces_.count(keyOf(b, ring[u], ring[w]))))
+            (faces_.contains(keyOf(a, ring[u], ring[w])) ||
+             faces_.contains(keyOf(b, ring[u], ring[w]))))
           return false;
       made.push_back(positive(ring[s], ring[m], ring[e], a));
       made.push_back(positive(ring[s], ring[m], ring[e], b));
@@ -315,16 +308,16 @@ class SlabFlipper {
   uint32_t add(const Tet& q) {
     const uint32_t t = uint32_t(tets_.size());
     for (int f = 0; f < 4; ++f) {
-      auto it = faces_.find(keyOf(q[kFace[f][0]], q[kFace[f][1]], q[kFace[f][2]]));
-      if (it != faces_.end() && it->second[0] != kNone && it->second[1] != kNone) return kNone;
+      const FaceTable::Value* it = faces_.find(keyOf(q[kFace[f][0]], q[kFace[f][1]], q[kFace[f][2]]));
+      if (it != nullptr && (*it)[0] != kNone && (*it)[1] != kNone) return kNone;
     }
     tets_.push_back(q);
     alive_.push_back(1);
     quality_.push_back(qualityOf(q));
     for (int f = 0; f < 4; ++f) {
-      auto [it, inserted] = faces_.try_emplace(
+      auto [it, inserted] = faces_.tryEmplace(
           keyOf(q[kFace[f][0]], q[kFace[f][1]], q[kFace[f][2]]), std::array<uint32_t, 2>{t, kNone});
-      if (!inserted) it->second[it->second[0] == kNone ? 0 : 1] = t;
+      if (!inserted) (*it)[(*it)[0] == kNone ? 0 : 1] = t;
     }
     return t;
   }
@@ -333,19 +326,19 @@ class SlabFlipper {
     alive_[t] = 0;
     const Tet& q = tets_[t];
     for (int f = 0; f < 4; ++f) {
-      auto it = faces_.find(keyOf(q[kFace[f][0]], q[kFace[f][1]], q[kFace[f][2]]));
-      auto& pair = it->second;
+      const FaceKey key = keyOf(q[kFace[f][0]], q[kFace[f][1]], q[kFace[f][2]]);
+      FaceTable::Value& pair = *faces_.find(key);
       if (pair[0] == t) pair[0] = kNone;
       if (pair[1] == t) pair[1] = kNone;
-      if (pair[0] == kNone && pair[1] == kNone) faces_.erase(it);
+      if (pair[0] == kNone && pair[1] == kNone) faces_.erase(key);
     }
   }
 
   /// The other tet on face `key` than t, or kNone.
   uint32_t find(const FaceKey& key, uint32_t t) const {
-    auto it = faces_.find(key);
-    if (it == faces_.end()) return kNone;
-    const auto& pair = it->second;
+    const FaceTable::Value* it = faces_.find(key);
+    if (it == nullptr) return kNone;
+    const auto& pair = *it;
     return pair[0] == t ? pair[1] : (pair[1] == t ? pair[0] : kNone);
   }
   uint32_t across(uint32_t t, int f) const {
@@ -362,7 +355,7 @@ class SlabFlipper {
   std::vector<Tet> tets_;
   std::vector<uint8_t> alive_;
   std::vector<double> quality_;
-  std::unordered_map<FaceKey, std::array<uint32_t, 2>, FaceHash> faces_;
+  FaceTable faces_;
 };
 
 }  // namespace

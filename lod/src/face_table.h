@@ -1,0 +1,100 @@
+// Internal: a hash table from a face (three vertex indices) to the tets on it, for the slab
+// quality pass (slab_quality.cpp).
+#pragma once
+
+#include <algorithm>
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <utility>
+#include <vector>
+
+namespace tetlod::lod::detail {
+
+using FaceKey = std::array<uint32_t, 3>;
+
+/// The tets on each face (at most two; kNone for a free side), by the face's sorted vertices:
+/// open addressing with linear probing in a power-of-two table, kept at most half full, and
+/// backward-shift deletion (no tombstones). The slab quality pass looks faces up far more often
+/// than it changes them, and a node-based map spent most of that pass in its buckets. A key's
+/// first entry may not be kNone (that marks an empty slot).
+class FaceTable {
+ public:
+  static constexpr uint32_t kNone = UINT32_MAX;
+  using Value = std::array<uint32_t, 2>;
+  size_t size() const { return size_; }
+  void reserve(size_t faces) {
+    size_t capacity = 16;
+    while (capacity < 2 * faces) capacity *= 2;
+    if (capacity > slots_.size()) rehash(capacity);
+  }
+  Value* find(const FaceKey& key) {
+    if (slots_.empty()) return nullptr;
+    for (size_t i = home(key);; i = (i + 1) & mask_) {
+      Slot& s = slots_[i];
+      if (s.key[0] == kNone) return nullptr;
+      if (s.key == key) return &s.value;
+    }
+  }
+  const Value* find(const FaceKey& key) const { return const_cast<FaceTable*>(this)->find(key); }
+  bool contains(const FaceKey& key) const { return find(key) != nullptr; }
+  /// The value of `key`, inserted as `value` when absent; the flag says whether it was.
+  std::pair<Value*, bool> tryEmplace(const FaceKey& key, const Value& value) {
+    if (2 * (size_ + 1) > slots_.size()) rehash(std::max<size_t>(16, 2 * slots_.size()));
+    for (size_t i = home(key);; i = (i + 1) & mask_) {
+      Slot& s = slots_[i];
+      if (s.key[0] == kNone) {
+        s.key = key;
+        s.value = value;
+        ++size_;
+        return {&s.value, true};
+      }
+      if (s.key == key) return {&s.value, false};
+    }
+  }
+  /// Removes `key`, which must be present.
+  void erase(const FaceKey& key) {
+    size_t i = home(key);
+    while (slots_[i].key != key) i = (i + 1) & mask_;
+    // Backward shift: move each later entry of the run into the hole when its home allows.
+    for (size_t j = (i + 1) & mask_;; j = (j + 1) & mask_) {
+      Slot& s = slots_[j];
+      if (s.key[0] == kNone) break;
+      const size_t h = home(s.key);
+      // s may fill the hole at i when i lies cyclically in [h, j).
+      if (((j - h) & mask_) >= ((j - i) & mask_)) {
+        slots_[i] = s;
+        i = j;
+      }
+    }
+    slots_[i].key[0] = kNone;
+    --size_;
+  }
+
+ private:
+  struct Slot {
+    FaceKey key{kNone, kNone, kNone};
+    Value value{kNone, kNone};
+  };
+  size_t home(const FaceKey& key) const {
+    uint64_t h = key[0];
+    h = h * 0x9E3779B97F4A7C15ull ^ key[1];
+    h = h * 0x9E3779B97F4A7C15ull ^ key[2];
+    return size_t(((h ^ (h >> 29)) * 0x9E3779B97F4A7C15ull) >> shift_);
+  }
+  void rehash(size_t capacity) {
+    std::vector<Slot> old = std::move(slots_);
+    slots_.assign(capacity, Slot{});
+    mask_ = capacity - 1;
+    shift_ = 64;
+    for (size_t c = capacity; c > 1; c >>= 1) --shift_;
+    size_ = 0;
+    for (const Slot& s : old)
+      if (s.key[0] != kNone) *tryEmplace(s.key, s.value).first = s.value;
+  }
+  std::vector<Slot> slots_;
+  size_t mask_ = 0, size_ = 0;
+  int shift_ = 64;
+};
+
+}  // namespace tetlod::lod::detail
