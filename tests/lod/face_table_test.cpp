@@ -3,8 +3,8 @@
 // end of the table, backward shifts across it), growth from empty and from a reserve.
 #include "../../lod/src/face_table.h"
 
-#include <catch2/catch.hpp>
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <cstdint>
 #include <map>
 #include <random>
