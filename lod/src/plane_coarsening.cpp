@@ -338,6 +338,15 @@ class LevelCoarsener {
   /// the plane neighbour that gives the best smallest angle of the renamed tets, when that beats
   /// the star's (on every side of a shared plane together).
   Status sliverPasses(double target_deg, size_t min_tets, int max_passes) {
+    // A vertex whose try found nothing to do from its star alone (its star's worst angle not
+    // below the target, or inside its regions no neighbour to collapse into that beats it) is
+    // passed over until a tet of its star changes on one of its sides (TetCollapser::changedAt):
+    // that try reads only the star and the fixed positions. The engine stamps, per side, when
+    // it was made; kUnset: none yet.
+    constexpr uint64_t kUnset = UINT64_MAX;
+    std::vector<std::vector<std::array<uint64_t, 2>>> quiet(slabs_.size());
+    for (size_t i = 0; i < slabs_.size(); ++i)
+      quiet[i].assign(engines_[i].vertexCount(), {kUnset, kUnset});
     for (int pass = 0; pass < max_passes && tets_ > min_tets; ++pass) {
       std::vector<std::tuple<double, size_t, uint32_t>> candidates;  // (worst, slab, v)
       // Each tet's smallest angle is taken once in the scan (a tet is in the stars of its four
@@ -376,6 +385,19 @@ class LevelCoarsener {
         if (tets_ <= min_tets) break;
         TetCollapser& e = engines_[i];
         if (!e.used(v) || !sidesOf(i, v, v, sides_)) continue;
+        std::array<uint64_t, 2>& calm = quiet[i][v];
+        if (calm[0] != kUnset && sides_.size() <= 2) {
+          bool same = true;
+          for (size_t k = 0; k < sides_.size() && same; ++k)
+            same = engines_[sides_[k].slab].changedAt(sides_[k].v) <= calm[k];
+          if (same) continue;
+        }
+        // Marks this try as one that read the star only (see `quiet`).
+        const std::vector<Side> own = sides_;
+        auto markQuiet = [&] {
+          if (own.size() > 2) return;
+          for (size_t k = 0; k < own.size(); ++k) calm[k] = engines_[own[k].slab].stamp();
+        };
         bool ok = true, inside = true;
         for (const Side& s : sides_) {
           ok = ok && movable(s);
@@ -383,7 +405,10 @@ class LevelCoarsener {
         }
         if (!ok || (!inside && !(options_.contour_tolerance_mm > 0))) continue;
         const double before = worstAround(sides_, false);
-        if (before >= target_deg) continue;
+        if (before >= target_deg) {
+          markQuiet();
+          continue;
+        }
         // Inside every region: any plane neighbour. On a contour: along it, within the contour
         // tolerance (contourCost: the pinch rules, and the error the vertex already carries).
         auto sidesFor = [&](uint32_t u) {
@@ -399,6 +424,7 @@ class LevelCoarsener {
           if (after > before) options.emplace_back(-after, u);
         }
         std::sort(options.begin(), options.end());
+        if (options.empty() && inside) markQuiet();
         std::vector<PointKey> others;
         for (const auto& [negative_after, u] : options) {
           (void)negative_after;
