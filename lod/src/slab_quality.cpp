@@ -1,8 +1,6 @@
 // The quality pass of a simplified slab (slab_quality.h).
 #include "slab_quality.h"
 
-#include "face_table.h"
-
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -10,6 +8,7 @@
 #include <utility>
 #include <vector>
 
+#include "face_table.h"
 #include "tetlod/lod/predicates.h"
 
 namespace tetlod::lod::detail {
@@ -69,7 +68,6 @@ using Tet = std::array<uint32_t, 4>;
 constexpr uint32_t kNone = FaceTable::kNone;
 // Face f of a tet: the three vertices other than local vertex f.
 constexpr int kFace[4][3] = {{1, 2, 3}, {0, 2, 3}, {0, 1, 3}, {0, 1, 2}};
-
 
 FaceKey keyOf(uint32_t a, uint32_t b, uint32_t c) {
   FaceKey k{a, b, c};
@@ -308,8 +306,9 @@ class SlabFlipper {
   uint32_t add(const Tet& q) {
     const uint32_t t = uint32_t(tets_.size());
     for (int f = 0; f < 4; ++f) {
-      const FaceTable::Value* it = faces_.find(keyOf(q[kFace[f][0]], q[kFace[f][1]], q[kFace[f][2]]));
-      if (it != nullptr && (*it)[0] != kNone && (*it)[1] != kNone) return kNone;
+      const FaceTable::Value* on =
+          faces_.find(keyOf(q[kFace[f][0]], q[kFace[f][1]], q[kFace[f][2]]));
+      if (on != nullptr && (*on)[0] != kNone && (*on)[1] != kNone) return kNone;
     }
     tets_.push_back(q);
     alive_.push_back(1);
