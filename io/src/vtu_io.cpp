@@ -402,12 +402,33 @@ struct FileDesc {
   size_t appended_end = 0;    // raw: end of file; base64: '<' of </AppendedData> (or end)
 };
 
-/// Numbers of one array, widened: integers exactly, floats as double (float -> double exact).
+/// Numbers of one array: floats widened to double (float -> double exact); integers parsed from
+/// text as int64, binary integers kept as their file bytes (little-endian after decoding) and read
+/// one at a time, so a large connectivity array is not copied into a wider type.
 struct NumArray {
   bool is_float = false;
-  std::vector<int64_t> ints;
   std::vector<double> floats;
-  size_t size() const { return is_float ? floats.size() : ints.size(); }
+  std::vector<int64_t> ints;  ///< ascii integers
+  std::vector<uint8_t> raw;   ///< binary integers of type `type` (range checked by decode)
+  VtkType type = VtkType::kInt64;
+  size_t raw_count = 0;
+
+  size_t size() const { return is_float ? floats.size() : (raw.empty() ? ints.size() : raw_count); }
+  int64_t intAt(size_t i) const {
+    if (raw.empty()) return ints[i];
+    const uint8_t* q = raw.data() + i * vtkTypeSize(type);
+    switch (type) {
+      case VtkType::kInt8: { int8_t x; std::memcpy(&x, q, 1); return x; }
+      case VtkType::kUInt8: { uint8_t x; std::memcpy(&x, q, 1); return x; }
+      case VtkType::kInt16: { int16_t x; std::memcpy(&x, q, 2); return x; }
+      case VtkType::kUInt16: { uint16_t x; std::memcpy(&x, q, 2); return x; }
+      case VtkType::kInt32: { int32_t x; std::memcpy(&x, q, 4); return x; }
+      case VtkType::kUInt32: { uint32_t x; std::memcpy(&x, q, 4); return x; }
+      case VtkType::kInt64:
+      case VtkType::kUInt64: { int64_t x; std::memcpy(&x, q, 8); return x; }
+      default: return 0;
+    }
+  }
 };
 
 class VtuReader {
@@ -758,10 +779,11 @@ class VtuReader {
     if (file.big_endian && elem > 1) {
       for (size_t i = 0; i < count; ++i) std::reverse(raw.begin() + i * elem, raw.begin() + (i + 1) * elem);
     }
-    return widen(a, raw.data(), count, out);
+    return widen(a, std::move(raw), count, out);
   }
 
-  Status widen(const ArrayDesc& a, const uint8_t* p, size_t count, NumArray* out) {
+  Status widen(const ArrayDesc& a, std::vector<uint8_t>&& raw, size_t count, NumArray* out) {
+    const uint8_t* p = raw.data();
     if (out->is_float) {
       out->floats.resize(count);
       for (size_t i = 0; i < count; ++i) {
@@ -775,33 +797,21 @@ class VtuReader {
       }
       return Status::ok();
     }
-    out->ints.resize(count);
-    for (size_t i = 0; i < count; ++i) {
-      const uint8_t* q = p + i * vtkTypeSize(a.type);
-      int64_t v = 0;
-      switch (a.type) {
-        case VtkType::kInt8: { int8_t x; std::memcpy(&x, q, 1); v = x; break; }
-        case VtkType::kUInt8: { uint8_t x; std::memcpy(&x, q, 1); v = x; break; }
-        case VtkType::kInt16: { int16_t x; std::memcpy(&x, q, 2); v = x; break; }
-        case VtkType::kUInt16: { uint16_t x; std::memcpy(&x, q, 2); v = x; break; }
-        case VtkType::kInt32: { int32_t x; std::memcpy(&x, q, 4); v = x; break; }
-        case VtkType::kUInt32: { uint32_t x; std::memcpy(&x, q, 4); v = x; break; }
-        case VtkType::kInt64: { std::memcpy(&v, q, 8); break; }
-        case VtkType::kUInt64: {
-          uint64_t x;
-          std::memcpy(&x, q, 8);
-          if (x > uint64_t(std::numeric_limits<int64_t>::max())) {
-            return Status(StatusCode::kOutOfRange, arrayWhere(a) + ": value " + std::to_string(i) +
-                                                       " (" + std::to_string(x) +
-                                                       ") is out of range");
-          }
-          v = int64_t(x);
-          break;
+    if (a.type == VtkType::kUInt64) {
+      for (size_t i = 0; i < count; ++i) {
+        uint64_t x;
+        std::memcpy(&x, p + 8 * i, 8);
+        if (x > uint64_t(std::numeric_limits<int64_t>::max())) {
+          return Status(StatusCode::kOutOfRange, arrayWhere(a) + ": value " + std::to_string(i) +
+                                                     " (" + std::to_string(x) +
+                                                     ") is out of range");
         }
-        default: break;
       }
-      out->ints[i] = v;
     }
+    out->type = a.type;
+    out->raw_count = count;
+    out->raw = std::move(raw);
+    if (out->raw.empty()) out->ints.clear();
     return Status::ok();
   }
 
@@ -1060,13 +1070,13 @@ class VtuReader {
     TETLOD_RETURN_IF_ERROR(decode(file, *offs_a, piece.num_cells, &offsets));
     TETLOD_RETURN_IF_ERROR(decode(file, *types_a, piece.num_cells, &types));
     int64_t prev = 0;
-    for (size_t i = 0; i < offsets.ints.size(); ++i) {
-      if (offsets.ints[i] < prev) {
+    for (size_t i = 0; i < offsets.size(); ++i) {
+      if (offsets.intAt(i) < prev) {
         return Status(StatusCode::kParseError,
                       arrayWhere(*offs_a) + ": offset of cell " + std::to_string(i) + " (" +
-                          std::to_string(offsets.ints[i]) + ") is smaller than the previous one");
+                          std::to_string(offsets.intAt(i)) + ") is smaller than the previous one");
       }
-      prev = offsets.ints[i];
+      prev = offsets.intAt(i);
     }
     TETLOD_RETURN_IF_ERROR(decode(file, *conn_a, prev, &conn));
 
@@ -1074,10 +1084,17 @@ class VtuReader {
     NumArray labels;
     if (label_a) TETLOD_RETURN_IF_ERROR(decode(file, *label_a, piece.num_cells, &labels));
 
+    size_t tet_cells = 0;
+    for (size_t c = 0; c < size_t(piece.num_cells); ++c) {
+      const int64_t type = types.intAt(c);
+      tet_cells += type == kVtkTetra || type == kVtkQuadraticTetra;
+    }
+    mesh->tets.reserve(mesh->tets.size() + 4 * tet_cells);
+    if (any_labels) mesh->tet_labels.reserve(mesh->tet_labels.size() + tet_cells);
     int64_t start = 0;
     for (size_t c = 0; c < size_t(piece.num_cells); ++c) {
-      int64_t end = offsets.ints[c];
-      int64_t type = types.ints[c];
+      int64_t end = offsets.intAt(c);
+      int64_t type = types.intAt(c);
       int64_t n = end - start;
       if (type == kVtkTetra || type == kVtkQuadraticTetra) {
         int64_t need = type == kVtkTetra ? 4 : 10;
@@ -1088,7 +1105,7 @@ class VtuReader {
                             " nodes, expected " + std::to_string(need));
         }
         for (int k = 0; k < 4; ++k) {
-          int64_t v = conn.ints[size_t(start + k)];
+          int64_t v = conn.intAt(size_t(start + k));
           if (v < 0 || v >= piece.num_points) {
             return Status(StatusCode::kOutOfRange,
                           arrayWhere(*conn_a) + ": node " + std::to_string(k) + " of cell " +
@@ -1098,7 +1115,7 @@ class VtuReader {
           mesh->tets.push_back(uint32_t(base + size_t(v)));
         }
         if (any_labels) {
-          int64_t label = label_a ? labels.ints[c] : 0;
+          int64_t label = label_a ? labels.intAt(c) : 0;
           if (label < std::numeric_limits<int32_t>::min() ||
               label > std::numeric_limits<int32_t>::max()) {
             return Status(StatusCode::kOutOfRange,

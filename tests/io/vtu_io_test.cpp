@@ -475,3 +475,30 @@ TEST_CASE("vtu_io: inline base64 reads as one run or as separate header and data
     }
   }
 }
+
+TEST_CASE("vtu_io: binary UInt64 connectivity above the int64 range is an error naming the value") {
+  TetMesh mesh = randomVtuMesh(7, 10, 5, false);
+  std::string raw = writtenText(mesh, TetMeshFormat::kVtuAppendedRaw, "u64.vtu");
+  const std::string tag = "type=\"Int64\" Name=\"connectivity\"";
+  const size_t at = raw.find(tag);
+  REQUIRE(at != std::string::npos);
+  const size_t off_at = raw.find("offset=\"", at) + 8;
+  const size_t offset = std::stoull(raw.substr(off_at, raw.find('"', off_at) - off_at));
+  std::string patched = raw;
+  patched.replace(at, tag.size(), "type=\"UInt64\" Name=\"connectivity\"");
+  // The appended data starts after '_'; each array is a UInt64 byte count, then its values.
+  const size_t underscore = patched.find('_', patched.find("<AppendedData"));
+  const uint64_t huge = uint64_t(1) << 63;
+  std::memcpy(&patched[underscore + 1 + offset + 8 + 8 * 2], &huge, 8);
+  auto r = readText(patched);
+  REQUIRE_FALSE(r.isOk());
+  CHECK(r.status().code() == StatusCode::kOutOfRange);
+  CHECK(r.status().message().find("connectivity") != std::string::npos);
+  CHECK(r.status().message().find("value 2 ") != std::string::npos);
+  // Unpatched values typed UInt64 read back the same mesh.
+  std::string same = raw;
+  same.replace(at, tag.size(), "type=\"UInt64\" Name=\"connectivity\"");
+  auto back = readText(same);
+  REQUIRE(back.isOk());
+  CHECK(back->tets == mesh.tets);
+}
