@@ -574,12 +574,21 @@ Status qualityPass(std::vector<SlabMesh>& slabs, const LayeredSimplifyOptions& o
       TETLOD_RETURN_IF_ERROR(detail::improvePlaneQuality(
           &slabs[i], nullptr, options.quality_target_deg, &attempt.plane_quality));
   }
-  for (SlabMesh& slab : slabs) {
-    if (slab.tetCount() == 0) continue;
-    TETLOD_RETURN_IF_ERROR(checkSlab(slab, options, "improvePlaneQuality"));
-    TETLOD_RETURN_IF_ERROR(
-        detail::improveSlabQuality(slab, options.quality_target_deg, 8, &attempt.quality));
-    TETLOD_RETURN_IF_ERROR(checkSlab(slab, options, "improveSlabQuality"));
+  // The flips inside a slab keep its boundary triangles, so the slabs are independent: in
+  // parallel, statistics (sums and minima) merged in slab order.
+  std::vector<Status> status(slabs.size());
+  std::vector<detail::SlabQualityStats> stats(slabs.size());
+  detail::parallelFor(slabs.size(), options.threads, [&](size_t i) {
+    SlabMesh& slab = slabs[i];
+    if (slab.tetCount() == 0) return;
+    status[i] = checkSlab(slab, options, "improvePlaneQuality");
+    if (status[i])
+      status[i] = detail::improveSlabQuality(slab, options.quality_target_deg, 8, &stats[i]);
+    if (status[i]) status[i] = checkSlab(slab, options, "improveSlabQuality");
+  });
+  for (size_t i = 0; i < slabs.size(); ++i) {
+    TETLOD_RETURN_IF_ERROR(status[i]);
+    attempt.quality.add(stats[i]);
   }
   return Status::ok();
 }

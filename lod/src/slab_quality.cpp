@@ -389,15 +389,7 @@ Status improveSlabQuality(SlabMesh& slab, double target_deg, int max_passes,
   }
   local.min_dihedral_after = flipper.minQuality();
   flipper.writeBack(slab);
-  if (stats) {
-    stats->flips23 += local.flips23;
-    stats->flips32 += local.flips32;
-    stats->edge_removals += local.edge_removals;
-    stats->removal_old_tets += local.removal_old_tets;
-    stats->removal_new_tets += local.removal_new_tets;
-    stats->min_dihedral_before = std::min(stats->min_dihedral_before, local.min_dihedral_before);
-    stats->min_dihedral_after = std::min(stats->min_dihedral_after, local.min_dihedral_after);
-  }
+  if (stats) stats->add(local);
   return Status::ok();
 }
 

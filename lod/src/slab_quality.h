@@ -18,6 +18,8 @@
 // by index.
 #pragma once
 
+#include <algorithm>
+
 #include <cstddef>
 
 #include "tetlod/lod/slab_mesh.h"
@@ -32,6 +34,17 @@ struct SlabQualityStats {
   size_t removal_old_tets = 0, removal_new_tets = 0;  ///< tets those replaced, and made
   double min_dihedral_before = 180;  ///< degrees, over the slab's tets
   double min_dihedral_after = 180;
+
+  /// Adds another call's statistics (sums; minima of the angles).
+  void add(const SlabQualityStats& o) {
+    flips23 += o.flips23;
+    flips32 += o.flips32;
+    edge_removals += o.edge_removals;
+    removal_old_tets += o.removal_old_tets;
+    removal_new_tets += o.removal_new_tets;
+    min_dihedral_before = std::min(min_dihedral_before, o.min_dihedral_before);
+    min_dihedral_after = std::min(min_dihedral_after, o.min_dihedral_after);
+  }
 };
 
 /// Flips interior faces and edges of `slab` while a tet with a dihedral angle below
