@@ -312,8 +312,12 @@ class LayeringCache {
     LayeredOne one;
     // A slab of one layer has no intermediate vertex: its input tets are already layered.
     const bool sections = options.layering != SlabLayering::kCollapsesOnly && slab.layer_count > 1;
+    const bool sections_first =
+        sections && (options.layering == SlabLayering::kSections ||
+                     (options.sections_first_tets > 0 &&
+                      extracted->tetCount() > options.sections_first_tets));
     bool from_sections = false;
-    if (sections && options.layering == SlabLayering::kSections) {
+    if (sections_first) {
       auto built = buildSlabFromSections(*extracted, options.sections, &one.stats.sections);
       if (!built && options.trace)
         options.trace(layersName(slab) + ": " + built.status().message() + "; collapses instead");
@@ -327,8 +331,7 @@ class LayeringCache {
     // The collapses leave a slab they cannot layer unspecified: the sections then need the input
     // slab, kept here (a copy of the slab, not a second scan of the whole input).
     std::optional<SlabMesh> input_slab;
-    if (!from_sections && sections && options.layering == SlabLayering::kCollapses)
-      input_slab = *extracted;
+    if (!from_sections && sections && !sections_first) input_slab = *extracted;
     if (!from_sections) {
       SurfaceSimplificationOptions collapse = options.surface;
       if (sections && options.layering == SlabLayering::kCollapses)
@@ -340,8 +343,7 @@ class LayeringCache {
       one.status = removeIntermediateVertices(*extracted, collapse, &one.stats);
       one.stats.sections = built_stats;
     }
-    if (one.status.code() == StatusCode::kUnreachable && sections &&
-        options.layering == SlabLayering::kCollapses) {
+    if (one.status.code() == StatusCode::kUnreachable && sections && !sections_first) {
       // Stuck collapses: the slab built from its two sections instead, from the input slab.
       SurfaceSimplificationStats kept;  // the collapses' work is not in the slab, their time is
       kept.seconds = one.stats.seconds;

@@ -480,3 +480,39 @@ TEST_CASE("simplify_layered: slabs the collapses cannot layer are built from the
     CHECK(r->surface.sections.lost_area + r->surface.sections.gained_area >= 0);
   CHECK(sections.surface.sections.triangles > 0);
 }
+
+TEST_CASE("simplify_layered: with the collapses, a slab above sections_first_tets is built from "
+          "its sections first") {
+  const lod::VoxelMeshResult* liver = test::liverVoxelMesh({12, 12, 5});
+  if (!liver) return;
+  lod::LayeredSimplifyOptions options{0.9};
+  options.fixed_scale = 11;
+  options.extra_slabs = 0;
+  options.adaptive_planes = false;
+  options.fit_boundary = false;
+  options.smooth_slivers = false;
+  // Every slab of two or more layers counts as large: the collapses' layering then builds the
+  // same level as the sections' (both try the sections first, the same collapses after).
+  options.layering = lod::SlabLayering::kCollapses;
+  options.sections_first_tets = 1;
+  auto first = lod::simplifyLayered(liver->mesh, options);
+  REQUIRE(first.isOk());
+  test::requireValidTetMesh(first->mesh);
+  CHECK(first->report.layering == lod::SlabLayering::kCollapses);
+  options.layering = lod::SlabLayering::kSections;
+  auto sections = lod::simplifyLayered(liver->mesh, options);
+  REQUIRE(sections.isOk());
+  CHECK(first->mesh.tets == sections->mesh.tets);
+  CHECK(first->mesh.positions == sections->mesh.positions);
+  CHECK(first->report.surface.sections.slabs == sections->report.surface.sections.slabs);
+  // No slab above the threshold (its default, 20 000 tets, is above every slab of this liver):
+  // the collapses come first and get stuck on some slabs, which then come from their sections;
+  // a different level.
+  options.layering = lod::SlabLayering::kCollapses;
+  options.sections_first_tets = 0;
+  auto collapses = lod::simplifyLayered(liver->mesh, options);
+  REQUIRE(collapses.isOk());
+  CHECK(collapses->report.surface.sections.slabs > 0);
+  CHECK(collapses->report.surface.sections.slabs < sections->report.surface.sections.slabs);
+  CHECK(collapses->mesh.tets != sections->mesh.tets);
+}

@@ -50,7 +50,8 @@ namespace tetlod::lod {
 enum class SlabLayering : uint8_t {
   /// The paper's vertex removal (half-edge collapses, surface_simplification.h); a slab the
   /// collapses cannot layer is built from its two sections (section_slab.h), and only when that
-  /// fails too is its top plane moved or the slab split.
+  /// fails too is its top plane moved or the slab split. A slab of more than
+  /// LayeredSimplifyOptions::sections_first_tets input tets goes as in kSections.
   kCollapses = 0,
   /// Every slab built from its two sections; the collapses where that is refused.
   kSections = 1,
@@ -158,6 +159,12 @@ struct LayeredSimplifyOptions {
   /// the slab, while on small slabs the other orders often succeed and give better tets.
   int collapse_orders_before_sections = 4;
   size_t large_slab_tets = 10000;
+  /// kCollapses: a slab of more input tets than this is built from its sections first, the
+  /// collapses (one order) only where that is refused. On slabs this large the collapses almost
+  /// always get stuck after a pass over the whole slab (every slab of the liver at 2 x 2 x 2,
+  /// 12 of 15 at 4 x 4 x 5 in one build at 11 mm), which made most of such a build's layering
+  /// time. 0: no slab.
+  size_t sections_first_tets = 20000;
   /// The slabs built from their sections (section_slab.h).
   SectionSlabOptions sections;
   /// Most times a slab is split when it cannot be layered, over the whole level.
