@@ -66,7 +66,8 @@ bool parseLayering(const std::string& value, lod::LayeredSimplifyOptions* option
 
 constexpr const char* kLayeringHelp =
     "how a slab loses its intermediate planes: collapses (default: the paper's vertex removal, "
-    "a slab they cannot layer built from its two sections), sections (every slab built from its "
+    "a slab they cannot layer, or of more than 20 000 input tets, built from its two "
+    "sections), sections (every slab built from its "
     "two sections, collapses where that is refused) or collapses-only (a stuck slab is split)";
 
 constexpr const char* kNoFittingHelp =

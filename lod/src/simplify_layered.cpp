@@ -1502,7 +1502,9 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
     fallback(std::string(options.layering == SlabLayering::kSections
                              ? "slab built from its two sections"
                              : "slab built from its two sections: the collapses could not remove "
-                               "its intermediate vertices") +
+                               "its intermediate vertices, or it has more than " +
+                                   std::to_string(options.sections_first_tets) +
+                                   " input tets (sections first)") +
                  " (" + fmt("%.4g", sec.lost_area) + " mm^2 of kept-plane region lost, " +
                  fmt("%.4g", sec.gained_area) + " mm^2 gained, in " +
                  std::to_string(sec.lost_triangles + sec.gained_triangles) + " ring triangles; " +
