@@ -15,6 +15,7 @@
 
 #include "packed_slab.h"
 #include "parallel.h"
+#include "release_memory.h"
 #include "pinch_repair.h"
 #include "plane_flips.h"
 #include "slab_quality.h"
@@ -1105,6 +1106,7 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
         scale = std::max(lattice_unit, std::round(scale / lattice_unit) * lattice_unit);
       auto attempt = buildLevel(input, slabs, *sections, scale, options, target,
                                 input.tetCount(), label, ratio, &failed_plane, search_fills);
+      detail::releaseFreedMemory();
       if (!attempt && failed_plane != SIZE_MAX &&
           int(planes_dropped + out.planes_dropped) < options.max_plane_drops) {
         // The fallback: drop that kept plane (rebuild its two slabs as one) and try again at
@@ -1391,6 +1393,7 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
     const double contour_tolerance =
         chosen.contours_movable ? options.sliver_contour_ratio * chosen.tolerance : 0.0;
     TETLOD_RETURN_IF_ERROR(sliverRounds(slabs, contour_tolerance, options, rounds));
+    detail::releaseFreedMemory();
     if (rounds.sliver_rounds > 0) {
       TetMesh improved = assembleLevel(slabs, label);
       MeshReport check = checkTetMesh(improved);
