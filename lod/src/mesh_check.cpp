@@ -86,63 +86,93 @@ FaceMatchResult matchFaces(const uint32_t* tets, size_t tet_count, const uint8_t
                            size_t vertex_count, bool want_components, size_t max_listed) {
   FaceMatchResult result;
   auto isUsable = [&](size_t t) { return usable == nullptr || usable[t] != 0; };
-  auto faceMin = [](const std::array<uint32_t, 3>& f) { return std::min({f[0], f[1], f[2]}); };
 
-  // Counting sort of face ids by smallest vertex. Face counts fit in uint32 (tets < 2^30).
-  // After the fill, bucket v is [v ? offsets[v - 1] : 0, offsets[v]).
-  std::vector<uint32_t> offsets(vertex_count + 1, 0);
+  // Face ids bucketed by smallest vertex (a counting sort; face counts fit in uint32 since
+  // tets < 2^30). The vertices go in chunks of consecutive ranges holding at most
+  // chunk_faces faces each (or one vertex's), and each chunk takes one pass over the tets, so
+  // the ids in memory are a chunk's (an eighth of the faces, at least 2^20), not the mesh's
+  // 16 bytes per tet. The buckets are read in increasing vertex order either way, so the result
+  // does not depend on the chunks.
+  // The smallest vertex of each face of tet t (face f leaves out local vertex f).
+  auto faceMins = [&](size_t t, uint32_t m[4]) {
+    const uint32_t* tv = tets + 4 * t;
+    const uint32_t m01 = std::min(tv[0], tv[1]), m23 = std::min(tv[2], tv[3]);
+    m[0] = std::min(tv[1], m23);
+    m[1] = std::min(tv[0], m23);
+    m[2] = std::min(m01, tv[3]);
+    m[3] = std::min(m01, tv[2]);
+  };
+  std::vector<uint32_t> counts(vertex_count, 0);
+  size_t total_faces = 0;
   for (size_t t = 0; t < tet_count; ++t) {
     if (!isUsable(t)) continue;
-    for (uint32_t f = 0; f < 4; ++f)
-      ++offsets[faceMin(faceVertices(tets, uint32_t(4 * t + f))) + 1];
+    uint32_t m[4];
+    faceMins(t, m);
+    for (uint32_t f = 0; f < 4; ++f) ++counts[m[f]];
+    total_faces += 4;
   }
-  for (size_t v = 0; v < vertex_count; ++v) offsets[v + 1] += offsets[v];
-  // Not value-initialised: every slot is written by the fill below (saves a 4-byte-per-face
-  // memset).
-  std::unique_ptr<uint32_t[]> ids(new uint32_t[offsets[vertex_count]]);
-  for (size_t t = 0; t < tet_count; ++t) {
-    if (!isUsable(t)) continue;
-    for (uint32_t f = 0; f < 4; ++f) {
-      const uint32_t id = uint32_t(4 * t + f);
-      ids[offsets[faceMin(faceVertices(tets, id))]++] = id;
-    }
-  }
+  const size_t chunk_faces = std::max(size_t(1) << 20, (total_faces + 7) / 8);
 
   std::optional<DisjointSets> sets;
   if (want_components) sets.emplace(tet_count);
   std::vector<std::pair<uint64_t, uint32_t>> bucket;
-  for (size_t v = 0; v < vertex_count; ++v) {
-    const size_t begin = v ? offsets[v - 1] : 0, end = offsets[v];
-    if (begin == end) continue;
-    bucket.clear();
-    for (size_t i = begin; i < end; ++i) {
-      std::array<uint32_t, 3> f = faceVertices(tets, ids[i]);
-      std::sort(f.begin(), f.end());
-      bucket.emplace_back((uint64_t(f[1]) << 32) | f[2], ids[i]);
+  std::vector<uint32_t> offsets;  // chunk-local: bucket v is [offsets[v - first], offsets[v - first + 1])
+  std::vector<uint32_t> cursor;
+  std::unique_ptr<uint32_t[]> ids;
+  size_t ids_capacity = 0;
+  for (size_t first = 0; first < vertex_count;) {
+    size_t last = first, faces = 0;  // the chunk is vertices [first, last)
+    while (last < vertex_count && (last == first || faces + counts[last] <= chunk_faces))
+      faces += counts[last++];
+    offsets.assign(last - first + 1, 0);
+    for (size_t v = first; v < last; ++v) offsets[v - first + 1] = offsets[v - first] + counts[v];
+    if (faces > ids_capacity) {
+      // Not value-initialised: every slot is written by the fill below.
+      ids.reset(new uint32_t[faces]);
+      ids_capacity = faces;
     }
-    std::sort(bucket.begin(), bucket.end());
-    for (size_t i = 0; i < bucket.size();) {
-      size_t j = i + 1;
-      while (j < bucket.size() && bucket[j].first == bucket[i].first) ++j;
-      const size_t run = j - i;
-      if (run == 1) {
-        result.boundary_ids.push_back(bucket[i].second);
-      } else {
-        if (sets)
-          for (size_t k = i + 1; k < j; ++k)
-            sets->unite(bucket[i].second >> 2, bucket[k].second >> 2);
-        if (run > 2) {
-          ++result.overshared_faces;
-          for (size_t k = i; k < j && result.overshared_tets.size() < max_listed; ++k) {
-            const uint64_t tet = bucket[k].second >> 2;
-            if (std::find(result.overshared_tets.begin(), result.overshared_tets.end(), tet) ==
-                result.overshared_tets.end())
-              result.overshared_tets.push_back(tet);
+    cursor.assign(offsets.begin(), offsets.end() - 1);
+    for (size_t t = 0; t < tet_count; ++t) {
+      if (!isUsable(t)) continue;
+      uint32_t m[4];
+      faceMins(t, m);
+      for (uint32_t f = 0; f < 4; ++f)
+        if (m[f] >= first && m[f] < last) ids[cursor[m[f] - first]++] = uint32_t(4 * t + f);
+    }
+    for (size_t v = first; v < last; ++v) {
+      const size_t begin = offsets[v - first], end = offsets[v - first + 1];
+      if (begin == end) continue;
+      bucket.clear();
+      for (size_t i = begin; i < end; ++i) {
+        std::array<uint32_t, 3> f = faceVertices(tets, ids[i]);
+        std::sort(f.begin(), f.end());
+        bucket.emplace_back((uint64_t(f[1]) << 32) | f[2], ids[i]);
+      }
+      std::sort(bucket.begin(), bucket.end());
+      for (size_t i = 0; i < bucket.size();) {
+        size_t j = i + 1;
+        while (j < bucket.size() && bucket[j].first == bucket[i].first) ++j;
+        const size_t run = j - i;
+        if (run == 1) {
+          result.boundary_ids.push_back(bucket[i].second);
+        } else {
+          if (sets)
+            for (size_t k = i + 1; k < j; ++k)
+              sets->unite(bucket[i].second >> 2, bucket[k].second >> 2);
+          if (run > 2) {
+            ++result.overshared_faces;
+            for (size_t k = i; k < j && result.overshared_tets.size() < max_listed; ++k) {
+              const uint64_t tet = bucket[k].second >> 2;
+              if (std::find(result.overshared_tets.begin(), result.overshared_tets.end(), tet) ==
+                  result.overshared_tets.end())
+                result.overshared_tets.push_back(tet);
+            }
           }
         }
+        i = j;
       }
-      i = j;
     }
+    first = last;
   }
   std::sort(result.boundary_ids.begin(), result.boundary_ids.end());
   if (sets) {

@@ -787,3 +787,51 @@ TEST_CASE("mesh_check: full-resolution scale benchmark", "[.][perf]") {
   CHECK(r.valid());
   CHECK(r.boundary_faces == size_t(n) * n * 12);
 }
+
+TEST_CASE("mesh_check: a mesh of several face-matching chunks gives the same exact counts") {
+  // 40^3 cubes: 384 000 tets, 1.5 M faces, more than one chunk of the face matching
+  // (2^20 faces each).
+  const int n = 40;
+  TetMesh mesh = unitCubeMesh(n);
+  // Vertex ids shuffled, so that a face's smallest vertex falls in any chunk.
+  std::vector<uint32_t> perm(mesh.vertexCount());
+  for (size_t v = 0; v < perm.size(); ++v) perm[v] = uint32_t(v);
+  std::mt19937 rng(7);
+  std::shuffle(perm.begin(), perm.end(), rng);
+  TetMesh shuffled;
+  shuffled.positions.resize(mesh.positions.size());
+  for (size_t v = 0; v < perm.size(); ++v)
+    for (int k = 0; k < 3; ++k) shuffled.positions[3 * perm[v] + k] = mesh.positions[3 * v + k];
+  shuffled.tets = mesh.tets;
+  for (uint32_t& v : shuffled.tets) v = perm[v];
+  for (const TetMesh* m : {&mesh, &shuffled}) {
+    const MeshReport r = checkTetMesh(*m);
+    CHECK(r.valid());
+    CHECK(r.tets == size_t(6 * n * n * n));
+    CHECK(r.boundary_faces == size_t(n * n * 2 * 6));
+    CHECK(r.boundary_vertices == size_t(6 * n * n + 2));
+    CHECK(r.closed);
+    CHECK(r.edge_manifold);
+    CHECK(r.vertex_manifold);
+    CHECK(r.components == 1);
+    CHECK(r.boundary_components == 1);
+    // The boundary faces are the same (tet, face) pairs, with the same vertices up to the
+    // renumbering.
+  }
+  const std::vector<BoundaryFace> a = tetlod::lod::extractBoundary(mesh);
+  const std::vector<BoundaryFace> b = tetlod::lod::extractBoundary(shuffled);
+  REQUIRE(a.size() == b.size());
+  for (size_t i = 0; i < a.size(); ++i) {
+    CHECK(a[i].tet == b[i].tet);
+    CHECK(a[i].face == b[i].face);
+    for (int k = 0; k < 3; ++k) CHECK(perm[a[i].v[k]] == b[i].v[k]);
+  }
+  // Every tet twice (3 M faces, three chunks): each interior face is now in four tets, each
+  // boundary face in two, so every face of every chunk is counted.
+  TetMesh doubled = shuffled;
+  doubled.tets.insert(doubled.tets.end(), shuffled.tets.begin(), shuffled.tets.end());
+  const MeshReport r = checkTetMesh(doubled);
+  CHECK_FALSE(r.valid());
+  CHECK(r.overshared_faces.count == (4 * size_t(6 * n * n * n) - a.size()) / 2);
+  CHECK(r.boundary_faces == 0);
+}
