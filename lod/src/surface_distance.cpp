@@ -522,9 +522,17 @@ SideResult measureSide(const Surface& from, const TriangleGrid& to, double spaci
                        bool prune = false) {
   const size_t nv = from.vertexCount(), ne = from.edgeCount(), nt = from.triangleCount();
   const size_t elements = nv + ne + nt;
-  std::vector<double> sum(elements, 0.0), max(elements, 0.0);
-  std::vector<size_t> count(elements, 0);
-  std::vector<std::array<double, 3>> max_at(elements, {0, 0, 0});
+  // Per element: its largest distance and sample count, and the sum of its distances for the
+  // mean (not with `prune`). Where the largest is reached is found again at the end, for the
+  // one element that holds the answer (its evaluation is deterministic), rather than stored
+  // for all (3 doubles per element).
+  std::vector<double> sum(prune ? 0 : elements, 0.0), max(elements, 0.0);
+  std::vector<uint32_t> count(elements, 0);
+  struct Eval {
+    double sum = 0, max = 0;
+    uint32_t count = 0;
+    std::array<double, 3> at{0, 0, 0};
+  };
 
   const double total_samples = sampleCount(from, spacing);
   unsigned threads = 1;
@@ -554,64 +562,65 @@ SideResult measureSide(const Surface& from, const TriangleGrid& to, double spaci
     }
   };
   // Every sample of element i.
-  auto sampled = [&](size_t i, Scratch& scratch) {
-    double s = 0, m = 0;
-    size_t n = 0;
-    std::array<double, 3> at{0, 0, 0};
+  auto evalSampled = [&](size_t i, Scratch& scratch) {
+    Eval e;
     uint32_t hint = UINT32_MAX;  // per element, so that threads do not change the result
     forEachSample(from, spacing, i, [&](const double* p) {
       const double d = std::sqrt(to.query(p, scratch, nullptr, nullptr, hint, &hint));
-      s += d;
-      if (d > m || n == 0) at = {p[0], p[1], p[2]};
-      m = std::max(m, d);
-      ++n;
+      e.sum += d;
+      if (d > e.max || e.count == 0) e.at = {p[0], p[1], p[2]};
+      e.max = std::max(e.max, d);
+      ++e.count;
     });
-    sum[i] = s;
-    max[i] = m;
-    max_at[i] = at;
-    count[i] = n;
+    return e;
+  };
+  auto sampled = [&](size_t i, Scratch& scratch) {
+    const Eval e = evalSampled(i, scratch);
+    if (!prune) sum[i] = e.sum;
+    max[i] = e.max;
+    count[i] = e.count;
+  };
+  std::function<Eval(size_t, Scratch&)> evalTriangle;  // prune: a triangle's evaluated blocks
+  // With prune: the triangle of `to` closest to each vertex of `from`, and the largest
+  // distance met so far (the threshold an element must be able to raise).
+  std::vector<uint32_t> nearest(prune ? nv : 0, 0);
+  double threshold = 0;
+  // The distance to one triangle of `to` is convex, so on a segment or a triangle of `from` it
+  // is at most its largest value at the corners: the bound is the smallest such over the
+  // corners' nearest triangles (and never above the Lipschitz bound, corner distance plus the
+  // farthest corner). An element whose bound is within `slack` of the largest distance met
+  // (vertices, then edges) cannot raise it by more than that and is skipped.
+  const double slack = 1e-9 * from.diagonal();
+  auto convexBound = [&](const uint32_t* corners, int n) {
+    double bound = INFINITY;
+    for (int k = 0; k < n; ++k) {
+      double worst = 0;
+      for (int j = 0; j < n; ++j)
+        worst = std::max(worst, to.distanceTo(from.vertex(corners[j]), nearest[corners[k]]));
+      bound = std::min(bound, std::sqrt(worst));
+    }
+    for (int k = 0; k < n; ++k) {
+      double far = 0;
+      for (int j = 0; j < n; ++j)
+        far = std::max(far, dist2(from.vertex(corners[k]), from.vertex(corners[j])));
+      bound = std::min(bound, max[corners[k]] + std::sqrt(far));
+    }
+    return bound;
   };
   if (!prune) {
     run(0, elements, sampled);
   } else {
-    // Vertices first, with the triangle of `to` closest to each.
-    std::vector<uint32_t> nearest(nv, 0);
-    {
+    {  // vertices first, with their nearest triangles
       Scratch scratch;
       for (size_t v = 0; v < nv; ++v) {
         const double* p = from.vertex(uint32_t(v));
         uint32_t found = 0;
         const double d = std::sqrt(to.query(p, scratch, nullptr, nullptr, UINT32_MAX, &found));
-        sum[v] = d;
         max[v] = d;
-        max_at[v] = {p[0], p[1], p[2]};
         count[v] = 1;
         nearest[v] = found;
       }
     }
-    // The distance to one triangle of `to` is convex, so on a segment or a triangle of `from` it
-    // is at most its largest value at the corners: the bound is the smallest such over the
-    // corners' nearest triangles (and never above the Lipschitz bound, corner distance plus the
-    // farthest corner). An element whose bound is within `slack` of the largest distance met
-    // (vertices, then edges) cannot raise it by more than that and is skipped.
-    const double slack = 1e-9 * from.diagonal();
-    auto convexBound = [&](const uint32_t* corners, int n) {
-      double bound = INFINITY;
-      for (int k = 0; k < n; ++k) {
-        double worst = 0;
-        for (int j = 0; j < n; ++j)
-          worst = std::max(worst, to.distanceTo(from.vertex(corners[j]), nearest[corners[k]]));
-        bound = std::min(bound, std::sqrt(worst));
-      }
-      for (int k = 0; k < n; ++k) {
-        double far = 0;
-        for (int j = 0; j < n; ++j)
-          far = std::max(far, dist2(from.vertex(corners[k]), from.vertex(corners[j])));
-        bound = std::min(bound, max[corners[k]] + std::sqrt(far));
-      }
-      return bound;
-    };
-    double threshold = 0;
     for (size_t v = 0; v < nv; ++v) threshold = std::max(threshold, max[v]);
     run(nv, nv + ne, [&](size_t i, Scratch& scratch) {
       if (convexBound(&from.edges[2 * (i - nv)], 2) > threshold + slack) sampled(i, scratch);
@@ -620,11 +629,12 @@ SideResult measureSide(const Surface& from, const TriangleGrid& to, double spaci
     // Triangles: their interior grid in blocks of kBlock x kBlock steps; a block is skipped
     // when the bound over the parallelogram of its four corner points (convex, so the same
     // bounds hold there) cannot raise the threshold, otherwise its samples are evaluated.
-    constexpr size_t kBlock = 6;
-    run(nv + ne, elements, [&](size_t i, Scratch& scratch) {
+    evalTriangle = [&](size_t i, Scratch& scratch) {
+      constexpr size_t kBlock = 6;
+      Eval e;
       const size_t t = i - nv - ne;
       const uint32_t* corners = &from.tris[3 * t];
-      if (!(convexBound(corners, 3) > threshold + slack)) return;
+      if (!(convexBound(corners, 3) > threshold + slack)) return e;
       const double* a = from.vertex(corners[0]);
       const double* b = from.vertex(corners[1]);
       const double* c = from.vertex(corners[2]);
@@ -681,17 +691,34 @@ SideResult measureSide(const Surface& from, const TriangleGrid& to, double spaci
             }
         }
       }
-      max[i] = m;
-      max_at[i] = at;
-      count[i] = n_eval;
+      e.max = m;
+      e.at = at;
+      e.count = uint32_t(n_eval);
+      return e;
+    };
+    run(nv + ne, elements, [&](size_t i, Scratch& scratch) {
+      const Eval e = evalTriangle(i, scratch);
+      max[i] = e.max;
+      count[i] = e.count;
     });
   }
 
   SideResult r;
+  size_t best = SIZE_MAX;  // the element whose farthest sample is r.at
   for (size_t i = 0; i < elements; ++i) {
-    if (count[i] > 0 && (max[i] > r.max || r.samples == 0)) r.at = max_at[i];
+    if (count[i] > 0 && (max[i] > r.max || r.samples == 0)) best = i;
     r.max = std::max(r.max, max[i]);
     r.samples += count[i];
+  }
+  if (best != SIZE_MAX) {
+    Scratch scratch;
+    if (prune && best < nv)
+      r.at = {from.vertex(uint32_t(best))[0], from.vertex(uint32_t(best))[1],
+              from.vertex(uint32_t(best))[2]};
+    else if (prune && best >= nv + ne)
+      r.at = evalTriangle(best, scratch).at;
+    else
+      r.at = evalSampled(best, scratch).at;
   }
   if (prune) {
     r.samples = size_t(total_samples);

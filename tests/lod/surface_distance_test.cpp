@@ -485,3 +485,34 @@ TEST_CASE("surface_distance: the pruned maximum is the full evaluation's, value 
   CHECK(p.mean_a_to_b == Approx(f.mean_a_to_b).epsilon(0.15));
   CHECK(p.mean_b_to_a == Approx(f.mean_b_to_a).epsilon(0.15));
 }
+
+TEST_CASE("surface_distance: a pruned maximum inside a triangle is placed as the full one") {
+  // A: one large triangle; B: three small triangles at its corners. The sample of A farthest
+  // from B lies near A's circumcentre, inside the triangle, so the pruned evaluation finds it
+  // among its triangle blocks (and must give its place again at the end).
+  TriangleMesh a;
+  a.positions = {0, 0, 0, 100, 0, 0, 50, 86.6f, 0};
+  a.triangles = {0, 1, 2};
+  TriangleMesh b;
+  for (int c = 0; c < 3; ++c) {
+    const float x = a.positions[3 * size_t(c)], y = a.positions[3 * size_t(c) + 1];
+    const uint32_t base = uint32_t(b.vertexCount());
+    b.positions.insert(b.positions.end(), {x, y, 0, x + 1, y, 0, x, y + 1, 0});
+    b.triangles.insert(b.triangles.end(), {base, base + 1, base + 2});
+  }
+  SurfaceDistanceOptions full;
+  full.sample_spacing = 0.5;
+  full.mean_samples = SIZE_MAX;
+  SurfaceDistanceOptions pruned = full;
+  pruned.mean_samples = 1000;
+  const SurfaceDistance f = surfaceDistance(a, b, full);
+  const SurfaceDistance p = surfaceDistance(a, b, pruned);
+  REQUIRE(f.samples_a > 1000);
+  CHECK(p.a_to_b == f.a_to_b);
+  CHECK(p.a_to_b_at == f.a_to_b_at);
+  CHECK(p.b_to_a_at == f.b_to_a_at);
+  // Near the circumcentre (50, 28.87), about 57.7 from every corner.
+  CHECK(f.a_to_b_at[0] == Approx(50).margin(1.5));
+  CHECK(f.a_to_b_at[1] == Approx(28.87).margin(1.5));
+  CHECK(f.a_to_b == Approx(57.7).margin(1.5));
+}
