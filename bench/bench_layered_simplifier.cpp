@@ -3,7 +3,8 @@
 // the paper's Table 1, side by side with VTK's vtkUnstructuredGridQuadricDecimation
 // (bench/peers/vtk_decimate.py, python3-vtk9) on the same inputs and rates.
 //
-// Ours: each case runs in a fresh child process (fork). The input is meshed, then for each rate
+// Ours: each case runs in a fresh child process (fork; --in-process runs it in the bench's own
+// process, for a heap profiler that does not follow forks). The input is meshed, then for each rate
 // the peak resident set is reset (/proc/self/clear_refs) and simplifyLayeredInPlace runs; "peak" is the
 // high-water mark above the RSS before the call, compared with the input mesh and the level.
 // "build" is the final level's construction (thinning, core, hole filling, conformity) and
@@ -60,6 +61,7 @@ double g_scale = -1.0;
 // How the slabs lose their intermediate planes (--layering; LayeredSimplifyOptions::layering).
 lod::SlabLayering g_layering = lod::LayeredSimplifyOptions{}.layering;
 bool g_default_malloc = false;  // --default-malloc: keep glibc's sliding mmap threshold
+bool g_in_process = false;      // --in-process: no child processes (for heap profilers)
 const char* layeringName(lod::SlabLayering l) {
   return l == lod::SlabLayering::kCollapses  ? "collapses"
          : l == lod::SlabLayering::kSections ? "sections"
@@ -185,6 +187,7 @@ CaseResult runCase(const std::string& path, std::array<int, 3> f) {
 
 template <class Result, class Fn>
 Result inChild(Fn fn) {
+  if (g_in_process) return fn();
   Result r;
   int fds[2];
   if (pipe(fds) != 0) return r;
@@ -380,11 +383,14 @@ int main(int argc, char** argv) {
       }
     } else if (a == "--default-malloc") {
       g_default_malloc = true;
+    } else if (a == "--in-process") {
+      g_in_process = true;
     } else {
       std::fprintf(stderr, "usage: bench_layered_simplifier [--liver PATH] [--peer-max-tets N] "
                            "[--no-peer] [--cases 12x12x5,4x4x5] [--rates 0.9,0.99] "
                            "[--extra-slabs N] [--scale MM] "
-                           "[--layering collapses|sections|collapses-only] [--default-malloc]\n");
+                           "[--layering collapses|sections|collapses-only] [--default-malloc] "
+                           "[--in-process]\n");
       return 2;
     }
   }
