@@ -251,6 +251,10 @@ StatusOr<LayeredModel> analyzeLayeredModel(const TetMesh& mesh,
   }
 
   const size_t layer_count = cluster_count - 1;  // >= 1: a good tet spans two clusters
+  if (layer_count > kMaxLayers)
+    return Status(StatusCode::kOutOfRange, "the mesh has " + std::to_string(layer_count) +
+                                               " layers; at most " + std::to_string(kMaxLayers) +
+                                               " are supported");
   model.tets_per_layer.assign(layer_count, 0);
   model.border_tets_per_layer.assign(layer_count, 0);
   model.tet_layer.resize(tet_count);
@@ -260,7 +264,7 @@ StatusOr<LayeredModel> analyzeLayeredModel(const TetMesh& mesh,
     const uint32_t layer = spans[t].lo;
     int upper = 0;
     for (int k = 0; k < 4; ++k) upper += model.vertex_plane[tv[k]] == layer + 1;
-    model.tet_layer[t] = layer;
+    model.tet_layer[t] = uint16_t(layer);
     ++model.tets_per_layer[layer];
     if (upper == 3) {
       model.tet_type[t] = LayeredTetType::kT0;

@@ -499,3 +499,22 @@ TEST_CASE("layered_model: the liver CT at 12 x 12 x 5 is a 22-layer model", "[da
     CHECK(g->kept_planes.back() == 22);
   }
 }
+
+TEST_CASE("layered_model: a column of more than kMaxLayers layers is out of range, up to it fine") {
+  for (const size_t layers : {lod::kMaxLayers, lod::kMaxLayers + 1}) {
+    std::vector<std::array<int, 3>> cells;
+    for (size_t k = 0; k < layers; ++k) cells.push_back({0, 0, int(k)});
+    const lod::TetMesh mesh = test::cubeCellsMesh(cells);
+    auto model = lod::analyzeLayeredModel(mesh);
+    INFO(layers << " layers: " << model.status().toString());
+    if (layers <= lod::kMaxLayers) {
+      REQUIRE(model.isOk());
+      CHECK(model->layerCount() == layers);
+      CHECK(model->tet_layer.back() == layers - 1);
+    } else {
+      REQUIRE_FALSE(model.isOk());
+      CHECK(model.status().code() == StatusCode::kOutOfRange);
+      CHECK(model.status().message().find("65536 layers") != std::string::npos);
+    }
+  }
+}

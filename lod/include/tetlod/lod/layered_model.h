@@ -30,6 +30,9 @@ struct LayeredModelOptions {
   double plane_tolerance = -1.0;
 };
 
+/// Most layers (planes - 1) of a layered model: tet_layer is 16 bits per tet.
+constexpr size_t kMaxLayers = 65535;
+
 /// The layer structure of a layered tet mesh. Indices refer to the analysed mesh, which must stay
 /// unchanged for them to keep their meaning (nothing here points into it).
 struct LayeredModel {
@@ -38,8 +41,9 @@ struct LayeredModel {
   double plane_tolerance = 0;  ///< the tolerance used (mm)
   /// Per vertex: the index of its plane. Vertices used by no tet get the plane they lie on too.
   std::vector<uint32_t> vertex_plane;
-  /// Per tet: its layer i, between planes i and i + 1 (the paper's Tetra(i+1) of a slab).
-  std::vector<uint32_t> tet_layer;
+  /// Per tet: its layer i, between planes i and i + 1 (the paper's Tetra(i+1) of a slab). 16
+  /// bits: a model has at most kMaxLayers layers.
+  std::vector<uint16_t> tet_layer;
   std::vector<LayeredTetType> tet_type;  ///< per tet
   std::vector<size_t> tets_per_layer;    ///< T_i, L_T entries (0 for a layer no tet spans)
   size_t input_tets = 0;                 ///< N0 = sum of T_i = tetCount()
@@ -67,6 +71,7 @@ struct LayeredModel {
 ///   than 2^30 - 1 tets or 2^32 - 1 vertices, or a tet index >= vertexCount(); kInvalidMesh: a
 ///   tet with a repeated index; kNonFinite: a NaN or infinite coordinate;
 ///   kInvalidArgument: a NaN tolerance. Each message names the first offending element.
+/// - kOutOfRange (once the planes are found): more than kMaxLayers layers.
 /// - kNotLayered: no tets, or the first tet (by index) that breaks the structure, named with its
 ///   vertices' z values and why (all four on one plane, spanning non-adjacent planes, or a
 ///   vertex on no plane); or a vertex used by no tet that is on no plane.
