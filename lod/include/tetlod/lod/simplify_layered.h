@@ -160,10 +160,10 @@ struct LayeredSimplifyOptions {
   int collapse_orders_before_sections = 4;
   size_t large_slab_tets = 10000;
   /// kCollapses: a slab of more input tets than this is built from its sections first, the
-  /// collapses (one order) only where that is refused. On slabs this large the collapses almost
-  /// always get stuck after a pass over the whole slab (every slab of the liver at 2 x 2 x 2,
-  /// 12 of 15 at 4 x 4 x 5 in one build at 11 mm), which made most of such a build's layering
-  /// time. 0: no slab.
+  /// collapses (one order) only where that is refused. On slabs this large the collapses
+  /// mostly get stuck after a pass over the whole slab (every slab of the liver at 2 x 2 x 2,
+  /// 12 of the 18 slabs that one 4 x 4 x 5 build at 11 mm layered), which made most of such a
+  /// build's layering time. 0: no slab.
   size_t sections_first_tets = 20000;
   /// The slabs built from their sections (section_slab.h).
   SectionSlabOptions sections;
