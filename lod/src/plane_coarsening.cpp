@@ -53,6 +53,7 @@ class LevelCoarsener {
   Status build() {
     for (size_t i = 0; i < slabs_.size(); ++i) {
       TetCollapser& e = engines_[i];
+      e.setQuadrics(false);  // in-plane collapses are judged by angles and contours only
       TETLOD_RETURN_IF_ERROR(e.build(slabs_[i]));
       TETLOD_RETURN_IF_ERROR(e.prepare(0));
       for (uint32_t v = 0; v < uint32_t(e.vertexCount()); ++v)

@@ -275,7 +275,7 @@ Status TetCollapser::build(const SlabMesh& slab) {
   mark_uv_.assign(n, 0);
   stamp_ = 0;
   boundary_.assign(n, 0);
-  quadric_.assign(n, Quadric{});
+  quadric_.assign(quadrics_ ? n : 0, Quadric{});
   sharp_.assign(n, {});
   return Status::ok();
 }
@@ -315,7 +315,8 @@ Status TetCollapser::prepare(double sharp_angle_deg) {
     if (len <= 0) continue;
     for (double& x : nn) x /= len;
     const double d = -(nn[0] * a[0] + nn[1] * a[1] + nn[2] * a[2]);
-    for (uint32_t v : f) quadric_[v].addPlane(nn, d, 0.5 * len);
+    if (quadrics_)
+      for (uint32_t v : f) quadric_[v].addPlane(nn, d, 0.5 * len);
   }
   // Grid over the bounding box of the used vertices.
   double lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
@@ -1072,7 +1073,7 @@ CollapseRefusal TetCollapser::collapseOnce(uint32_t v, uint32_t u, PlaneFaceRule
     for (uint32_t id : vanish_ids_) gridRemove(id);
     for (const Tri& g : new_faces_) gridAdd(g);
     boundary_[u] = 1;
-    quadric_[u].add(quadric_[v]);
+    if (quadrics_) quadric_[u].add(quadric_[v]);
   }
   boundary_[v] = 0;
   if (!sharp_[v].empty()) {
@@ -1352,7 +1353,8 @@ CarveRefusal TetCollapser::carveTets(const std::vector<uint32_t>& tets, bool all
     if (len <= 0) continue;
     for (double& x : n) x /= len;
     const double d = -(n[0] * a[0] + n[1] * a[1] + n[2] * a[2]);
-    for (uint32_t x : f) quadric_[x].addPlane(n, d, 0.5 * len);
+    if (quadrics_)
+      for (uint32_t x : f) quadric_[x].addPlane(n, d, 0.5 * len);
   }
   for (uint32_t w : vanished) {
     vertex_tets_[w].clear();

@@ -20,6 +20,7 @@
 #pragma once
 
 #include <array>
+#include <cassert>
 #include <cstddef>
 #include <cstdint>
 #include <unordered_map>
@@ -90,6 +91,9 @@ class TetCollapser {
   /// tet, a non-finite coordinate, a vertex plane outside [bottom_plane, top_plane], or a face
   /// shared by more than two tets.
   Status build(const SlabMesh& slab);
+  /// Whether build() and prepare() keep the per-vertex boundary quadrics (80 bytes per vertex)
+  /// that quadricError reads; on by default. Set before build().
+  void setQuadrics(bool on) { quadrics_ = on; }
 
   /// The tet across face f (opposite local vertex f) of tet t at build time, or kNoTet.
   /// Valid between build() and prepare().
@@ -134,7 +138,10 @@ class TetCollapser {
   /// The vertices joined to v by a sharp edge.
   const std::vector<uint32_t>& sharpNeighbours(uint32_t v) const { return sharp_[v]; }
   /// The accumulated boundary quadric of v evaluated at u's position.
-  double quadricError(uint32_t v, uint32_t u) const { return quadric_[v].error(pos(u)); }
+  double quadricError(uint32_t v, uint32_t u) const {
+    assert(quadrics_);
+    return quadric_[v].error(pos(u));
+  }
 
   /// Tests the collapse v -> u and performs it when every rule holds. When the only obstacle is
   /// renamed tets of zero volume whose link face is coplanar with u and shares an edge with a
@@ -233,7 +240,8 @@ class TetCollapser {
   std::vector<std::vector<uint32_t>> vertex_tets_;
   std::vector<uint32_t> adjacency_;
   std::vector<uint8_t> boundary_;
-  std::vector<Quadric> quadric_;
+  bool quadrics_ = true;
+  std::vector<Quadric> quadric_;  ///< per vertex, or empty without quadrics_
   std::vector<std::vector<uint32_t>> sharp_;
   size_t sharp_edge_count_ = 0;
   size_t flips_ = 0;
