@@ -61,6 +61,18 @@ lod::TetMesh blockAndVoxel() {
   return std::move(voxels->mesh);
 }
 
+// One build of the paper's planes at a fixed core spacing of 11 mm (no budget search), without
+// the fitting and the smoothing.
+lod::LayeredSimplifyOptions oneBuildOptions() {
+  lod::LayeredSimplifyOptions options{0.9};
+  options.fixed_scale = 11;
+  options.extra_slabs = 0;
+  options.adaptive_planes = false;
+  options.fit_boundary = false;
+  options.smooth_slivers = false;
+  return options;
+}
+
 }  // namespace
 
 TEST_CASE("simplify_layered: the liver at every rate of Table 1", "[.][issue3]") {
@@ -439,12 +451,7 @@ TEST_CASE("simplify_layered: slabs the collapses cannot layer are built from the
   const lod::VoxelMeshResult* liver = test::liverVoxelMesh({12, 12, 5});
   if (!liver) return;
   // One build at a fixed core spacing (no budget search) per way of layering.
-  lod::LayeredSimplifyOptions options{0.9};
-  options.fixed_scale = 11;
-  options.extra_slabs = 0;
-  options.adaptive_planes = false;
-  options.fit_boundary = false;
-  options.smooth_slivers = false;
+  lod::LayeredSimplifyOptions options = oneBuildOptions();
   const lod::MeshReport in = lod::checkTetMesh(liver->mesh);
   lod::LevelReport reports[3];
   const lod::SlabLayering ways[3] = {lod::SlabLayering::kCollapsesOnly,
@@ -485,12 +492,7 @@ TEST_CASE("simplify_layered: with the collapses, a slab above sections_first_tet
           "its sections first") {
   const lod::VoxelMeshResult* liver = test::liverVoxelMesh({12, 12, 5});
   if (!liver) return;
-  lod::LayeredSimplifyOptions options{0.9};
-  options.fixed_scale = 11;
-  options.extra_slabs = 0;
-  options.adaptive_planes = false;
-  options.fit_boundary = false;
-  options.smooth_slivers = false;
+  lod::LayeredSimplifyOptions options = oneBuildOptions();
   // Every slab of two or more layers counts as large: the collapses' layering then builds the
   // same level as the sections' (both try the sections first, the same collapses after).
   options.layering = lod::SlabLayering::kCollapses;
