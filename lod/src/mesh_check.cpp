@@ -93,6 +93,7 @@ FaceMatchResult matchFaces(const uint32_t* tets, size_t tet_count, const uint8_t
   // the ids in memory are a chunk's (an eighth of the faces, at least 2^20), not the mesh's
   // 16 bytes per tet. The buckets are read in increasing vertex order either way, so the result
   // does not depend on the chunks.
+  //
   // The smallest vertex of each face of tet t (face f leaves out local vertex f).
   auto faceMins = [&](size_t t, uint32_t m[4]) {
     const uint32_t* tv = tets + 4 * t;
@@ -116,7 +117,8 @@ FaceMatchResult matchFaces(const uint32_t* tets, size_t tet_count, const uint8_t
   std::optional<DisjointSets> sets;
   if (want_components) sets.emplace(tet_count);
   std::vector<std::pair<uint64_t, uint32_t>> bucket;
-  std::vector<uint32_t> offsets;  // chunk-local: bucket v is [offsets[v - first], offsets[v - first + 1])
+  // Per chunk: bucket v is [offsets[v - first], offsets[v - first + 1]).
+  std::vector<uint32_t> offsets;
   std::vector<uint32_t> cursor;
   std::unique_ptr<uint32_t[]> ids;
   size_t ids_capacity = 0;
