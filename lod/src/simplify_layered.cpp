@@ -15,9 +15,9 @@
 
 #include "packed_slab.h"
 #include "parallel.h"
-#include "release_memory.h"
 #include "pinch_repair.h"
 #include "plane_flips.h"
+#include "release_memory.h"
 #include "slab_quality.h"
 #include "tetlod/lod/hex_core.h"
 #include "tetlod/lod/plane_choice.h"
@@ -1502,13 +1502,14 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
            report.surface.dropped_parts + report.surface.sections.dropped_parts);
   {
     const SectionSlabStats& sec = report.surface.sections;
-    fallback(std::string(options.layering == SlabLayering::kSections
-                             ? "slab built from its two sections"
-                             : "slab built from its two sections: the collapses could not remove "
-                               "its intermediate vertices, or it has more than " +
-                                   std::to_string(options.sections_first_tets) +
-                                   " input tets (sections first)") +
-                 " (" + fmt("%.4g", sec.lost_area) + " mm^2 of kept-plane region lost, " +
+    std::string why = "slab built from its two sections";
+    if (options.layering != SlabLayering::kSections) {
+      why += ": the collapses could not remove its intermediate vertices";
+      if (options.sections_first_tets > 0)
+        why += ", or it has more than " + std::to_string(options.sections_first_tets) +
+               " input tets (sections first)";
+    }
+    fallback(why + " (" + fmt("%.4g", sec.lost_area) + " mm^2 of kept-plane region lost, " +
                  fmt("%.4g", sec.gained_area) + " mm^2 gained, in " +
                  std::to_string(sec.lost_triangles + sec.gained_triangles) + " ring triangles; " +
                  std::to_string(sec.ears) + " ring ears closed by a tet)",
