@@ -811,7 +811,6 @@ class VtuReader {
     out->type = a.type;
     out->raw_count = count;
     out->raw = std::move(raw);
-    if (out->raw.empty()) out->ints.clear();
     return Status::ok();
   }
 

@@ -19,7 +19,6 @@
 #pragma once
 
 #include <algorithm>
-
 #include <cstddef>
 
 #include "tetlod/lod/slab_mesh.h"
