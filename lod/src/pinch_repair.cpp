@@ -81,9 +81,9 @@ bool slabValid(const SlabMesh& s) {
 // Tries to fill the notch (v, x, y) of `s` (plane z); true when tets were added. With
 // `validate`, a fill is kept only when the slab still passes the checker; without, only the
 // local tests (positive tets, each on the far side of the faces it takes over) are made and
-// the caller checks the slab.
+// the caller checks the slab. The walk along s's walls takes at most `max_walk` faces.
 bool fillNotch(SlabMesh& s, float z, uint32_t v, uint32_t x, uint32_t y, size_t* added,
-               bool validate = true) {
+               bool validate = true, int max_walk = 4) {
   const std::map<Face, uint32_t> star = boundaryStar(s, v);
   if (star.count(sorted({v, x, y}))) return false;
   // Walks s's lateral boundary around v from edge v-x; the polygon x, p_1 .. p_k, y.
@@ -93,7 +93,7 @@ bool fillNotch(SlabMesh& s, float z, uint32_t v, uint32_t x, uint32_t y, size_t*
     uint32_t current = x;
     int seen = 0;
     bool ok = false;
-    for (int step = 0; step < 4; ++step) {
+    for (int step = 0; step < max_walk; ++step) {
       std::optional<Face> next;
       int index = 0;
       for (const auto& [f, apex] : star) {
@@ -246,6 +246,40 @@ size_t levelProblems(const std::vector<SlabMesh>& slabs, size_t first, size_t la
   return r.non_manifold_vertices.count + r.non_manifold_edges.count + r.intersecting_faces.count;
 }
 
+// Fills one notch at the pinched vertex (x, y) of the plane z shared by `lower` and `upper`:
+// a cap triangle of one slab at the vertex that the other lacks, in the upper slab first, and
+// the small fills first (walls of at most four faces, then six). True when a fill was made.
+bool fillOnePinchNotch(SlabMesh& lower, SlabMesh& upper, float z, float x, float y,
+                       PinchRepairStats* stats) {
+  for (const int max_walk : {4, 6}) {
+    for (int side = 0; side < 2; ++side) {
+      SlabMesh& s = side == 0 ? upper : lower;
+      const SlabMesh& o = side == 0 ? lower : upper;
+      const auto vs = findVertex(s, z, x, y);
+      const auto vo = findVertex(o, z, x, y);
+      if (!vs || !vo) continue;
+      // The other side's cap triangles at v, in s's vertices.
+      for (const auto& [f, apex] : boundaryStar(o, *vo)) {
+        (void)apex;
+        if (!onPlane(o, f, z)) continue;
+        std::array<uint32_t, 2> ends{};
+        int m = 0;
+        for (uint32_t w : f)
+          if (w != *vo) ends[size_t(m++)] = w;
+        const auto a = findVertex(s, z, o.positions[3 * ends[0]], o.positions[3 * ends[0] + 1]);
+        const auto b = findVertex(s, z, o.positions[3 * ends[1]], o.positions[3 * ends[1] + 1]);
+        if (!a || !b) continue;
+        size_t added = 0;
+        if (fillNotch(s, z, *vs, *a, *b, &added, true, max_walk)) {
+          if (stats) stats->tets_added += added;
+          return true;
+        }
+      }
+    }
+  }
+  return false;
+}
+
 }  // namespace
 
 void fillPlaneNotches(std::vector<SlabMesh>& slabs, int32_t label, PinchRepairStats* stats) {
@@ -298,52 +332,38 @@ size_t repairPlanePinches(std::vector<SlabMesh>& slabs, int32_t label, size_t ma
   quick.quality = false;
   quick.self_intersections = false;
   quick.max_listed = max_vertices;
-  const TetMesh level = assembleLevel(slabs, label);
-  const MeshReport report = checkTetMesh(level, quick);
-  size_t repaired = 0;
-  for (uint64_t u : report.non_manifold_vertices.first) {
-    const float x = level.positions[3 * u], y = level.positions[3 * u + 1],
-                z = level.positions[3 * u + 2];
-    for (size_t i = 0; i + 1 < slabs.size(); ++i) {
-      SlabMesh& lower = slabs[i];
-      SlabMesh& upper = slabs[i + 1];
-      if (lower.tetCount() == 0 || upper.tetCount() == 0 || lower.top_plane != upper.bottom_plane ||
-          lower.z_top != z)
-        continue;
-      if (stats) ++stats->pinched;
-      bool filled = false;
-      for (int side = 0; side < 2 && !filled; ++side) {
-        SlabMesh& s = side == 0 ? upper : lower;
-        const SlabMesh& o = side == 0 ? lower : upper;
-        const auto vs = findVertex(s, z, x, y);
-        const auto vo = findVertex(o, z, x, y);
-        if (!vs || !vo) continue;
-        // The other side's cap triangles at v, in s's vertices.
-        for (const auto& [f, apex] : boundaryStar(o, *vo)) {
-          (void)apex;
-          if (!onPlane(o, f, z)) continue;
-          std::array<uint32_t, 2> ends{};
-          int m = 0;
-          for (uint32_t w : f)
-            if (w != *vo) ends[size_t(m++)] = w;
-          const auto a = findVertex(s, z, o.positions[3 * ends[0]], o.positions[3 * ends[0] + 1]);
-          const auto b = findVertex(s, z, o.positions[3 * ends[1]], o.positions[3 * ends[1] + 1]);
-          if (!a || !b) continue;
-          size_t added = 0;
-          if (fillNotch(s, z, *vs, *a, *b, &added)) {
-            filled = true;
-            if (stats) stats->tets_added += added;
-            break;
-          }
-        }
+  // Each round fills at most one notch per pinched vertex; a vertex whose caps overlap in a
+  // wider fan can need a fill from each side (the first fill leaves it pinched), so the level
+  // is checked again after a round that filled, up to kRounds rounds.
+  constexpr int kRounds = 4;
+  size_t first_pinched = 0, remaining = 0;
+  for (int round = 0; round <= kRounds; ++round) {
+    const TetMesh level = assembleLevel(slabs, label);
+    const MeshReport report = checkTetMesh(level, quick);
+    size_t pinched = 0, fills = 0;
+    for (uint64_t u : report.non_manifold_vertices.first) {
+      const float x = level.positions[3 * u], y = level.positions[3 * u + 1],
+                  z = level.positions[3 * u + 2];
+      for (size_t i = 0; i + 1 < slabs.size(); ++i) {
+        SlabMesh& lower = slabs[i];
+        SlabMesh& upper = slabs[i + 1];
+        if (lower.tetCount() == 0 || upper.tetCount() == 0 ||
+            lower.top_plane != upper.bottom_plane || lower.z_top != z)
+          continue;
+        ++pinched;
+        if (round < kRounds && fillOnePinchNotch(lower, upper, z, x, y, stats)) ++fills;
+        break;
       }
-      if (filled) {
-        ++repaired;
-        if (stats) ++stats->repaired;
-      }
-      break;
     }
+    if (round == 0) {
+      first_pinched = pinched;
+      if (stats) stats->pinched += pinched;
+    }
+    remaining = pinched;
+    if (pinched == 0 || fills == 0) break;
   }
+  const size_t repaired = first_pinched > remaining ? first_pinched - remaining : 0;
+  if (stats) stats->repaired += repaired;
   return repaired;
 }
 

@@ -11,10 +11,13 @@
 // slab's cap that S does not cover while S has both x and y. S's lateral boundary around v runs
 // from its wall on edge v-x, over faces (v, p_i, p_i+1), to its wall on edge v-y; the polygon
 // x, p_1 .. p_k, y is fanned from one of its corners and every fan triangle coned to v (k tets,
-// k <= 3). The fill is kept only when every new tet is positive (exact orient3d), lies on the
-// other side of every face of S it takes over, and the slab still passes the checker (self-
-// intersections included); then the notch's plane triangle is shared by both slabs and the
-// boundary at v is one disk. The plane's triangles and every other slab stay as they are.
+// k <= 3; at a pinched vertex where no such fill exists, k <= 5). The fill is kept only when
+// every new tet is positive (exact orient3d), lies on the other side of every face of S it
+// takes over, and the slab still passes the checker (self-intersections included); then the
+// notch's plane triangle is shared by both slabs. The plane's triangles and every other slab
+// stay as they are. One fill makes the boundary at v one disk when the two caps' fans at v
+// overlap in one sector; where they overlap more widely, it takes fills at v or next to it in
+// several rounds (repairPlanePinches).
 #pragma once
 
 #include <cstddef>
@@ -45,9 +48,11 @@ struct PinchRepairStats {
 void fillPlaneNotches(std::vector<SlabMesh>& slabs, int32_t label, PinchRepairStats* stats);
 
 /// Fills notches at the non-manifold boundary vertices of assembleLevel(slabs) that lie on a
-/// plane shared by two consecutive slabs (at most `max_vertices` of them, first by index).
+/// plane shared by two consecutive slabs (at most `max_vertices` of them, first by index): one
+/// notch per vertex and round, the level checked again after a round that filled (a vertex
+/// where the two caps overlap in a wide fan needs a fill from each side), at most four rounds.
 /// `slabs` are conforming (conformSlabs); they stay valid and conforming. Returns the number of
-/// vertices repaired.
+/// vertices repaired: those pinched at the start less those still pinched at the end.
 size_t repairPlanePinches(std::vector<SlabMesh>& slabs, int32_t label, size_t max_vertices,
                           PinchRepairStats* stats);
 

@@ -1567,7 +1567,9 @@ StatusOr<LayeredLevel> levelOnSlabCount(const TetMesh& input, const LayeredSimpl
   // The first variant's level is kept when it meets the budget; otherwise every other variant
   // is built and the one closest to the input (Hausdorff distance) among those meeting the
   // budget is kept.
-  std::string missed;
+  std::string missed, failed_variants;
+  std::optional<Status> internal;   // the first variant that failed otherwise than kUnreachable
+  bool first_failed_check = false;  // that variant was the first
   auto build = [&](const LayeredSimplifyOptions& o, PlaneHints& hints) {
     const double start_scale = hints.start_scale;
     hints.layered_planes.clear();
@@ -1660,7 +1662,13 @@ StatusOr<LayeredLevel> levelOnSlabCount(const TetMesh& input, const LayeredSimpl
                                        fmt("%.4g", rebuilt->report.hausdorff_mm) + " mm"
                                  : rebuilt.status().message()));
         if (!rebuilt) {
-          if (rebuilt.status().code() != StatusCode::kUnreachable) return rebuilt.status();
+          // The level in hand is valid; a rebuild that fails (no valid level on these planes)
+          // leaves it, and the report says so.
+          if (rebuilt.status().code() != StatusCode::kUnreachable)
+            level->report.fallbacks.push_back(
+                {"planes chosen again: the rebuild failed, the level before kept (" +
+                     rebuilt.status().message() + ")",
+                 1});
           break;
         }
         if (rebuilt->report.hausdorff_mm < level->report.hausdorff_mm) {
@@ -1691,18 +1699,36 @@ StatusOr<LayeredLevel> levelOnSlabCount(const TetMesh& input, const LayeredSimpl
       }
       continue;
     }
-    if (level.status().code() != StatusCode::kUnreachable) return level.status();
     if (options.trace)
       options.trace(std::string("on ") + variants[i].what + ": " + level.status().message());
+    // No valid level on these planes (kInternal: every level built failed the check) is not the
+    // end: the other variants are built, and the first such failure is returned only when none
+    // of them gives a level.
+    if (level.status().code() != StatusCode::kUnreachable) {
+      if (!internal) internal = level.status();
+      if (i == 0) first_failed_check = true;
+      failed_variants += std::string(failed_variants.empty() ? "" : "; ") + "on " +
+                         variants[i].what + ": " + level.status().message();
+      continue;
+    }
     missed += std::string(missed.empty() ? "" : "; ") + "on " + variants[i].what + ": " +
               level.status().message();
   }
-  if (!best) return Status(StatusCode::kUnreachable, missed);
-  best->report.fallbacks.push_back({std::string("planes: the budget was missed on ") +
-                                        variants[0].what + "; built on " +
-                                        variants[best_variant].what +
-                                        " (the closest of the variants that met it)",
-                                    1});
+  if (!best) {
+    // No level at all: out of reach when some variant says so (the failures named after it),
+    // else the first failure.
+    if (missed.empty()) return *internal;
+    return Status(
+        StatusCode::kUnreachable,
+        missed + (failed_variants.empty() ? std::string() : "; no valid level " + failed_variants));
+  }
+  best->report.fallbacks.push_back(
+      {std::string("planes: ") + (first_failed_check ? "no valid level" : "the budget was missed") +
+           " on " + variants[0].what + "; built on " + variants[best_variant].what +
+           " (the closest of the variants that met it)",
+       1});
+  if (!failed_variants.empty())
+    best->report.fallbacks.push_back({"planes: no valid level " + failed_variants, 1});
   best->report.seconds = nowSeconds() - t_start;
   return std::move(*best);
 }
@@ -1811,7 +1837,6 @@ StatusOr<LayeredLevel> simplifyUnfitted(const TetMesh& input,
   const double t_start = nowSeconds();
   PlaneHints shared;
   auto first = levelOnSlabCount(input, options, 0, cache, shared);
-  if (!first && first.status().code() != StatusCode::kUnreachable) return first;
   if (!options.adaptive_planes || options.extra_slabs == 0) return first;
   // More slabs than the paper's, on planes chosen the same way: the closest level within the
   // budget is kept.
@@ -1822,7 +1847,18 @@ StatusOr<LayeredLevel> simplifyUnfitted(const TetMesh& input,
   const size_t most = std::min(options.extra_slabs, grouping->input_layers - grouping->slabs);
   if (most == 0) return first;
   std::optional<LayeredLevel> best;
-  if (first) best = std::move(*first);
+  // A slab count with no valid level (kInternal: every level built on it failed the check)
+  // does not end the call while another count gives one; the report names such counts.
+  std::string failed_counts;
+  auto noteFailure = [&](size_t extra, const Status& status) {
+    failed_counts += std::string(failed_counts.empty() ? "" : "; ") + "on " +
+                     std::to_string(grouping->slabs + extra) + " slabs: " + status.message();
+  };
+  if (first) {
+    best = std::move(*first);
+  } else if (first.status().code() != StatusCode::kUnreachable) {
+    noteFailure(0, first.status());
+  }
   size_t tried = 0;
   for (size_t extra = 1; extra <= most; ++extra) {
     ++tried;
@@ -1834,17 +1870,23 @@ StatusOr<LayeredLevel> simplifyUnfitted(const TetMesh& input,
                                  fmt("%.4g", level->report.hausdorff_mm) + " mm"
                            : level.status().message()));
     if (!level) {
-      if (level.status().code() != StatusCode::kUnreachable) return level.status();
+      if (level.status().code() != StatusCode::kUnreachable) noteFailure(extra, level.status());
       continue;
     }
     if (!best || level->report.hausdorff_mm < best->report.hausdorff_mm) best = std::move(*level);
   }
-  if (!best)
+  if (!best) {
+    // Out of reach on the paper's slab count: that is the answer (any count that failed the
+    // check named after it); a failure there is returned as it is.
+    if (first.status().code() != StatusCode::kUnreachable) return first.status();
     return Status(StatusCode::kUnreachable,
-                  first.status().message() + "; and on " +
-                      std::to_string(grouping->slabs + 1) +
+                  first.status().message() + "; and on " + std::to_string(grouping->slabs + 1) +
                       (most > 1 ? " .. " + std::to_string(grouping->slabs + most) : std::string()) +
-                       " slabs (extra slabs) no level was reached either");
+                      " slabs (extra slabs) no level was reached either" +
+                      (failed_counts.empty() ? std::string() : " (" + failed_counts + ")"));
+  }
+  if (!failed_counts.empty())
+    best->report.fallbacks.push_back({"slab counts with no valid level: " + failed_counts, 1});
   best->report.extra_slabs_tried = tried;
   best->report.seconds = nowSeconds() - t_start;
   return std::move(*best);

@@ -518,3 +518,33 @@ TEST_CASE("simplify_layered: with the collapses, a slab above sections_first_tet
   CHECK(collapses->report.surface.sections.slabs < sections->report.surface.sections.slabs);
   CHECK(collapses->mesh.tets != sections->mesh.tets);
 }
+
+TEST_CASE("simplify_layered: a shared-plane vertex pinched in a wide fan of the two caps is mended "
+          "over several rounds") {
+  // Seed 2 of the random volumes (noise) at 75 % and this core spacing: after the conformity a
+  // vertex of plane 4 has cap triangles of the lower slab on one side and of the upper one on
+  // the other, two cones meeting at it; a notch filled at a neighbouring vertex and then one
+  // at the vertex itself (a walk of five wall faces) make it one disk. With one round, or walks
+  // of at most three faces, every build of this search was invalid there.
+  std::string kind;
+  lod::VoxelMask mask = test::randomVolume(2, {18, 16, 14}, &kind);
+  auto voxels = lod::meshVoxels(mask, {});
+  REQUIRE(voxels.isOk());
+  lod::LayeredSimplifyOptions options{0.75};
+  options.fixed_scale = 1.07675;
+  options.extra_slabs = 0;
+  options.plane_refinements = 0;
+  auto level = lod::simplifyLayered(voxels->mesh, options);
+  INFO((level ? lod::formatLevelReport(level->report) : level.status().toString()));
+  REQUIRE(level.isOk());
+  test::requireValidTetMesh(level->mesh);
+  const lod::MeshReport in = lod::checkTetMesh(voxels->mesh);
+  const lod::MeshReport out = lod::checkTetMesh(level->mesh);
+  CHECK(out.components == in.components);
+  CHECK(out.boundary_components == in.boundary_components);
+  CHECK(out.layers.layered);
+  size_t mended = 0;
+  for (const lod::FallbackCount& f : level->report.fallbacks)
+    if (f.what.find("pinched shared-plane vertex") != std::string::npos) mended += f.count;
+  CHECK(mended >= 1);
+}
