@@ -47,22 +47,18 @@ class FaceGrid {
       b[k] = index(k, bmax[k]);
     }
   }
-  void insert(uint32_t f, const double bmin[3], const double bmax[3]) {
-    int a[3], b[3];
-    range(bmin, bmax, a, b);
-    for (int i = a[0]; i <= b[0]; ++i)
-      for (int j = a[1]; j <= b[1]; ++j)
-        for (int k = a[2]; k <= b[2]; ++k) cells_[at(i, j, k)].push_back(f);
+  /// Stores triangle f (corners `tri`) in every cell it meets (a long sloped triangle meets
+  /// far fewer cells than its bounding box; the cells' boxes are grown a little, so that no
+  /// cell it meets is missed by rounding).
+  void insert(uint32_t f, const double tri[9]) {
+    forCellsMet(tri, [&](size_t cell) { cells_[cell].push_back(f); });
   }
-  void remove(uint32_t f, const double bmin[3], const double bmax[3]) {
-    int a[3], b[3];
-    range(bmin, bmax, a, b);
-    for (int i = a[0]; i <= b[0]; ++i)
-      for (int j = a[1]; j <= b[1]; ++j)
-        for (int k = a[2]; k <= b[2]; ++k) {
-          auto& c = cells_[at(i, j, k)];
-          c.erase(std::find(c.begin(), c.end(), f));
-        }
+  /// Takes triangle f out of the cells `insert` put it in (the same corners).
+  void remove(uint32_t f, const double tri[9]) {
+    forCellsMet(tri, [&](size_t cell) {
+      auto& c = cells_[cell];
+      c.erase(std::find(c.begin(), c.end(), f));
+    });
   }
   /// Visits every triangle stored in the cells the box overlaps (a triangle may repeat).
   template <class Visit>
@@ -100,6 +96,65 @@ class FaceGrid {
   double cell() const { return cell_; }
 
  private:
+  template <class Visit>
+  void forCellsMet(const double tri[9], Visit&& visit) const {
+    double bmin[3], bmax[3];
+    for (int k = 0; k < 3; ++k) {
+      bmin[k] = std::min({tri[k], tri[3 + k], tri[6 + k]});
+      bmax[k] = std::max({tri[k], tri[3 + k], tri[6 + k]});
+    }
+    int a[3], b[3];
+    range(bmin, bmax, a, b);
+    const double half = 0.5 * cell_ * (1 + 1e-6);
+    for (int i = a[0]; i <= b[0]; ++i)
+      for (int j = a[1]; j <= b[1]; ++j)
+        for (int k = a[2]; k <= b[2]; ++k) {
+          // The cells at the grid's edges also hold what lies beyond it (index clamps).
+          const bool edge =
+              i == 0 || j == 0 || k == 0 || i == n_[0] - 1 || j == n_[1] - 1 || k == n_[2] - 1;
+          const double centre[3] = {lo_[0] + (i + 0.5) * cell_, lo_[1] + (j + 0.5) * cell_,
+                                    lo_[2] + (k + 0.5) * cell_};
+          if (edge || triangleMeetsCube(tri, centre, half)) visit(at(i, j, k));
+        }
+  }
+  // Separating-axis test of a triangle against the cube of half side `half` around `centre`:
+  // false only when an axis separates them (the cube's normals, the triangle's normal, and
+  // the nine products of its edges with the cube's axes).
+  static bool triangleMeetsCube(const double tri[9], const double centre[3], double half) {
+    double v[3][3];
+    for (int i = 0; i < 3; ++i)
+      for (int k = 0; k < 3; ++k) v[i][k] = tri[3 * i + k] - centre[k];
+    auto separates = [&](const double axis[3]) {
+      double lo = kInf, hi = -kInf;
+      for (int i = 0; i < 3; ++i) {
+        const double p = axis[0] * v[i][0] + axis[1] * v[i][1] + axis[2] * v[i][2];
+        lo = std::min(lo, p);
+        hi = std::max(hi, p);
+      }
+      const double r = half * (std::abs(axis[0]) + std::abs(axis[1]) + std::abs(axis[2]));
+      return lo > r || hi < -r;
+    };
+    for (int k = 0; k < 3; ++k) {
+      const double axis[3] = {double(k == 0), double(k == 1), double(k == 2)};
+      if (separates(axis)) return false;
+    }
+    double e[3][3];
+    for (int i = 0; i < 3; ++i)
+      for (int k = 0; k < 3; ++k) e[i][k] = v[(i + 1) % 3][k] - v[i][k];
+    const double n[3] = {e[0][1] * e[1][2] - e[0][2] * e[1][1],
+                         e[0][2] * e[1][0] - e[0][0] * e[1][2],
+                         e[0][0] * e[1][1] - e[0][1] * e[1][0]};
+    if (separates(n)) return false;
+    for (int i = 0; i < 3; ++i) {
+      // e_i x x, e_i x y, e_i x z.
+      const double ax[3] = {0, e[i][2], -e[i][1]};
+      const double ay[3] = {-e[i][2], 0, e[i][0]};
+      const double az[3] = {e[i][1], -e[i][0], 0};
+      if (separates(ax) || separates(ay) || separates(az)) return false;
+    }
+    return true;
+  }
+
   int index(int k, double x) const {
     const double t = std::floor((x - lo_[k]) / cell_);
     if (!(t >= 0)) return 0;
@@ -174,8 +229,11 @@ struct Fitter {
   }
 
   /// Distance from p to the level's boundary without the excluded triangles, when it is below
-  /// `limit` (else kInf); the triangle in `face`.
-  double nearestFace(const double p[3], double limit, uint32_t* face) {
+  /// `limit` (else kInf); the triangle in `face`. With `enough` >= 0 the search ends at the
+  /// first triangle found within `enough` of p, whose distance is returned (for a caller that
+  /// only asks whether the distance exceeds `enough`); the distance and triangle are then not
+  /// the nearest ones.
+  double nearestFace(const double p[3], double limit, uint32_t* face, double enough = -1) {
     ++stamp_now;
     double best = kInf;
     uint32_t best_f = UINT32_MAX;
@@ -185,7 +243,7 @@ struct Fitter {
       const bool more = grid->visitShell(p, r, [&](uint32_t f) {
         if (stamp[f] == stamp_now) return;
         stamp[f] = stamp_now;
-        if (excluded[f]) return;
+        if (excluded[f] || best <= enough) return;
         if (lowerBound(f, p) > best) return;
         const double d = faceDistance(f, p, closest);
         if (d < best || (d == best && f < best_f)) {
@@ -194,7 +252,7 @@ struct Fitter {
         }
       });
       // Triangles not seen yet lie in cells r + 1 or more away: at least r * cell from p.
-      if (best <= r * c || r * c > limit || !more) break;
+      if (best <= r * c || r * c > limit || !more || best <= enough) break;
     }
     if (face) *face = best_f;
     return best <= limit ? best : kInf;
@@ -355,7 +413,10 @@ struct Fitter {
     std::vector<uint32_t> relevant;
     std::vector<double> other;
     for (uint32_t sample : near) {
-      const double d = nearestFace(&samples[3 * size_t(sample)], 4.0 * e0 + 4.0 * spacing, nullptr);
+      // Only whether the distance exceeds 0.3 * e0 matters for the others: the search may stop
+      // at a triangle within that.
+      const double d =
+          nearestFace(&samples[3 * size_t(sample)], 4.0 * e0 + 4.0 * spacing, nullptr, 0.3 * e0);
       if (d > 0.3 * e0) {
         relevant.push_back(sample);
         other.push_back(d);
@@ -424,17 +485,17 @@ struct Fitter {
     }
     if (found) {
       // Take the move: the triangles leave the grid at their old place and come back at the new.
-      double bmin[3], bmax[3];
+      double tri[9];
       for (const uint32_t* f = vertex_faces.begin(v); f != vertex_faces.end(v); ++f) {
-        faceBox(*f, bmin, bmax);
-        grid->remove(*f, bmin, bmax);
+        triangle(*f, tri);
+        grid->remove(*f, tri);
       }
       pos[3 * v] = best_at[0];
       pos[3 * v + 1] = best_at[1];
       for (const uint32_t* f = vertex_faces.begin(v); f != vertex_faces.end(v); ++f) {
         updateSphere(*f);
-        faceBox(*f, bmin, bmax);
-        grid->insert(*f, bmin, bmax);
+        triangle(*f, tri);
+        grid->insert(*f, tri);
         face_max[*f] = faceError(*f, nullptr, nullptr);
       }
       // Every input sample of the old triangles is assigned again (exactly: nearest of all).
@@ -522,9 +583,9 @@ Status fitLevelBoundary(const TetMesh& input, TetMesh& level, const BoundaryFitt
   }
   fit.grid = std::make_unique<FaceGrid>(lo, hi, cell);
   for (size_t f = 0; f < fit.faces.size(); ++f) {
-    double bmin[3], bmax[3];
-    fit.faceBox(uint32_t(f), bmin, bmax);
-    fit.grid->insert(uint32_t(f), bmin, bmax);
+    double tri[9];
+    fit.triangle(uint32_t(f), tri);
+    fit.grid->insert(uint32_t(f), tri);
   }
   fit.sphere.resize(fit.faces.size());
   for (size_t f = 0; f < fit.faces.size(); ++f) fit.updateSphere(uint32_t(f));

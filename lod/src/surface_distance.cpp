@@ -764,6 +764,10 @@ struct SurfaceClosestPoint::Impl {
   explicit Impl(const TriangleMesh& mesh) : grid(makeSurface(mesh)) {}
   TriangleGrid grid;
   Scratch scratch;
+  // The triangle of the last answer, tried first by the next query: callers ask for points
+  // near each other in turn (the samples of one triangle), and a near first answer lets the
+  // cell and box tests prune most of the search.
+  uint32_t last = UINT32_MAX;
 };
 
 SurfaceClosestPoint::SurfaceClosestPoint(const TriangleMesh& surface)
@@ -775,7 +779,8 @@ SurfaceClosestPoint& SurfaceClosestPoint::operator=(SurfaceClosestPoint&&) noexc
 bool SurfaceClosestPoint::empty() const { return impl_->grid.empty(); }
 
 double SurfaceClosestPoint::distance(const double p[3], double closest[3], uint32_t* triangle) {
-  return std::sqrt(impl_->grid.query(p, impl_->scratch, closest, triangle));
+  return std::sqrt(
+      impl_->grid.query(p, impl_->scratch, closest, triangle, impl_->last, &impl_->last));
 }
 
 void visitSurfaceSamples(const TriangleMesh& surface, double spacing,

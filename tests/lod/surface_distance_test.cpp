@@ -322,7 +322,12 @@ TEST_CASE("surface_distance: grid search agrees with brute force on random trian
     std::uniform_real_distribution<double> wide(-3.0, 4.0);
     for (int i = 0; i < 200; ++i) {
       const double p[3] = {wide(rng), wide(rng), wide(rng)};
-      CHECK(grid.distance(p) == Approx(bruteDistance(p, b)).margin(1e-12));
+      const double d_grid = grid.distance(p);
+      CHECK(d_grid == Approx(bruteDistance(p, b)).margin(1e-12));
+      // The last answer, tried first, does not change the distance: bit for bit that of a
+      // fresh object.
+      SurfaceClosestPoint fresh(b);
+      CHECK(fresh.distance(p) == d_grid);
     }
   }
 }

@@ -90,7 +90,9 @@ class SurfaceClosestPoint {
   /// True when the surface has no valid triangle (every distance is then infinite).
   bool empty() const;
   /// Distance (mm) from `p` to the closest point of the surface; writes that point to `closest`
-  /// and the index of its triangle in the input mesh to `triangle` when they are not null.
+  /// and the index of its triangle in the input mesh to `triangle` when they are not null. The
+  /// last answer's triangle is tried first (so queries near the previous one are fast); the
+  /// distance does not depend on it. Not for several threads at once (one object each).
   double distance(const double p[3], double closest[3] = nullptr, uint32_t* triangle = nullptr);
 
   struct Impl;
