@@ -71,9 +71,10 @@ class FaceGrid {
           for (uint32_t f : cells_[at(i, j, k)]) visit(f);
   }
   /// Visits the cells at Chebyshev distance exactly r from the cell of p; false when there are
-  /// none left inside the grid.
+  /// none left inside the grid. A cell farther from p than `*within` (read before each cell;
+  /// the visitor may lower it) is skipped.
   template <class Visit>
-  bool visitShell(const double p[3], int r, Visit&& visit) const {
+  bool visitShell(const double p[3], int r, const double* within, Visit&& visit) const {
     int c[3];
     for (int k = 0; k < 3; ++k) c[k] = index(k, p[k]);
     bool any = false;
@@ -87,6 +88,7 @@ class FaceGrid {
         for (int k = c[2] - r; k <= c[2] + r; k += step) {
           if (k < 0 || k >= n_[2]) continue;
           any = true;
+          if (r > 0 && cellDistance2(p, i, j, k) > *within * *within) continue;
           for (uint32_t f : cells_[at(i, j, k)]) visit(f);
         }
       }
@@ -96,6 +98,19 @@ class FaceGrid {
   double cell() const { return cell_; }
 
  private:
+  // Squared distance from p to the box of cell (i, j, k); 0 inside it. The cells at the grid's
+  // edges reach to infinity outwards (index clamps points beyond the grid into them).
+  double cellDistance2(const double p[3], int i, int j, int k) const {
+    const int c[3] = {i, j, k};
+    double sum = 0;
+    for (int a = 0; a < 3; ++a) {
+      const double lo = c[a] == 0 ? -kInf : lo_[a] + c[a] * cell_;
+      const double hi = c[a] == n_[a] - 1 ? kInf : lo_[a] + (c[a] + 1) * cell_;
+      const double gap = p[a] < lo ? lo - p[a] : (p[a] > hi ? p[a] - hi : 0.0);
+      sum += gap * gap;
+    }
+    return sum;
+  }
   template <class Visit>
   void forCellsMet(const double tri[9], Visit&& visit) const {
     double bmin[3], bmax[3];
@@ -233,14 +248,24 @@ struct Fitter {
   /// first triangle found within `enough` of p, whose distance is returned (for a caller that
   /// only asks whether the distance exceeds `enough`); the distance and triangle are then not
   /// the nearest ones.
-  double nearestFace(const double p[3], double limit, uint32_t* face, double enough = -1) {
+  /// `hint`, with `enough`: a triangle tried first; when it is within `enough` the search ends
+  /// there.
+  double nearestFace(const double p[3], double limit, uint32_t* face, double enough = -1,
+                     uint32_t hint = UINT32_MAX) {
+    double closest[3];
+    if (hint != UINT32_MAX && enough >= 0 && !excluded[hint]) {
+      const double d = faceDistance(hint, p, closest);
+      if (d <= enough) {
+        if (face) *face = hint;
+        return d <= limit ? d : kInf;
+      }
+    }
     ++stamp_now;
     double best = kInf;
     uint32_t best_f = UINT32_MAX;
-    double closest[3];
     const double c = grid->cell();
     for (int r = 0;; ++r) {
-      const bool more = grid->visitShell(p, r, [&](uint32_t f) {
+      const bool more = grid->visitShell(p, r, &best, [&](uint32_t f) {
         if (stamp[f] == stamp_now) return;
         stamp[f] = stamp_now;
         if (excluded[f] || best <= enough) return;
@@ -412,11 +437,12 @@ struct Fitter {
     // worst: they are left out of the comparison (not out of the reassignment below).
     std::vector<uint32_t> relevant;
     std::vector<double> other;
+    uint32_t last = UINT32_MAX;  // the triangle found for the previous sample (a near one)
     for (uint32_t sample : near) {
       // Only whether the distance exceeds 0.3 * e0 matters for the others: the search may stop
-      // at a triangle within that.
-      const double d =
-          nearestFace(&samples[3 * size_t(sample)], 4.0 * e0 + 4.0 * spacing, nullptr, 0.3 * e0);
+      // at a triangle within that, the last one found tried first.
+      const double d = nearestFace(&samples[3 * size_t(sample)], 4.0 * e0 + 4.0 * spacing, &last,
+                                   0.3 * e0, last);
       if (d > 0.3 * e0) {
         relevant.push_back(sample);
         other.push_back(d);

@@ -525,7 +525,7 @@ TEST_CASE("simplify_layered: a shared-plane vertex pinched in a wide fan of the 
   // vertex of plane 4 has cap triangles of the lower slab on one side and of the upper one on
   // the other, two cones meeting at it; a notch filled at a neighbouring vertex and then one
   // at the vertex itself (a walk of five wall faces) make it one disk. With one round, or walks
-  // of at most three faces, every build of this search was invalid there.
+  // of at most four faces, every build of this search was invalid there.
   std::string kind;
   lod::VoxelMask mask = test::randomVolume(2, {18, 16, 14}, &kind);
   auto voxels = lod::meshVoxels(mask, {});
