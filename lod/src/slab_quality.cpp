@@ -133,12 +133,19 @@ class SlabFlipper {
     std::vector<Tet> best_new;
     std::vector<uint32_t> old;
     std::vector<Tet> made;
+    auto worstOf = [&](const std::vector<uint32_t>& tets) {
+      double w = 180;
+      for (uint32_t o : tets) w = std::min(w, quality_[o]);
+      return w;
+    };
     auto consider = [&]() {
-      double before = 180, after = 180;
-      for (uint32_t o : old) before = std::min(before, quality_[o]);
+      const double before = worstOf(old);
+      double after = 180;
       for (const Tet& m : made) {
         if (orient(m) <= 0) return;
         after = std::min(after, qualityOf(m));
+        // The flip cannot beat the best so far: the rest need not be measured.
+        if (!(after - before > best_gain + 1e-9)) return;
       }
       const double gain = after - before;
       if (gain > best_gain + 1e-9) {
@@ -188,7 +195,7 @@ class SlabFlipper {
       for (int j = i + 1; j < 4; ++j) {
         std::vector<uint32_t> ring;
         if (!ringOf(t, q[i], q[j], old, ring) || ring.size() < 4) continue;
-        if (edgeRemoval(q[i], q[j], ring, made)) consider();
+        if (edgeRemoval(q[i], q[j], ring, worstOf(old), best_gain + 1e-9, made)) consider();
       }
     if (best_new.empty()) return false;
     ++clock_;
@@ -237,9 +244,11 @@ class SlabFlipper {
   }
 
   /// The best triangulation of the ring polygon of edge ab (see improve) as new tets, each
-  /// positive; false when none has all its tets positive and its faces new.
-  bool edgeRemoval(uint32_t a, uint32_t b, const std::vector<uint32_t>& ring,
-                   std::vector<Tet>& made) const {
+  /// positive; false when none has all its tets positive and its faces new, or none raises the
+  /// smallest angle from `before` by more than `gain` (improve's test; a triangle with a tet
+  /// that does not is left out, which keeps the best triangulation when it passes).
+  bool edgeRemoval(uint32_t a, uint32_t b, const std::vector<uint32_t>& ring, double before,
+                   double gain, std::vector<Tet>& made) const {
     const size_t k = ring.size();
     // best[s][e]: the best smallest angle of the sub-polygon ring[s .. e]; -1: none.
     double best[kMaxRing][kMaxRing];
@@ -260,8 +269,11 @@ class SlabFlipper {
           const int oa = orient3d(p(x), p(y), p(z), p(a)), ob = orient3d(p(x), p(y), p(z), p(b));
           if (oa == 0 || ob == 0 || (oa > 0) == (ob > 0)) continue;
           if (faces_.contains(keyOf(x, y, z))) continue;
-          const double v = std::min({best[s][m], best[m][e], qualityOf(positive(x, y, z, a)),
-                                     qualityOf(positive(x, y, z, b))});
+          const double qa = qualityOf(positive(x, y, z, a));
+          if (!(qa - before > gain)) continue;
+          const double qb = qualityOf(positive(x, y, z, b));
+          if (!(qb - before > gain)) continue;
+          const double v = std::min({best[s][m], best[m][e], qa, qb});
           if (v > best[s][e]) best[s][e] = v, split[s][e] = int(m);
         }
       }

@@ -502,16 +502,30 @@ void TetCollapser::boundaryFaces(uint32_t v, std::vector<Tri>& out) {
       face_scratch_.push_back({pairKey(o[0], o[1]), tri});
     }
   }
-  std::sort(face_scratch_.begin(), face_scratch_.end(),
-            [](const std::pair<uint64_t, Tri>& a, const std::pair<uint64_t, Tri>& b) {
-              return a.first < b.first;
-            });
-  for (size_t i = 0; i < face_scratch_.size();) {
-    size_t j = i + 1;
-    while (j < face_scratch_.size() && face_scratch_[j].first == face_scratch_[i].first) ++j;
-    if (j - i == 1) out.push_back(face_scratch_[i].second);
-    i = j;
+  // A face is on the boundary when its key (its two vertices other than v) occurs once: the
+  // keys counted in a small open-addressing table, the single ones then sorted by key.
+  const size_t n = face_scratch_.size();
+  int bits = 4;
+  while ((size_t(1) << bits) < 2 * n) ++bits;
+  constexpr uint32_t kEmpty = UINT32_MAX;
+  face_slots_.assign(size_t(1) << bits, kEmpty);
+  face_counts_.assign(n, 0);
+  const size_t mask = (size_t(1) << bits) - 1;
+  for (uint32_t i = 0; i < n; ++i) {
+    const uint64_t key = face_scratch_[i].first;
+    size_t h = size_t((key * 0x9E3779B97F4A7C15ull) >> (64 - bits));
+    while (face_slots_[h] != kEmpty && face_scratch_[face_slots_[h]].first != key)
+      h = (h + 1) & mask;
+    if (face_slots_[h] == kEmpty) face_slots_[h] = i;
+    ++face_counts_[face_slots_[h]];
   }
+  face_single_.clear();
+  for (uint32_t i = 0; i < n; ++i)
+    if (face_counts_[i] == 1) face_single_.push_back(i);
+  std::sort(face_single_.begin(), face_single_.end(), [&](uint32_t a, uint32_t b) {
+    return face_scratch_[a].first < face_scratch_[b].first;
+  });
+  for (uint32_t i : face_single_) out.push_back(face_scratch_[i].second);
 }
 
 // ---- grid -----------------------------------------------------------------------------------

@@ -285,6 +285,8 @@ class TetCollapser {
   std::vector<uint64_t> bedges_u_;
   std::vector<uint32_t> vanish_ids_;
   std::vector<std::pair<uint64_t, Tri>> face_scratch_;
+  std::vector<uint32_t> face_slots_, face_single_;  // boundaryFaces' table and its result
+  std::vector<uint8_t> face_counts_;
   std::vector<Tri> contour_faces_;
   std::vector<uint32_t> ridge_scratch_;
   std::vector<Tri> ridge_faces_;
