@@ -1,5 +1,5 @@
 // Internal: a hash table from a face (three vertex indices) to the tets on it, for the slab
-// quality pass (slab_quality.cpp).
+// quality pass (slab_quality.cpp) and the hole filling's tet components (hole_filling.cpp).
 #pragma once
 
 #include <algorithm>

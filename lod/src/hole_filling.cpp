@@ -37,6 +37,7 @@
 #include <vector>
 
 #include "cube_split.h"
+#include "face_table.h"
 #include "ring_fill.h"
 #include "tetlod/lod/layered_model.h"
 #include "tetlod/lod/mesh_check.h"
@@ -239,26 +240,25 @@ uint32_t findRoot(std::vector<uint32_t>& parent, uint32_t x) {
 // Component of each tet (tets connected through shared faces), numbered by lowest tet.
 std::vector<uint32_t> tetComponents(const SlabMesh& slab, size_t* count) {
   const size_t tets = slab.tetCount();
-  std::vector<std::pair<std::array<uint32_t, 3>, uint32_t>> faces;
-  faces.reserve(4 * tets);
+  // Each face's first tet in a hash table; the second one met joins the two. Every root is
+  // the smallest tet of its set, so the ids do not depend on the order of the joins.
+  detail::FaceTable faces;
+  faces.reserve(2 * tets + 16);
+  std::vector<uint32_t> parent(tets);
+  std::iota(parent.begin(), parent.end(), 0u);
   for (size_t t = 0; t < tets; ++t) {
     for (int f = 0; f < 4; ++f) {
-      std::array<uint32_t, 3> key;
+      detail::FaceKey key;
       int k = 0;
       for (int v = 0; v < 4; ++v) {
         if (v != f) key[size_t(k++)] = slab.tets[4 * t + size_t(v)];
       }
       std::sort(key.begin(), key.end());
-      faces.push_back({key, uint32_t(t)});
+      const auto [value, inserted] = faces.tryEmplace(key, {uint32_t(t), detail::FaceTable::kNone});
+      if (inserted) continue;
+      const uint32_t a = findRoot(parent, (*value)[0]), b = findRoot(parent, uint32_t(t));
+      if (a != b) parent[std::max(a, b)] = std::min(a, b);
     }
-  }
-  std::sort(faces.begin(), faces.end());
-  std::vector<uint32_t> parent(tets);
-  std::iota(parent.begin(), parent.end(), 0u);
-  for (size_t k = 1; k < faces.size(); ++k) {
-    if (faces[k].first != faces[k - 1].first) continue;
-    const uint32_t a = findRoot(parent, faces[k].second), b = findRoot(parent, faces[k - 1].second);
-    if (a != b) parent[std::max(a, b)] = std::min(a, b);
   }
   std::vector<uint32_t> component(tets), id_of_root(tets, kNone);
   size_t next = 0;
@@ -1107,8 +1107,12 @@ StatusOr<SlabMesh> fillSlab(const SlabMesh& slab, const CoreGrid& grid,
                                &slab.positions[3 * v] + 3);
     }
     for (uint32_t v : slab.tets) compact.tets.push_back(remap[v]);
+    // The combinatorial and orientation checks: the filling reads the slab's faces, contours
+    // and tet signs, not whether its boundary meets itself elsewhere (the whole level's check
+    // tests that).
     CheckOptions check;
     check.quality = false;
+    check.self_intersections = false;
     const MeshReport report = checkTetMesh(compact, check);
     if (!report.valid()) {
       return Status(StatusCode::kInvalidArgument,
