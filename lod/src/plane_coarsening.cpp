@@ -421,7 +421,7 @@ class LevelCoarsener {
         std::vector<std::pair<double, uint32_t>> options;  // (-angle after, u)
         for (uint32_t u : around) {
           if (e.plane(u) != e.plane(v) || !sidesFor(u)) continue;
-          const double after = worstAround(sides_, true);
+          const double after = worstAround(sides_, true, before);
           if (after > before) options.emplace_back(-after, u);
         }
         std::sort(options.begin(), options.end());
@@ -468,8 +468,10 @@ class LevelCoarsener {
 
  private:
   /// The smallest dihedral angle of the tets of v on every side (`collapsed`: of the tets
-  /// v -> u leaves, renamed; the tets on the edge vanish).
-  double worstAround(const std::vector<Side>& sides, bool collapsed) {
+  /// v -> u leaves, renamed; the tets on the edge vanish). Once it is at or below `floor` the
+  /// rest is not measured: the value returned is then some angle at or below the floor.
+  double worstAround(const std::vector<Side>& sides, bool collapsed,
+                     double floor = -std::numeric_limits<double>::infinity()) {
     double worst = 180;
     for (const Side& s : sides) {
       TetCollapser& e = engines_[s.slab];
@@ -482,6 +484,7 @@ class LevelCoarsener {
           p[k] = e.pos(collapsed && q[k] == s.v ? s.u : q[k]);
         }
         if (!on_edge) worst = std::min(worst, detail::minDihedralDeg(p[0], p[1], p[2], p[3]));
+        if (worst <= floor) return worst;
       }
     }
     return worst;

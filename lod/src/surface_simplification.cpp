@@ -976,22 +976,32 @@ Status coarsenSlabInterior(SlabMesh& slab, size_t target_tets, SurfaceSimplifica
       // Quality: no tet of the result below min(the star's worst now, kFloorDeg), so that the
       // coarsening does not make slivers the quality pass cannot remove.
       {
-        double before = 180, after = 180;
+        auto onEdge = [&](const uint32_t* q) {  // the tet vanishes
+          return q[0] == u || q[1] == u || q[2] == u || q[3] == u;
+        };
         bool edge = false;
+        for (uint32_t t : engine.star(v)) edge = edge || onEdge(engine.tet(t));
+        if (!edge) continue;  // a stale entry: (v, u) is no longer an edge
+        double before = 180;
         for (uint32_t t : engine.star(v)) {
           const uint32_t* q = engine.tet(t);
           before = std::min(before, detail::minDihedralDeg(engine.pos(q[0]), engine.pos(q[1]),
                                                            engine.pos(q[2]), engine.pos(q[3])));
-          if (q[0] == u || q[1] == u || q[2] == u || q[3] == u) {  // it vanishes
-            edge = true;
-            continue;
-          }
+        }
+        // Refused at the first tet of the result below the bar.
+        const double bar = std::min(before, kFloorDeg);
+        bool worse = false;
+        for (uint32_t t : engine.star(v)) {
+          const uint32_t* q = engine.tet(t);
+          if (onEdge(q)) continue;
           const double* p[4];
           for (int k = 0; k < 4; ++k) p[k] = engine.pos(q[k] == v ? u : q[k]);
-          after = std::min(after, detail::minDihedralDeg(p[0], p[1], p[2], p[3]));
+          if (detail::minDihedralDeg(p[0], p[1], p[2], p[3]) < bar) {
+            worse = true;
+            break;
+          }
         }
-        if (!edge) continue;  // a stale entry: (v, u) is no longer an edge
-        if (after < std::min(before, kFloorDeg)) {
+        if (worse) {
           ++local.rejected_quality;
           continue;
         }
