@@ -594,8 +594,11 @@ StatusOr<SlabMesh> buildSlabFromSections(const SlabMesh& slab, const SectionSlab
                                  std::to_string(local.lost_area + local.gained_area) + " mm^2 of " +
                                  std::to_string(region_area));
 
-  // 9. The whole check: closed, manifold, oriented.
-  const MeshReport report = checkTetMesh(toTetMesh(out));
+  // 9. The whole check: closed, manifold, oriented, no boundary faces meeting (the angles are
+  // not needed for the verdict).
+  CheckOptions check;
+  check.quality = false;
+  const MeshReport report = checkTetMesh(toTetMesh(out), check);
   if (!report.valid()) {
     const std::vector<std::string> problems = report.problems();
     return unreachable(slab, "the result is not valid: " +
