@@ -23,8 +23,9 @@
 // buffers go back to the system when freed; --default-malloc keeps glibc's sliding threshold,
 // under which freed buffers stay in the heap and the peak resident set grows by the retained
 // memory.
-// --scale MM: one build per rate at that core spacing (no budget search): the tet count is then
-// not held to the budget; for the memory growth from 237 k to 2.4 M input tets in one run.
+// --scale MM: the levels built at that core spacing (no budget search; the plane choice's
+// rebuilds remain): the tet count is then not held to the budget; for the memory growth from
+// 237 k to 2.4 M input tets in one run.
 #include <malloc.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -78,6 +79,7 @@ struct RateResult {
   double peak_over_baseline_mib = 0, level_mib = 0;
   size_t fallbacks = 0, splits = 0, steiner = 0;
   size_t layered = 0, unlayered = 0;  // slabs layered over the search, and those that failed
+  size_t levels_built = 0;
   size_t from_sections = 0;           // slabs of the level built from their two sections
   size_t below5 = 0;  // tets with a dihedral angle below 5 degrees
 };
@@ -176,6 +178,7 @@ CaseResult runCase(const std::string& path, std::array<int, 3> f) {
     rr.conform_s = rep.build_times.conformity + rep.build_times.coarsening;
     rr.fit_s = rep.fit_seconds;
     rr.smooth_s = rep.smooth_seconds;
+    rr.levels_built = rep.levels_built;
     rr.peak_over_baseline_mib = peak - baseline;
     rr.level_mib = meshMiB(level->mesh);
     for (const auto& fb : rep.fallbacks) rr.fallbacks += fb.count;
@@ -401,15 +404,17 @@ int main(int argc, char** argv) {
               g_default_malloc ? "glibc's default malloc"
                                : "glibc's mmap threshold fixed at 128 KiB (as in the CLI)");
   if (g_scale > 0)
-    std::printf(", one build per rate at a fixed core spacing of %g mm (no budget search)", g_scale);
+    std::printf(", a fixed core spacing of %g mm (no budget search; the plane choice still builds "
+                "the level again on the planes its measurements choose: `levels built`)",
+                g_scale);
   std::printf("\n\n");
   std::printf("| input | N0 | layers | rate | target | tets | reached | layers out | valid | "
               "Hausdorff | volume | min dihedral | tets < 5° | total (s) | layering (s) | "
               "slabs not layerable / layered | of the layering, theirs (s) | build (s) | "
-              "of it conformity + coarsening (s) | fitting (s) | smoothing (s) | "
+              "of it conformity + coarsening (s) | levels built | fitting (s) | smoothing (s) | "
               "N0/total (M/s) | N0/(layering+build) (M/s) | peak - base (MiB) | input (MiB) | "
               "level (MiB) | fallbacks | splits | level slabs from sections | Steiner |\n");
-  std::printf("|---|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+  std::printf("|---|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
   int failures = 0;
   for (const auto& f : cases) {
     const CaseResult r = inChild<CaseResult>([&] { return runCase(path, f); });
@@ -431,7 +436,7 @@ int main(int argc, char** argv) {
       }
       const double n0 = double(r.input_tets);
       std::printf("| %s | %zu | %zu | %g %% | %.0f | %zu | %.1f %% | %zu | yes | %.2f %% | %+.2f %% | "
-                  "%.1f | %zu | %.2f | %.2f | %zu / %zu | %.2f | %.2f | %.2f | %.2f | %.2f | "
+                  "%.1f | %zu | %.2f | %.2f | %zu / %zu | %.2f | %.2f | %.2f | %zu | %.2f | %.2f | "
                   "%.4f | %.4f | %.1f | "
                   "%.1f | "
                   "%.2f | %zu | %zu | %zu | %zu |\n",
@@ -439,7 +444,7 @@ int main(int argc, char** argv) {
                   100.0 * (1.0 - double(rr.tets) / n0), rr.layers, rr.hausdorff_pct,
                   100 * rr.volume_error, rr.dihedral_min, rr.below5, rr.total_s, rr.surface_s,
                   rr.unlayered, rr.layered, rr.unlayered_s, rr.build_s,
-                  rr.conform_s, rr.fit_s, rr.smooth_s,
+                  rr.conform_s, rr.levels_built, rr.fit_s, rr.smooth_s,
                   n0 / rr.total_s / 1e6, n0 / (rr.surface_s + rr.build_s) / 1e6,
                   rr.peak_over_baseline_mib, r.input_mib, rr.level_mib, rr.fallbacks, rr.splits,
                   rr.from_sections, rr.steiner);

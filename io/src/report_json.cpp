@@ -131,6 +131,7 @@ std::string levelReportToJson(const lod::LevelReport& r, int indent) {
                   {"plane_estimate_mm", number(r.plane_estimate_mm)},
                   {"uniform_plane_estimate_mm", number(r.uniform_plane_estimate_mm)},
                   {"plane_rebuilds", r.plane_rebuilds},
+                  {"levels_built", r.levels_built},
                   {"extra_slabs", r.extra_slabs},
                   {"extra_slabs_tried", r.extra_slabs_tried},
                   {"planes_refined", r.planes_refined},

@@ -396,6 +396,8 @@ class LayeringCache {
                  const StatusOr<LayeredLevel>& level) {
     levels_.emplace(std::make_pair(planes, start_scale), level);
   }
+  /// The levels kept (each built once).
+  size_t levelsBuilt() const { return levels_.size(); }
 
  private:
   std::map<std::pair<size_t, size_t>, LayeredOne> done_;
@@ -1901,7 +1903,7 @@ StatusOr<LayeredLevel> simplifyLayeredImpl(const TetMesh& input, TetMesh* in_pla
                                            const LayeredSimplifyOptions& options) {
   const double t_start = nowSeconds();
   double layering_seconds = 0, unlayered_seconds = 0;
-  size_t layered_slabs = 0, unlayered_slabs = 0;
+  size_t layered_slabs = 0, unlayered_slabs = 0, levels_built = 0;
   // The cache (the search's layered slabs, levels and prepared input) is gone before the
   // fitting; an input snapped in place has its positions back by then.
   StatusOr<LayeredLevel> level = [&] {
@@ -1909,6 +1911,7 @@ StatusOr<LayeredLevel> simplifyLayeredImpl(const TetMesh& input, TetMesh* in_pla
     auto unfitted = simplifyUnfitted(input, options, cache);
     layering_seconds = cache.seconds();
     layered_slabs = cache.slabs();
+    levels_built = cache.levelsBuilt();
     unlayered_slabs = cache.failed();
     unlayered_seconds = cache.failedSeconds();
     return unfitted;
@@ -1916,6 +1919,7 @@ StatusOr<LayeredLevel> simplifyLayeredImpl(const TetMesh& input, TetMesh* in_pla
   if (!level) return level;
   level->report.layering_seconds = layering_seconds;
   level->report.layered_slabs = layered_slabs;
+  level->report.levels_built = levels_built;
   level->report.layering = options.layering;
   level->report.unlayered_slabs = unlayered_slabs;
   level->report.unlayered_seconds = unlayered_seconds;
@@ -2068,8 +2072,8 @@ std::string formatLevelReport(const LevelReport& r) {
     std::snprintf(buf, sizeof buf, "Slivers     %zu tets below %g deg, none smoothed\n",
                   r.slivers.slivers_before, r.slivers.target_deg);
   out += buf;
-  std::snprintf(buf, sizeof buf, "Time        %.3f s (final build %.3f s)\n", r.seconds,
-                r.build_seconds);
+  std::snprintf(buf, sizeof buf, "Time        %.3f s (final build %.3f s; %zu levels built)\n",
+                r.seconds, r.build_seconds, r.levels_built);
   out += buf;
   const BuildTimes& b = r.build_times;
   std::snprintf(buf, sizeof buf,

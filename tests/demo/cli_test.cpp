@@ -207,6 +207,10 @@ TEST_CASE("cli: simplify and table a layered volume") {
   CHECK(level.at("plane_rebuilds").get<int>() <= 2);
   CHECK((level.at("planes_refined").get<bool>() ? level.at("plane_rebuilds").get<int>() >= 1
                                                 : true));
+  // Every level built is counted: the returned slab count's first level and its rebuilds, and
+  // at least one per other slab count tried.
+  CHECK(level.at("levels_built").get<int>() >= 1 + level.at("plane_rebuilds").get<int>() +
+                                                   level.at("extra_slabs_tried").get<int>());
   CHECK(runCli("check " + q(out)).exit_code == 0);
   // The boundary fitting: reported, and when kept it brought the level closer.
   const auto& fitting = doc.at("boundary_fitting");

@@ -225,6 +225,9 @@ struct LevelReport {
   /// Levels rebuilt on planes chosen again with measured slab errors (plane_refinements), and
   /// whether the kept level is one of them.
   size_t plane_rebuilds = 0;
+  /// Levels the call built in all (each plane variant, other objective, rebuild and slab count
+  /// whose slabs differ from every earlier one's; a repeat takes the earlier level).
+  size_t levels_built = 0;
   bool planes_refined = false;
   size_t vertices = 0;
   size_t tets = 0;
