@@ -27,38 +27,44 @@ bool angleBelow(double s1, double c1, double s2, double c2) {
 
 double minDihedralDeg(const double a[3], const double b[3], const double c[3], const double d[3]) {
   const double* p[4] = {a, b, c, d};
+  // The six differences p[j] - p[i] (i < j), each once; p[k] - p[i] with k < i is the exact
+  // negation of p[i] - p[k].
+  double diff[4][4][3];
+  for (int i = 0; i < 4; ++i)
+    for (int j = i + 1; j < 4; ++j)
+      for (int x = 0; x < 3; ++x) {
+        diff[i][j][x] = p[j][x] - p[i][x];
+        diff[j][i][x] = -diff[i][j][x];
+      }
+  // Each edge ij with the other two vertices k < l.
+  static constexpr int kEdges[6][4] = {{0, 1, 2, 3}, {0, 2, 1, 3}, {0, 3, 1, 2},
+                                       {1, 2, 0, 3}, {1, 3, 0, 2}, {2, 3, 0, 1}};
   // The smallest of the six angles is chosen by angleBelow and its arc tangent taken once.
   double best_sin = 0, best_cos = -1;  // 180 degrees
-  for (int i = 0; i < 4; ++i)
-    for (int j = i + 1; j < 4; ++j) {
-      int k = 0;
-      while (k == i || k == j) ++k;
-      int l = 6 - i - j - k;
-      // The angle at edge ij between the half-planes through k and l: the angle between the
-      // components of (pk - pi) and (pl - pi) orthogonal to the edge.
-      double e[3], u[3], w[3];
-      for (int x = 0; x < 3; ++x) {
-        e[x] = p[j][x] - p[i][x];
-        u[x] = p[k][x] - p[i][x];
-        w[x] = p[l][x] - p[i][x];
-      }
-      const double ee = e[0] * e[0] + e[1] * e[1] + e[2] * e[2];
-      if (!(ee > 0)) return 0;
-      const double ue = (u[0] * e[0] + u[1] * e[1] + u[2] * e[2]) / ee;
-      const double we = (w[0] * e[0] + w[1] * e[1] + w[2] * e[2]) / ee;
-      for (int x = 0; x < 3; ++x) {
-        u[x] -= ue * e[x];
-        w[x] -= we * e[x];
-      }
-      const double cr[3] = {u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2],
-                            u[0] * w[1] - u[1] * w[0]};
-      const double sin_part = std::sqrt(cr[0] * cr[0] + cr[1] * cr[1] + cr[2] * cr[2]);
-      const double cos_part = u[0] * w[0] + u[1] * w[1] + u[2] * w[2];
-      if (angleBelow(sin_part, cos_part, best_sin, best_cos)) {
-        best_sin = sin_part;
-        best_cos = cos_part;
-      }
+  for (const auto& edge : kEdges) {
+    const int i = edge[0], j = edge[1], k = edge[2], l = edge[3];
+    // The angle at edge ij between the half-planes through k and l: the angle between the
+    // components of (pk - pi) and (pl - pi) orthogonal to the edge.
+    const double* e = diff[i][j];
+    double u[3] = {diff[i][k][0], diff[i][k][1], diff[i][k][2]};
+    double w[3] = {diff[i][l][0], diff[i][l][1], diff[i][l][2]};
+    const double ee = e[0] * e[0] + e[1] * e[1] + e[2] * e[2];
+    if (!(ee > 0)) return 0;
+    const double ue = (u[0] * e[0] + u[1] * e[1] + u[2] * e[2]) / ee;
+    const double we = (w[0] * e[0] + w[1] * e[1] + w[2] * e[2]) / ee;
+    for (int x = 0; x < 3; ++x) {
+      u[x] -= ue * e[x];
+      w[x] -= we * e[x];
     }
+    const double cr[3] = {u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2],
+                          u[0] * w[1] - u[1] * w[0]};
+    const double sin_part = std::sqrt(cr[0] * cr[0] + cr[1] * cr[1] + cr[2] * cr[2]);
+    const double cos_part = u[0] * w[0] + u[1] * w[1] + u[2] * w[2];
+    if (angleBelow(sin_part, cos_part, best_sin, best_cos)) {
+      best_sin = sin_part;
+      best_cos = cos_part;
+    }
+  }
   return std::atan2(best_sin, best_cos) * 180.0 / M_PI;
 }
 
