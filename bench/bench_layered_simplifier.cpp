@@ -5,8 +5,8 @@
 //
 // Ours: each case runs in a fresh child process (fork; --in-process runs it in the bench's own
 // process, for a heap profiler that does not follow forks). The input is meshed, then for each rate
-// the peak resident set is reset (/proc/self/clear_refs) and simplifyLayeredInPlace runs; "peak" is the
-// high-water mark above the RSS before the call, compared with the input mesh and the level.
+// the peak resident set is reset (/proc/self/clear_refs) and simplifyLayeredInPlace runs; "peak" is
+// the high-water mark above the RSS before the call, compared with the input mesh and the level.
 // "build" is the final level's construction (thinning, core, hole filling, conformity) and
 // "total" includes the budget search and the level's checks and Hausdorff distance; input tets/s
 // are N0 / total and N0 / (surface simplification + build) (target >= 1 M per core, one thread).
@@ -17,7 +17,8 @@
 // for VTK (it is much slower).
 //
 // Usage: bench_layered_simplifier [--liver PATH] [--peer-max-tets N] [--no-peer]
-//        [--cases 12x12x5,4x4x5] [--rates 0.9,0.99] [--extra-slabs N] [--scale MM]
+//        [--cases 12x12x5,4x4x5] [--rates 0.9,0.99] [--extra-slabs N] [--plane-rebuilds N]
+//        [--scale MM]
 //        [--layering collapses|sections|collapses-only] [--default-malloc]
 // Like the tetlod CLI, the bench sets glibc's mmap threshold to 128 KiB (mallopt) so that large
 // buffers go back to the system when freed; --default-malloc keeps glibc's sliding threshold,
@@ -56,6 +57,8 @@ constexpr int kRateCount = 5;  // at most this many rates per run
 std::vector<double> g_rates = {0.5, 0.75, 0.9, 0.95, 0.99};
 // Slabs tried beyond the paper's (--extra-slabs; LayeredSimplifyOptions::extra_slabs).
 size_t g_extra_slabs = lod::LayeredSimplifyOptions{}.extra_slabs;
+// Rebuilds of the plane choice (--plane-rebuilds; LayeredSimplifyOptions::plane_refinements).
+int g_plane_rebuilds = lod::LayeredSimplifyOptions{}.plane_refinements;
 // A fixed core spacing in mm (--scale): one build per rate instead of the budget search, for
 // the memory growth with the input's size (the search repeats builds; it adds time, not input).
 double g_scale = -1.0;
@@ -150,6 +153,7 @@ CaseResult runCase(const std::string& path, std::array<int, 3> f) {
     options.rate = g_rates[size_t(i)];
     options.threads = 1;  // the per-core throughput
     options.extra_slabs = g_extra_slabs;
+    options.plane_refinements = g_plane_rebuilds;
     options.fixed_scale = g_scale;
     options.layering = g_layering;
     auto level = lod::simplifyLayeredInPlace(*mesh, options);
@@ -361,6 +365,15 @@ int main(int argc, char** argv) {
         return 2;
       }
       g_extra_slabs = size_t(n);
+    } else if (a == "--plane-rebuilds" && i + 1 < argc) {
+      char* end = nullptr;
+      const char* value = argv[++i];
+      const unsigned long long n = std::strtoull(value, &end, 10);
+      if (*value == '\0' || *end != '\0' || *value == '-' || n > 16) {
+        std::fprintf(stderr, "--plane-rebuilds: '%s' is not a count from 0 to 16\n", value);
+        return 2;
+      }
+      g_plane_rebuilds = int(n);
     } else if (a == "--scale" && i + 1 < argc) {
       char* end = nullptr;
       const char* value = argv[++i];
@@ -389,20 +402,22 @@ int main(int argc, char** argv) {
     } else if (a == "--in-process") {
       g_in_process = true;
     } else {
-      std::fprintf(stderr, "usage: bench_layered_simplifier [--liver PATH] [--peer-max-tets N] "
-                           "[--no-peer] [--cases 12x12x5,4x4x5] [--rates 0.9,0.99] "
-                           "[--extra-slabs N] [--scale MM] "
-                           "[--layering collapses|sections|collapses-only] [--default-malloc] "
-                           "[--in-process]\n");
+      std::fprintf(stderr,
+                   "usage: bench_layered_simplifier [--liver PATH] [--peer-max-tets N] "
+                   "[--no-peer] [--cases 12x12x5,4x4x5] [--rates 0.9,0.99] "
+                   "[--extra-slabs N] [--plane-rebuilds N] [--scale MM] "
+                   "[--layering collapses|sections|collapses-only] [--default-malloc] "
+                   "[--in-process]\n");
       return 2;
     }
   }
   if (!g_default_malloc) mallopt(M_MMAP_THRESHOLD, 128 * 1024);
-  std::printf("layered simplifier on %s, label 255, largest component, 1 thread, up to %zu slabs "
-              "beyond the paper's, layering by %s, %s",
-              path.c_str(), g_extra_slabs, layeringName(g_layering),
-              g_default_malloc ? "glibc's default malloc"
-                               : "glibc's mmap threshold fixed at 128 KiB (as in the CLI)");
+  std::printf(
+      "layered simplifier on %s, label 255, largest component, 1 thread, up to %zu slabs "
+      "beyond the paper's, up to %d plane rebuilds, layering by %s, %s",
+      path.c_str(), g_extra_slabs, g_plane_rebuilds, layeringName(g_layering),
+      g_default_malloc ? "glibc's default malloc"
+                       : "glibc's mmap threshold fixed at 128 KiB (as in the CLI)");
   if (g_scale > 0)
     std::printf(", a fixed core spacing of %g mm (no budget search; the plane choice still builds "
                 "the level again on the planes its measurements choose: `levels built`)",

@@ -29,6 +29,7 @@ struct SimplifyArgs {
   std::string planes = "chosen";
   std::string layering = "collapses";
   std::optional<size_t> extra_slabs;
+  std::optional<int> plane_rebuilds;
   bool no_fitting = false;
   bool no_smoothing = false;
   bool verbose = false;
@@ -42,6 +43,7 @@ struct TableArgs {
   std::string planes = "chosen";
   std::string layering = "collapses";
   std::optional<size_t> extra_slabs;
+  std::optional<int> plane_rebuilds;
   bool no_fitting = false;
   bool no_smoothing = false;
   MeshInputArgs mesh;
@@ -78,6 +80,11 @@ constexpr const char* kNoSmoothingHelp =
 constexpr const char* kExtraSlabsHelp =
     "also build the level on 1 .. N slabs more than the paper's (chosen planes only) and keep "
     "the closest within the budget (default 3; 0: the paper's count only)";
+
+constexpr const char* kPlaneRebuildsHelp =
+    "rebuild the level up to N times on planes chosen again from the slab errors measured on "
+    "it, keeping the closest (chosen planes only; default 2; 0: the estimate's choice only, "
+    "faster)";
 
 constexpr const char* kPlanesHelp =
     "kept planes: chosen (default: the paper's count, placed where the estimated boundary error "
@@ -117,6 +124,7 @@ int runSimplify(const SimplifyArgs& args) {
   if (args.scale) options.fixed_scale = *args.scale;
   if (args.tolerance_ratio) options.tolerance_ratio = *args.tolerance_ratio;
   if (args.extra_slabs) options.extra_slabs = *args.extra_slabs;
+  if (args.plane_rebuilds) options.plane_refinements = *args.plane_rebuilds;
   if (args.no_fitting) options.fit_boundary = false;
   if (args.no_smoothing) options.smooth_slivers = false;
   if (args.verbose)
@@ -191,6 +199,7 @@ int runTable(const TableArgs& args) {
     options.adaptive_planes = planes.adaptive_planes;
     options.layering = planes.layering;
     if (args.extra_slabs) options.extra_slabs = *args.extra_slabs;
+    if (args.plane_rebuilds) options.plane_refinements = *args.plane_rebuilds;
     if (args.no_fitting) options.fit_boundary = false;
     if (args.no_smoothing) options.smooth_slivers = false;
     auto level = lod::simplifyLayeredInPlace(*input, options);
@@ -245,6 +254,8 @@ Command addSimplifyCommand(CLI::App& parent) {
   app->add_option("--planes", args->planes, kPlanesHelp);
   app->add_option("--layering", args->layering, kLayeringHelp);
   app->add_option("--extra-slabs", args->extra_slabs, kExtraSlabsHelp);
+  app->add_option("--plane-rebuilds", args->plane_rebuilds, kPlaneRebuildsHelp)
+      ->check(CLI::Range(0, 16));
   app->add_flag("--no-fitting", args->no_fitting, kNoFittingHelp);
   app->add_flag("--no-smoothing", args->no_smoothing, kNoSmoothingHelp);
   app->add_option("--tolerance-ratio", args->tolerance_ratio,
@@ -268,6 +279,8 @@ Command addTableCommand(CLI::App& parent) {
   app->add_option("--planes", args->planes, kPlanesHelp);
   app->add_option("--layering", args->layering, kLayeringHelp);
   app->add_option("--extra-slabs", args->extra_slabs, kExtraSlabsHelp);
+  app->add_option("--plane-rebuilds", args->plane_rebuilds, kPlaneRebuildsHelp)
+      ->check(CLI::Range(0, 16));
   app->add_flag("--no-fitting", args->no_fitting, kNoFittingHelp);
   app->add_flag("--no-smoothing", args->no_smoothing, kNoSmoothingHelp);
   addMeshInputOptions(app, &args->mesh);

@@ -212,6 +212,18 @@ TEST_CASE("cli: simplify and table a layered volume") {
   CHECK(level.at("levels_built").get<int>() >= 1 + level.at("plane_rebuilds").get<int>() +
                                                    level.at("extra_slabs_tried").get<int>());
   CHECK(runCli("check " + q(out)).exit_code == 0);
+  // --plane-rebuilds: none asked, none made; a count out of range is a usage error.
+  {
+    const std::string once = test::scratchPath("block75_once.vtu");
+    const std::string once_report = test::scratchPath("block75_once.json");
+    Run r = runCli("simplify " + q(vol) + " --label 3 --rate 0.75 --extra-slabs 0 " +
+                   "--plane-rebuilds 0 -o " + q(once) + " --report " + q(once_report));
+    INFO(r.out << r.err);
+    REQUIRE(r.exit_code == 0);
+    CHECK(parseFile(once_report).at("level").at("plane_rebuilds").get<int>() == 0);
+    CHECK(runCli("simplify " + q(vol) + " --label 3 --rate 0.75 --plane-rebuilds -1 -o " + q(once))
+              .exit_code == 2);
+  }
   // The boundary fitting: reported, and when kept it brought the level closer.
   const auto& fitting = doc.at("boundary_fitting");
   const double fitted_mm = doc.at("fidelity").at("hausdorff_mm").get<double>();
