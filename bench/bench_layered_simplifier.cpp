@@ -38,6 +38,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -297,6 +298,18 @@ void runPeer(const lod::TetMesh& input, const std::string& input_vtu, const std:
   }
 }
 
+// A count from 0 to `most` for option `name`; none (after a message on stderr) otherwise.
+std::optional<unsigned long long> parseCount(const std::string& name, const char* value,
+                                             unsigned long long most) {
+  char* end = nullptr;
+  const unsigned long long n = std::strtoull(value, &end, 10);
+  if (*value == '\0' || *end != '\0' || *value == '-' || n > most) {
+    std::fprintf(stderr, "%s: '%s' is not a count from 0 to %llu\n", name.c_str(), value, most);
+    return std::nullopt;
+  }
+  return n;
+}
+
 }  // namespace
 
 // Calls parse(item) for each comma-separated item of `list`; false at the first it refuses.
@@ -357,23 +370,13 @@ int main(int argc, char** argv) {
         return 2;
       }
     } else if (a == "--extra-slabs" && i + 1 < argc) {
-      char* end = nullptr;
-      const char* value = argv[++i];
-      const unsigned long long n = std::strtoull(value, &end, 10);
-      if (*value == '\0' || *end != '\0' || *value == '-' || n > 64) {
-        std::fprintf(stderr, "--extra-slabs: '%s' is not a count from 0 to 64\n", value);
-        return 2;
-      }
-      g_extra_slabs = size_t(n);
+      const auto n = parseCount(a, argv[++i], 64);
+      if (!n) return 2;
+      g_extra_slabs = size_t(*n);
     } else if (a == "--plane-rebuilds" && i + 1 < argc) {
-      char* end = nullptr;
-      const char* value = argv[++i];
-      const unsigned long long n = std::strtoull(value, &end, 10);
-      if (*value == '\0' || *end != '\0' || *value == '-' || n > 16) {
-        std::fprintf(stderr, "--plane-rebuilds: '%s' is not a count from 0 to 16\n", value);
-        return 2;
-      }
-      g_plane_rebuilds = int(n);
+      const auto n = parseCount(a, argv[++i], 16);
+      if (!n) return 2;
+      g_plane_rebuilds = int(*n);
     } else if (a == "--scale" && i + 1 < argc) {
       char* end = nullptr;
       const char* value = argv[++i];
