@@ -104,6 +104,33 @@ Status writeText(const std::string& path, const std::string& text) {
   return Status();
 }
 
+// The options simplify and table share (both argument structs have these fields) into
+// `options`; an error message for a value neither knows, else empty.
+template <class Args>
+std::string applySharedOptions(const Args& args, lod::LayeredSimplifyOptions* options) {
+  if (!parsePlanes(args.planes, options))
+    return "unknown --planes '" + args.planes + "' (chosen or every-m)";
+  if (!parseLayering(args.layering, options))
+    return "unknown --layering '" + args.layering + "' (collapses, sections or collapses-only)";
+  if (args.extra_slabs) options->extra_slabs = *args.extra_slabs;
+  if (args.plane_rebuilds) options->plane_refinements = *args.plane_rebuilds;
+  if (args.no_fitting) options->fit_boundary = false;
+  if (args.no_smoothing) options->smooth_slivers = false;
+  return std::string();
+}
+
+// Their command-line flags, in the same order for both.
+template <class Args>
+void addSharedOptions(CLI::App* app, Args* args) {
+  app->add_option("--planes", args->planes, kPlanesHelp);
+  app->add_option("--layering", args->layering, kLayeringHelp);
+  app->add_option("--extra-slabs", args->extra_slabs, kExtraSlabsHelp);
+  app->add_option("--plane-rebuilds", args->plane_rebuilds, kPlaneRebuildsHelp)
+      ->check(CLI::Range(0, 16));
+  app->add_flag("--no-fitting", args->no_fitting, kNoFittingHelp);
+  app->add_flag("--no-smoothing", args->no_smoothing, kNoSmoothingHelp);
+}
+
 int runSimplify(const SimplifyArgs& args) {
   const std::string cmd = "simplify";
   if (args.method != "layered")
@@ -116,17 +143,10 @@ int runSimplify(const SimplifyArgs& args) {
   if (!input) return reportError(cmd, input.status());
   lod::LayeredSimplifyOptions options;
   options.rate = args.rate;
-  if (!parsePlanes(args.planes, &options))
-    return reportError(cmd, "unknown --planes '" + args.planes + "' (chosen or every-m)");
-  if (!parseLayering(args.layering, &options))
-    return reportError(cmd, "unknown --layering '" + args.layering +
-                                "' (collapses, sections or collapses-only)");
+  if (const std::string error = applySharedOptions(args, &options); !error.empty())
+    return reportError(cmd, error);
   if (args.scale) options.fixed_scale = *args.scale;
   if (args.tolerance_ratio) options.tolerance_ratio = *args.tolerance_ratio;
-  if (args.extra_slabs) options.extra_slabs = *args.extra_slabs;
-  if (args.plane_rebuilds) options.plane_refinements = *args.plane_rebuilds;
-  if (args.no_fitting) options.fit_boundary = false;
-  if (args.no_smoothing) options.smooth_slivers = false;
   if (args.verbose)
     options.trace = [](const std::string& line) { std::fprintf(stderr, "  %s\n", line.c_str()); };
   bool dumped = false;
@@ -175,12 +195,9 @@ int runTable(const TableArgs& args) {
   std::vector<double> rates;
   std::string error;
   if (!parseRates(args.rates, &rates, &error)) return reportError(cmd, "--rates: " + error);
-  lod::LayeredSimplifyOptions planes;
-  if (!parsePlanes(args.planes, &planes))
-    return reportError(cmd, "unknown --planes '" + args.planes + "' (chosen or every-m)");
-  if (!parseLayering(args.layering, &planes))
-    return reportError(cmd, "unknown --layering '" + args.layering +
-                                "' (collapses, sections or collapses-only)");
+  lod::LayeredSimplifyOptions shared;
+  if (const std::string error = applySharedOptions(args, &shared); !error.empty())
+    return reportError(cmd, error);
   auto input = loadLayeredInput(args.input, args.mesh, /*verbose=*/true);
   if (!input) return reportError(cmd, input.status());
   lod::CheckOptions quick;
@@ -194,14 +211,8 @@ int runTable(const TableArgs& args) {
   std::string json = "[";
   int status = kExitOk;
   for (size_t i = 0; i < rates.size(); ++i) {
-    lod::LayeredSimplifyOptions options;
+    lod::LayeredSimplifyOptions options = shared;
     options.rate = rates[i];
-    options.adaptive_planes = planes.adaptive_planes;
-    options.layering = planes.layering;
-    if (args.extra_slabs) options.extra_slabs = *args.extra_slabs;
-    if (args.plane_rebuilds) options.plane_refinements = *args.plane_rebuilds;
-    if (args.no_fitting) options.fit_boundary = false;
-    if (args.no_smoothing) options.smooth_slivers = false;
     auto level = lod::simplifyLayeredInPlace(*input, options);
     if (!level) {
       std::printf("%-9.4g %s\n", rates[i], level.status().message().c_str());
@@ -251,13 +262,7 @@ Command addSimplifyCommand(CLI::App& parent) {
   app->add_option("--format", args->format, "output variant (see tetlod mesh --help)");
   app->add_option("--scale", args->scale,
                   "fixed core grid spacing in mm instead of the budget search");
-  app->add_option("--planes", args->planes, kPlanesHelp);
-  app->add_option("--layering", args->layering, kLayeringHelp);
-  app->add_option("--extra-slabs", args->extra_slabs, kExtraSlabsHelp);
-  app->add_option("--plane-rebuilds", args->plane_rebuilds, kPlaneRebuildsHelp)
-      ->check(CLI::Range(0, 16));
-  app->add_flag("--no-fitting", args->no_fitting, kNoFittingHelp);
-  app->add_flag("--no-smoothing", args->no_smoothing, kNoSmoothingHelp);
+  addSharedOptions(app, args.get());
   app->add_option("--tolerance-ratio", args->tolerance_ratio,
                   "contour thinning tolerance as a fraction of the core spacing (default 0.5)");
   app->add_flag("-v,--verbose", args->verbose, "print every budget-search attempt on stderr");
@@ -276,13 +281,7 @@ Command addTableCommand(CLI::App& parent) {
       ->required();
   app->add_option("--rates", args->rates, "rates to build, comma separated");
   app->add_option("--json", args->json, "also write every level report as a JSON array");
-  app->add_option("--planes", args->planes, kPlanesHelp);
-  app->add_option("--layering", args->layering, kLayeringHelp);
-  app->add_option("--extra-slabs", args->extra_slabs, kExtraSlabsHelp);
-  app->add_option("--plane-rebuilds", args->plane_rebuilds, kPlaneRebuildsHelp)
-      ->check(CLI::Range(0, 16));
-  app->add_flag("--no-fitting", args->no_fitting, kNoFittingHelp);
-  app->add_flag("--no-smoothing", args->no_smoothing, kNoSmoothingHelp);
+  addSharedOptions(app, args.get());
   addMeshInputOptions(app, &args->mesh);
   return {app, [args] { return runTable(*args); }};
 }
