@@ -6,10 +6,12 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <deque>
 #include <map>
 #include <memory>
 #include <optional>
 #include <string>
+#include <tuple>
 #include <unordered_map>
 #include <utility>
 
@@ -20,9 +22,9 @@
 #include "release_memory.h"
 #include "slab_quality.h"
 #include "tetlod/lod/hex_core.h"
-#include "tetlod/lod/plane_choice.h"
 #include "tetlod/lod/layer_grouping.h"
 #include "tetlod/lod/layered_model.h"
+#include "tetlod/lod/plane_choice.h"
 #include "tetlod/lod/plane_sections.h"
 #include "tetlod/lod/slab_mesh.h"
 #include "tetlod/lod/surface_distance.h"
@@ -277,6 +279,58 @@ std::string layersName(const LayerSlab& slab) {
 // the layering options, fixed for one simplifyLayered call), and the plane variants, the other
 // objective's planes and the refined choices of one call ask for the same slabs again and
 // again; stuck slabs, split and moved, are the most expensive of them.
+// The slabs a build filled (contours thinned, core and rings filled, the interior coarsened
+// where a ring fell back), kept for the later builds of the same call. A filled slab depends on
+// its layered slab, the keep lists of its two planes (the thinning at the attempt's tolerance;
+// a plane's section does not depend on the other planes kept), the core grid (the scale), its
+// share of the target and the call's options, and on nothing else: a build that meets the same
+// layered slab at the same scale, tolerance and share takes the filled slab back, byte for byte.
+// (The search comes back to scales on the lattice, the carved triangles' search starts at the
+// chosen scale and tolerance, and plane choices share slabs.) Held packed, at most kMaxBytes;
+// the oldest go first.
+class SlabFills {
+ public:
+  struct Key {
+    const detail::PackedSlab* slab;
+    double scale, tolerance, share;
+    bool operator<(const Key& o) const {
+      return std::tie(slab, scale, tolerance, share) <
+             std::tie(o.slab, o.scale, o.tolerance, o.share);
+    }
+  };
+  struct Filled {
+    std::shared_ptr<const detail::PackedSlab> layered;  // the key's slab, kept alive with it
+    detail::PackedSlab filled;
+    SurfaceSimplificationStats surface;
+    HoleFillingStats fill;
+  };
+  static constexpr size_t kMaxBytes = size_t(64) << 20;
+
+  const Filled* find(const Key& key) const {
+    auto it = fills_.find(key);
+    return it == fills_.end() ? nullptr : &it->second;
+  }
+  void keep(const Key& key, Filled filled) {
+    const size_t bytes = filled.filled.packedBytes();
+    if (bytes > kMaxBytes || fills_.count(key)) return;
+    while (bytes_ + bytes > kMaxBytes && !order_.empty()) {
+      auto it = fills_.find(order_.front());
+      bytes_ -= it->second.filled.packedBytes();
+      fills_.erase(it);
+      order_.pop_front();
+    }
+    bytes_ += bytes;
+    order_.push_back(key);
+    fills_.emplace(key, std::move(filled));
+  }
+  size_t hits = 0;  ///< slabs taken back
+
+ private:
+  std::map<Key, Filled> fills_;
+  std::deque<Key> order_;  // insertion order
+  size_t bytes_ = 0;
+};
+
 class LayeringCache {
  public:
   /// `in_place`: the caller handed its input over; prepareInput may snap it in place, and it is
@@ -398,6 +452,8 @@ class LayeringCache {
   }
   /// The levels kept (each built once).
   size_t levelsBuilt() const { return levels_.size(); }
+  /// The filled slabs of the call's builds (SlabFills).
+  SlabFills& fills() { return fills_; }
 
  private:
   std::map<std::pair<size_t, size_t>, LayeredOne> done_;
@@ -407,6 +463,7 @@ class LayeringCache {
   std::map<std::pair<std::vector<size_t>, double>, StatusOr<LayeredLevel>> levels_;
   std::optional<StatusOr<PreparedInput>> prepared_;
   TetMesh* in_place_ = nullptr;
+  SlabFills fills_;
 };
 
 // Stage 1: extract each slab and remove its intermediate vertices; a slab that cannot be
@@ -679,7 +736,8 @@ StatusOr<Attempt> buildLevel(const TetMesh& input, const LayeredSlabs& layered,
                              const std::vector<PlaneSection>& sections, double scale,
                              const LayeredSimplifyOptions& options, double target_tets,
                              size_t input_tets, int32_t label, double tolerance_ratio,
-                             size_t* failed_plane, bool fill_notches = false) {
+                             size_t* failed_plane, bool fill_notches = false,
+                             SlabFills* fills = nullptr) {
   const double t0 = nowSeconds();
   Laps laps;  // the steps' times, from the start (the thinning is the first)
   *failed_plane = SIZE_MAX;
@@ -719,6 +777,8 @@ StatusOr<Attempt> buildLevel(const TetMesh& input, const LayeredSlabs& layered,
     SurfaceSimplificationStats surface;
     HoleFillingStats fill;
     double contours_s = 0, fill_s = 0, fallback_s = 0;
+    const SlabFills::Filled* taken = nullptr;  // the filled slab of an earlier build
+    std::optional<detail::PackedSlab> packed;  // this one's, for the later builds
   };
   const std::vector<uint32_t> none;
   auto keepOf = [&](const std::map<size_t, std::vector<uint32_t>>& keep, size_t plane)
@@ -727,8 +787,27 @@ StatusOr<Attempt> buildLevel(const TetMesh& input, const LayeredSlabs& layered,
     return it == keep.end() ? none : it->second;
   };
   std::vector<SlabWork> work(layered.slabs.size());
+  std::vector<SlabFills::Key> keys(layered.slabs.size());
+  for (size_t i = 0; i < layered.slabs.size(); ++i) {
+    keys[i] = {layered.slabs[i].get(), scale, attempt.tolerance,
+               target_tets * double(layered.slab_tets[i]) / double(input_tets)};
+    if (fills != nullptr) work[i].taken = fills->find(keys[i]);
+  }
   detail::parallelFor(layered.slabs.size(), options.threads, [&](size_t i) {
     SlabWork& w = work[i];
+    if (w.taken != nullptr) {
+      auto unpacked = w.taken->filled.unpack();
+      if (!unpacked) {
+        w.status = unpacked.status();
+        return;
+      }
+      w.slab = std::move(*unpacked);
+      w.slab.slab_index = i;
+      w.surface = w.taken->surface;
+      w.surface.seconds = 0;  // not spent again
+      w.fill = w.taken->fill;
+      return;
+    }
     auto unpacked = layered.slabs[i]->unpack();
     if (!unpacked) {
       w.status = unpacked.status();
@@ -751,14 +830,29 @@ StatusOr<Attempt> buildLevel(const TetMesh& input, const LayeredSlabs& layered,
     }
     w.status = checkSlab(*filled, options, "fillSlab");
     if (w.status && w.fill.components_filled < w.fill.components) {
-      const double share = target_tets * double(layered.slab_tets[i]) / double(input_tets);
       w.status = coarsenSlabInterior(
-          *filled, static_cast<size_t>(std::max(1.0, std::floor(share))), &w.surface);
+          *filled, static_cast<size_t>(std::max(1.0, std::floor(keys[i].share))), &w.surface);
       if (w.status) w.status = checkSlab(*filled, options, "coarsenSlabInterior");
     }
     slab_laps.lap(w.fallback_s);
     slab = std::move(*filled);
+    if (w.status && fills != nullptr) {
+      auto packed = detail::PackedSlab::pack(slab);
+      if (!packed) {
+        w.status = packed.status();
+        return;
+      }
+      w.packed = std::move(*packed);
+    }
   });
+  if (fills != nullptr) {
+    for (size_t i = 0; i < work.size(); ++i) {
+      if (work[i].taken != nullptr) ++fills->hits;
+      if (!work[i].status || !work[i].packed) continue;
+      fills->keep(keys[i],
+                  {layered.slabs[i], std::move(*work[i].packed), work[i].surface, work[i].fill});
+    }
+  }
   std::vector<SlabMesh> slabs;
   slabs.reserve(work.size());
   for (SlabWork& w : work) {
@@ -1106,8 +1200,8 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
       // On the lattice, the core grid is too: its spacing a multiple of the lattice unit.
       if (lattice_unit > 0)
         scale = std::max(lattice_unit, std::round(scale / lattice_unit) * lattice_unit);
-      auto attempt = buildLevel(input, slabs, *sections, scale, options, target,
-                                input.tetCount(), label, ratio, &failed_plane, search_fills);
+      auto attempt = buildLevel(input, slabs, *sections, scale, options, target, input.tetCount(),
+                                label, ratio, &failed_plane, search_fills, &cache.fills());
       detail::releaseFreedMemory();
       if (!attempt && failed_plane != SIZE_MAX &&
           int(planes_dropped + out.planes_dropped) < options.max_plane_drops) {
