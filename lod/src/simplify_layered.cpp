@@ -440,15 +440,17 @@ class LayeringCache {
   double failedSeconds() const { return failed_seconds_; }
 
   /// The outcome of a level built on slabs with these kept planes, its budget search started
-  /// at `start_scale`; null when there is none. The level depends on nothing else, so a plane
-  /// variant whose slabs come out as an earlier one's gets that level again.
-  const StatusOr<LayeredLevel>* level(const std::vector<size_t>& planes, double start_scale) const {
-    auto it = levels_.find({planes, start_scale});
+  /// at `start_scale` and `start_ratio` (PlaneHints); null when there is none. The level depends
+  /// on nothing else, so a plane variant whose slabs come out as an earlier one's gets that
+  /// level again.
+  const StatusOr<LayeredLevel>* level(const std::vector<size_t>& planes, double start_scale,
+                                      double start_ratio) const {
+    auto it = levels_.find({planes, {start_scale, start_ratio}});
     return it == levels_.end() ? nullptr : &it->second;
   }
-  void keepLevel(const std::vector<size_t>& planes, double start_scale,
+  void keepLevel(const std::vector<size_t>& planes, double start_scale, double start_ratio,
                  const StatusOr<LayeredLevel>& level) {
-    levels_.emplace(std::make_pair(planes, start_scale), level);
+    levels_.emplace(LevelKey{planes, {start_scale, start_ratio}}, level);
   }
   /// The levels kept (each built once).
   size_t levelsBuilt() const { return levels_.size(); }
@@ -460,7 +462,8 @@ class LayeringCache {
   double seconds_ = 0;
   size_t slabs_ = 0, failed_ = 0;
   double failed_seconds_ = 0;
-  std::map<std::pair<std::vector<size_t>, double>, StatusOr<LayeredLevel>> levels_;
+  using LevelKey = std::pair<std::vector<size_t>, std::pair<double, double>>;
+  std::map<LevelKey, StatusOr<LayeredLevel>> levels_;
   std::optional<StatusOr<PreparedInput>> prepared_;
   TetMesh* in_place_ = nullptr;
   SlabFills fills_;
@@ -989,6 +992,9 @@ struct PlaneHints {
   /// The core spacing the budget search starts from (0: from the sections' mean area); a
   /// level built again on other planes starts from the last level's spacing.
   double start_scale = 0;
+  /// The contour tolerance ratio it starts from (0: LayeredSimplifyOptions::tolerance_ratio);
+  /// a level built again on other planes starts from the last level's ratio (simplifyOnPlanes).
+  double start_ratio = 0;
   /// out: the kept planes of the slabs the level was built on (after splits and moves).
   std::vector<size_t> layered_planes;
 };
@@ -1112,8 +1118,10 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
   if (!layered_or) return layered_or.status();
   LayeredSlabs* layered = &*layered_or;
   const double start_scale = hints ? hints->start_scale : 0;
+  const double start_ratio = hints ? hints->start_ratio : 0;
   if (hints) hints->layered_planes = layered->kept_planes;
-  if (const StatusOr<LayeredLevel>* done = cache.level(layered->kept_planes, start_scale)) {
+  if (const StatusOr<LayeredLevel>* done =
+          cache.level(layered->kept_planes, start_scale, start_ratio)) {
     if (options.trace) options.trace("the same slabs as an earlier build: its level again");
     return *done;
   }
@@ -1356,10 +1364,39 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
     return out;
   };
   const int max_steps = options.fixed_scale > 0 ? 4 : std::max(1, options.max_search_steps);
-  Search found = search(options.tolerance_ratio, scale, max_steps, *layered);
+  // A level built again on other planes starts at the last level's scale and contour tolerance
+  // ratio (the ratio one of the finer tolerances below reached, `rungs` of them). When that
+  // meets the budget, the finer tolerances go on from there: the coarser ones were met by the
+  // last level, on slabs that these mostly share. Otherwise the search starts over.
+  double ratio = options.tolerance_ratio;
+  int rungs = 0;  // the finer tolerances passed over
+  Search hinted;
+  if (start_ratio > 0 && options.fixed_scale <= 0 && start_ratio < options.tolerance_ratio) {
+    const double halvings = std::log2(options.tolerance_ratio / start_ratio);
+    const int k = int(std::lround(halvings));
+    if (k >= 1 && k <= options.tolerance_refinements && std::abs(halvings - k) < 1e-9) {
+      const double hint = std::ldexp(options.tolerance_ratio, -k);  // exactly that rung
+      LayeredSlabs slabs = *layered;
+      hinted = search(hint, scale, options.refinement_steps, slabs);
+      if (options.trace)
+        options.trace("tolerance ratio " + fmt("%g", hint) + " (the last level's): " +
+                      (hinted.accepted ? "within the budget" : "not within the budget"));
+      if (hinted.accepted) {
+        *layered = std::move(slabs);
+        ratio = hint;
+        rungs = k;
+      }
+    }
+  }
+  Search found = hinted.accepted ? std::move(hinted)
+                                 : search(options.tolerance_ratio, scale, max_steps, *layered);
   planes_dropped += found.planes_dropped;
   int steps = found.steps, failures = found.failures, part_failures = found.part_failures;
-  double ratio = options.tolerance_ratio;
+  if (rungs == 0) {  // a hinted search that missed: its tries count too
+    steps += hinted.steps;
+    failures += hinted.failures;
+    part_failures += hinted.part_failures;
+  }
   // The count is not monotone in the scale (a slab's ring may fill or fall back): when the
   // search ends between two counts on either side of the budget, the other knob, the contour
   // tolerance, is moved (finer: more tets at a scale; coarser: fewer), each with its own search.
@@ -1389,8 +1426,8 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
   // not change the boundary, the tolerance does. Each search starts from the scale found (the
   // coarsening brings the extra tets down to the budget; the search moves to coarser cores when
   // it cannot).
-  for (int k = 0; k < options.tolerance_refinements && found.accepted && options.fixed_scale <= 0;
-       ++k) {
+  for (int k = rungs;
+       k < options.tolerance_refinements && found.accepted && options.fixed_scale <= 0; ++k) {
     ratio *= 0.5;
     LayeredSlabs slabs = *layered;
     Search finer = search(ratio, found.best->scale, options.refinement_steps, slabs);
@@ -1667,10 +1704,11 @@ StatusOr<LayeredLevel> levelOnSlabCount(const TetMesh& input, const LayeredSimpl
   std::optional<Status> internal;   // the first variant that failed otherwise than kUnreachable
   bool first_failed_check = false;  // that variant was the first
   auto build = [&](const LayeredSimplifyOptions& o, PlaneHints& hints) {
-    const double start_scale = hints.start_scale;
+    const double start_scale = hints.start_scale, start_ratio = hints.start_ratio;
     hints.layered_planes.clear();
     StatusOr<LayeredLevel> level = simplifyOnPlanes(input, o, cache, &hints);
-    if (!hints.layered_planes.empty()) cache.keepLevel(hints.layered_planes, start_scale, level);
+    if (!hints.layered_planes.empty())
+      cache.keepLevel(hints.layered_planes, start_scale, start_ratio, level);
     if (hints.table) {
       shared.table = hints.table;
       shared.plane_z = hints.plane_z;
@@ -1687,6 +1725,8 @@ StatusOr<LayeredLevel> levelOnSlabCount(const TetMesh& input, const LayeredSimpl
     hints.table = shared.table;
     hints.plane_z = shared.plane_z;
     hints.extra_slabs = extra;
+    hints.start_scale = shared.start_scale;
+    hints.start_ratio = shared.start_ratio;
     auto level = build(o, hints);
     if (level && i == 0) {
       if (!level->report.adaptive_planes) return level;
@@ -1698,6 +1738,7 @@ StatusOr<LayeredLevel> levelOnSlabCount(const TetMesh& input, const LayeredSimpl
             o.plane_choice.objective == PlaneObjective::kWorstSlab ? PlaneObjective::kSlabSum
                                                                    : PlaneObjective::kWorstSlab;
         hints.start_scale = level->report.scale;
+        hints.start_ratio = level->report.tolerance / level->report.scale;
         auto other = build(other_options, hints);
         if (options.trace && other)
           options.trace("planes of the other objective: " + std::to_string(other->report.tets) +
@@ -1750,6 +1791,7 @@ StatusOr<LayeredLevel> levelOnSlabCount(const TetMesh& input, const LayeredSimpl
         tried.push_back(again->kept_planes);
         ++rebuilds;
         hints.start_scale = level->report.scale;
+        hints.start_ratio = level->report.tolerance / level->report.scale;
         auto rebuilt = build(o, hints);
         if (options.trace)
           options.trace("planes chosen again with measured slab errors (estimate " +
@@ -1950,6 +1992,14 @@ StatusOr<LayeredLevel> simplifyUnfitted(const TetMesh& input,
     failed_counts += std::string(failed_counts.empty() ? "" : "; ") + "on " +
                      std::to_string(grouping->slabs + extra) + " slabs: " + status.message();
   };
+  // Each slab count's search starts where the last count's level ended (scale and contour
+  // tolerance ratio; PlaneHints).
+  auto startFrom = [&](const StatusOr<LayeredLevel>& level) {
+    if (!level) return;
+    shared.start_scale = level->report.scale;
+    shared.start_ratio = level->report.tolerance / level->report.scale;
+  };
+  startFrom(first);
   if (first) {
     best = std::move(*first);
   } else if (first.status().code() != StatusCode::kUnreachable) {
@@ -1959,6 +2009,7 @@ StatusOr<LayeredLevel> simplifyUnfitted(const TetMesh& input,
   for (size_t extra = 1; extra <= most; ++extra) {
     ++tried;
     auto level = levelOnSlabCount(input, options, extra, cache, shared);
+    startFrom(level);
     if (options.trace)
       options.trace("on " + std::to_string(grouping->slabs + extra) + " slabs (L_S + " +
                     std::to_string(extra) + "): " +
