@@ -454,6 +454,32 @@ class LayeringCache {
   }
   /// The levels kept (each built once).
   size_t levelsBuilt() const { return levels_.size(); }
+  /// The sections of the input planes `planes` (planeSections, of the prepared input and its
+  /// model), each plane's computed once per call: a plane's section does not depend on the
+  /// other planes asked for. Without their faces: the search reads the contours and the areas
+  /// only, and the faces (a copy of the input's plane triangles) are the largest part.
+  StatusOr<std::vector<PlaneSection>> sections(const TetMesh& input, const LayeredModel& model,
+                                               const std::vector<size_t>& planes) {
+    std::vector<size_t> missing;
+    for (size_t p : planes)
+      if (!sections_.count(p)) missing.push_back(p);
+    if (!missing.empty()) {
+      auto computed = planeSections(input, model, missing);
+      if (!computed) return computed.status();
+      for (PlaneSection& section : *computed) {
+        for (SectionRegion* region : {&section.below, &section.above})
+          std::vector<SectionTriangle>().swap(region->triangles);
+        std::vector<ArrangementTriangle>().swap(section.arrangement);
+        std::vector<BoundaryFace>().swap(section.caps);
+        const size_t plane = section.plane;
+        sections_.emplace(plane, std::move(section));
+      }
+    }
+    std::vector<PlaneSection> out;
+    out.reserve(planes.size());
+    for (size_t p : planes) out.push_back(sections_.at(p));
+    return out;
+  }
   /// The filled slabs of the call's builds (SlabFills).
   SlabFills& fills() { return fills_; }
 
@@ -467,6 +493,7 @@ class LayeringCache {
   std::optional<StatusOr<PreparedInput>> prepared_;
   TetMesh* in_place_ = nullptr;
   SlabFills fills_;
+  std::map<size_t, PlaneSection> sections_;  // by input plane, without their faces
 };
 
 // Stage 1: extract each slab and remove its intermediate vertices; a slab that cannot be
@@ -1149,16 +1176,8 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
                   std::to_string(layered->stats.dropped_parts) + " lobe ends dropped, " +
                   std::to_string(layered->stats.carved_stars) + " stars carved, " +
                   std::to_string(layered->stats.filled_tets) + " concavities filled");
-  auto sections = planeSections(input, *model, layered->kept_planes);
+  auto sections = cache.sections(input, *model, layered->kept_planes);
   if (!sections) return sections.status();
-  // The search reads the contours and the areas only: the faces (a copy of the input's plane
-  // triangles, the largest part of the sections) are let go.
-  for (PlaneSection& section : *sections) {
-    for (SectionRegion* region : {&section.below, &section.above})
-      std::vector<SectionTriangle>().swap(region->triangles);
-    std::vector<ArrangementTriangle>().swap(section.arrangement);
-    std::vector<BoundaryFace>().swap(section.caps);
-  }
 
   // Budget search on the length scale s.
   const double target = grouping->target_tets;
