@@ -275,10 +275,6 @@ std::string layersName(const LayerSlab& slab) {
          std::to_string(slab.first_layer + slab.layer_count);
 }
 
-// The layerings of one input by their input layers. A layering depends only on the layers (and
-// the layering options, fixed for one simplifyLayered call), and the plane variants, the other
-// objective's planes and the refined choices of one call ask for the same slabs again and
-// again; stuck slabs, split and moved, are the most expensive of them.
 // The slabs a build filled (contours thinned, core and rings filled, the interior coarsened
 // where a ring fell back), kept for the later builds of the same call. A filled slab depends on
 // its layered slab, the keep lists of its two planes (the thinning at the attempt's tolerance;
@@ -323,7 +319,6 @@ class SlabFills {
     order_.push_back(key);
     fills_.emplace(key, std::move(filled));
   }
-  size_t hits = 0;  ///< slabs taken back
 
  private:
   std::map<Key, Filled> fills_;
@@ -331,6 +326,10 @@ class SlabFills {
   size_t bytes_ = 0;
 };
 
+// The layerings of one input by their input layers. A layering depends only on the layers (and
+// the layering options, fixed for one simplifyLayered call), and the plane variants, the other
+// objective's planes and the refined choices of one call ask for the same slabs again and
+// again; stuck slabs, split and moved, are the most expensive of them.
 class LayeringCache {
  public:
   /// `in_place`: the caller handed its input over; prepareInput may snap it in place, and it is
@@ -877,7 +876,6 @@ StatusOr<Attempt> buildLevel(const TetMesh& input, const LayeredSlabs& layered,
   });
   if (fills != nullptr) {
     for (size_t i = 0; i < work.size(); ++i) {
-      if (work[i].taken != nullptr) ++fills->hits;
       if (!work[i].status || !work[i].packed) continue;
       fills->keep(keys[i],
                   {layered.slabs[i], std::move(*work[i].packed), work[i].surface, work[i].fill});
@@ -1025,6 +1023,12 @@ struct PlaneHints {
   /// out: the kept planes of the slabs the level was built on (after splits and moves).
   std::vector<size_t> layered_planes;
 };
+
+// The next search starts where `level` ended: its core spacing and contour tolerance ratio.
+void startFrom(const LayeredLevel& level, PlaneHints& hints) {
+  hints.start_scale = level.report.scale;
+  hints.start_ratio = level.report.tolerance / level.report.scale;
+}
 
 /// The largest distance (mm) between the input's boundary surface `a` and the boundary of
 /// `level` seen inside each slab [planes[k], planes[k + 1]] (z of the input planes `plane_z`): samples of either surface
@@ -1756,8 +1760,7 @@ StatusOr<LayeredLevel> levelOnSlabCount(const TetMesh& input, const LayeredSimpl
         other_options.plane_choice.objective =
             o.plane_choice.objective == PlaneObjective::kWorstSlab ? PlaneObjective::kSlabSum
                                                                    : PlaneObjective::kWorstSlab;
-        hints.start_scale = level->report.scale;
-        hints.start_ratio = level->report.tolerance / level->report.scale;
+        startFrom(*level, hints);
         auto other = build(other_options, hints);
         if (options.trace && other)
           options.trace("planes of the other objective: " + std::to_string(other->report.tets) +
@@ -1809,8 +1812,7 @@ StatusOr<LayeredLevel> levelOnSlabCount(const TetMesh& input, const LayeredSimpl
         if (!(again->estimate_mm < 0.99 * level->report.hausdorff_mm)) break;
         tried.push_back(again->kept_planes);
         ++rebuilds;
-        hints.start_scale = level->report.scale;
-        hints.start_ratio = level->report.tolerance / level->report.scale;
+        startFrom(*level, hints);
         auto rebuilt = build(o, hints);
         if (options.trace)
           options.trace("planes chosen again with measured slab errors (estimate " +
@@ -2011,14 +2013,8 @@ StatusOr<LayeredLevel> simplifyUnfitted(const TetMesh& input,
     failed_counts += std::string(failed_counts.empty() ? "" : "; ") + "on " +
                      std::to_string(grouping->slabs + extra) + " slabs: " + status.message();
   };
-  // Each slab count's search starts where the last count's level ended (scale and contour
-  // tolerance ratio; PlaneHints).
-  auto startFrom = [&](const StatusOr<LayeredLevel>& level) {
-    if (!level) return;
-    shared.start_scale = level->report.scale;
-    shared.start_ratio = level->report.tolerance / level->report.scale;
-  };
-  startFrom(first);
+  // Each slab count's search starts where the last count's level ended.
+  if (first) startFrom(*first, shared);
   if (first) {
     best = std::move(*first);
   } else if (first.status().code() != StatusCode::kUnreachable) {
@@ -2028,7 +2024,7 @@ StatusOr<LayeredLevel> simplifyUnfitted(const TetMesh& input,
   for (size_t extra = 1; extra <= most; ++extra) {
     ++tried;
     auto level = levelOnSlabCount(input, options, extra, cache, shared);
-    startFrom(level);
+    if (level) startFrom(*level, shared);
     if (options.trace)
       options.trace("on " + std::to_string(grouping->slabs + extra) + " slabs (L_S + " +
                     std::to_string(extra) + "): " +
