@@ -130,7 +130,10 @@ class Side {
   }
   const std::vector<uint32_t>& faceTets() const { return face_tets_; }
 
-  void kill(uint32_t t) { alive_[t] = 0; }
+  void kill(uint32_t t) {
+    alive_[t] = 0;
+    touch(t);
+  }
   bool alive(uint32_t t) const { return alive_[t] != 0; }
   size_t tetSlots() const { return alive_.size(); }
   uint32_t add(const std::array<uint32_t, 4>& t) {
@@ -138,6 +141,7 @@ class Side {
     slab_.tets.insert(slab_.tets.end(), t.begin(), t.end());
     alive_.push_back(1);
     index(id);
+    touch(id);
     return id;
   }
   uint32_t addVertex(float x, float y) {
@@ -175,7 +179,24 @@ class Side {
 
   SlabMesh& slab() { return slab_; }
 
+  /// A flip of plane edge (a, b) failed and no tet around a or b has changed since: the star
+  /// is the same, so the flip would fail again.
+  bool knownUnflippable(uint32_t a, uint32_t b) const {
+    auto it = unflippable_.find(edgeKey(a, b));
+    return it != unflippable_.end() && it->second >= touched(a) && it->second >= touched(b);
+  }
+  void noteUnflippable(uint32_t a, uint32_t b) { unflippable_[edgeKey(a, b)] = clock_; }
+
  private:
+  uint64_t touched(uint32_t v) const { return v < touched_.size() ? touched_[v] : 0; }
+  void touch(uint32_t t) {
+    ++clock_;
+    for (uint32_t v : tet(t)) {
+      if (v >= touched_.size()) touched_.resize(size_t(v) + 1, 0);
+      touched_[v] = clock_;
+    }
+  }
+
   void index(uint32_t t) {
     uint32_t on[4];
     int n = 0;
@@ -194,6 +215,11 @@ class Side {
   std::unordered_map<XYKey, uint32_t> vertex_at_;
   std::unordered_map<uint64_t, std::vector<uint32_t>> edge_tets_;
   std::vector<uint32_t> face_tets_;  // every tet ever made with a face on the plane
+  // Change clock: bumped by every tet killed or added; touched_[v] is its value when a tet at v
+  // last changed, unflippable_ its value when an edge's flip last failed.
+  uint64_t clock_ = 0;
+  std::vector<uint64_t> touched_;
+  std::unordered_map<uint64_t, uint64_t> unflippable_;
 };
 
 /// Point location over a side's plane faces: a uniform bucket grid over (x, y), rebuilt lazily
@@ -528,13 +554,16 @@ class SideWork {
   /// The first candidate (in j_a, j_c order) whose tets are all positive and whose boundary off
   /// the plane is the star's is taken: that makes it a tiling of the star.
   bool flip(uint32_t a, uint32_t c) {
+    if (side_.knownUnflippable(a, c)) return false;
     std::vector<uint32_t> star;
     std::vector<std::array<uint32_t, 4>> first;
     if (!tilings(a, c, &star, [&](const std::vector<std::array<uint32_t, 4>>& made) {
           first = made;
           return true;
-        }))
+        })) {
+      side_.noteUnflippable(a, c);
       return false;
+    }
     apply(star, first);
     return true;
   }
