@@ -177,26 +177,31 @@ StatusOr<LayeredModel> analyzeLayeredModel(const TetMesh& mesh,
   for (size_t v = 0; v < vertex_count; ++v)
     if (referenced[v]) cluster_of[v] = uint32_t(clusters.clusterOf(mesh.positions[3 * v + 2]));
 
-  // Spans of the tets; good tets lie on two adjacent clusters that are planes.
-  std::vector<TetSpan> spans(tet_count);
-  size_t first_bad = tet_count;
-  for (size_t t = 0; t < tet_count; ++t) {
+  // Spans of the tets (computed where needed, not stored: 12 bytes a tet); good tets lie on
+  // two adjacent clusters that are planes.
+  auto spanOf = [&](size_t t) {
     const uint32_t* tv = &mesh.tets[4 * t];
     uint32_t c[4];
     for (int k = 0; k < 4; ++k) c[k] = cluster_of[tv[k]];
     std::sort(c, c + 4);
-    TetSpan& s = spans[t];
+    TetSpan s;
     s.lo = c[0];
     s.hi = c[3];
     s.distinct = uint8_t(1 + (c[1] != c[0]) + (c[2] != c[1]) + (c[3] != c[2]));
+    return s;
+  };
+  size_t first_bad = tet_count;
+  for (size_t t = 0; t < tet_count && first_bad == tet_count; ++t) {
+    const TetSpan s = spanOf(t);
     const bool good = s.distinct == 2 && s.hi == s.lo + 1 && !wide[s.lo] && !wide[s.hi];
-    if (!good && first_bad == tet_count) first_bad = t;
+    if (!good) first_bad = t;
   }
 
   if (first_bad < tet_count) {
     // Which clusters are real planes (see the file comment), then name the first bad tet.
     std::vector<size_t> keeps(cluster_count, 0), would_fix(cluster_count, 0);
-    for (const TetSpan& s : spans) {
+    for (size_t t = 0; t < tet_count; ++t) {
+      const TetSpan s = spanOf(t);
       if (s.distinct != 2 || wide[s.lo] || wide[s.hi]) continue;
       if (s.hi == s.lo + 1) {
         ++keeps[s.lo];
@@ -217,7 +222,7 @@ StatusOr<LayeredModel> analyzeLayeredModel(const TetMesh& mesh,
       bool on_planes = true;
       for (int k = 0; k < 4; ++k)
         on_planes = on_planes && plane_index[cluster_of[tv[k]]] != kNoCluster;
-      const TetSpan& s = spans[t];
+      const TetSpan s = spanOf(t);
       if (!on_planes || s.distinct != 2 || plane_index[s.hi] != plane_index[s.lo] + 1) {
         first_bad = t;
         break;
@@ -225,7 +230,7 @@ StatusOr<LayeredModel> analyzeLayeredModel(const TetMesh& mesh,
     }
     return Status(
         StatusCode::kNotLayered,
-        "not a layered model: " + describeBadTet(mesh, first_bad, cluster_of, spans[first_bad],
+        "not a layered model: " + describeBadTet(mesh, first_bad, cluster_of, spanOf(first_bad),
                                                  clusters, wide, plane_index, tolerance));
   }
 
@@ -261,7 +266,9 @@ StatusOr<LayeredModel> analyzeLayeredModel(const TetMesh& mesh,
   model.tet_type.resize(tet_count);
   for (size_t t = 0; t < tet_count; ++t) {
     const uint32_t* tv = &mesh.tets[4 * t];
-    const uint32_t layer = spans[t].lo;
+    // Its span's low cluster (cluster_of is now vertex_plane).
+    const uint32_t layer = std::min(std::min(model.vertex_plane[tv[0]], model.vertex_plane[tv[1]]),
+                                    std::min(model.vertex_plane[tv[2]], model.vertex_plane[tv[3]]));
     int upper = 0;
     for (int k = 0; k < 4; ++k) upper += model.vertex_plane[tv[k]] == layer + 1;
     model.tet_layer[t] = uint16_t(layer);

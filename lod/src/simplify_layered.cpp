@@ -3,9 +3,11 @@
 #include "tetlod/lod/simplify_layered.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <deque>
 #include <map>
 #include <memory>
@@ -189,7 +191,19 @@ struct LayeredOne {
   std::shared_ptr<const detail::PackedSlab> slab;  ///< the layered slab when status is ok, else null
 };
 
-std::vector<float> latticePositions(const TetMesh& mesh, double* unit);
+// The snap of a mesh's coordinates to an exact lattice (see latticeSnap): per axis, the bits of
+// each coordinate value mapped to its value on the lattice (empty: the axis is left as it is).
+// One-to-one, so it is undone exactly from the map alone.
+struct LatticeSnap {
+  double unit = 0;  ///< the coarser unit of the x and y axes snapped (0 when neither was)
+  std::array<std::unordered_map<uint32_t, float>, 3> to;
+  /// The entries that were -0 before the snap (the keys do not tell -0 from +0).
+  std::vector<size_t> negative_zeros;
+};
+LatticeSnap latticeSnap(const TetMesh& mesh);
+/// Snaps `positions` (recording the -0 entries in `snap`), or with `undo` puts back what that
+/// snap changed, bit for bit.
+void applyLatticeSnap(LatticeSnap& snap, std::vector<float>& positions, bool undo);
 
 // What every build of one simplifyLayered call reads of its input, made once: the input's check,
 // the mesh the pipeline works on (the input on exact lattice coordinates when it has them), its
@@ -201,8 +215,8 @@ struct PreparedInput {
   /// The input on lattice coordinates: a copy of its positions and tets (no labels), unless the
   /// caller handed the input over (then snapped in place).
   TetMesh snapped;
-  /// The original positions of an input snapped in place (LayeringCache puts them back).
-  std::vector<float> original_positions;
+  /// The snap of an input snapped in place (LayeringCache undoes it).
+  LatticeSnap in_place_snap;
   TetMesh* in_place = nullptr;
   int32_t label = 0;
   LayeredModel model;
@@ -239,20 +253,22 @@ StatusOr<PreparedInput> prepareInput(const TetMesh& original, TetMesh* in_place)
   prep.original_surface = boundarySurface(original);
   // The pipeline works on exact lattice coordinates when the input has them (voxel meshes);
   // the level is compared with the original.
-  std::vector<float> lattice = latticePositions(original, &prep.lattice_unit);
+  LatticeSnap snap = latticeSnap(original);
+  prep.lattice_unit = snap.unit;
   if (prep.lattice_unit > 0) {
     if (in_place != nullptr) {
-      prep.original_positions = std::move(in_place->positions);
-      in_place->positions = std::move(lattice);
+      // Snapped in place, not copied: the map undoes it (12 bytes a vertex less).
+      applyLatticeSnap(snap, in_place->positions, false);
+      prep.in_place_snap = std::move(snap);
       prep.in_place = in_place;
       if (!checkTetMesh(*in_place, quick).valid()) {
-        in_place->positions = std::move(prep.original_positions);
-        prep.original_positions.clear();
+        applyLatticeSnap(prep.in_place_snap, in_place->positions, true);
         prep.in_place = nullptr;
         prep.lattice_unit = 0;
       }
     } else {
-      prep.snapped.positions = std::move(lattice);
+      prep.snapped.positions = original.positions;
+      applyLatticeSnap(snap, prep.snapped.positions, false);
       prep.snapped.tets = original.tets;
       if (!checkTetMesh(prep.snapped, quick).valid()) {
         prep.snapped = TetMesh();
@@ -262,7 +278,8 @@ StatusOr<PreparedInput> prepareInput(const TetMesh& original, TetMesh* in_place)
   }
   auto model = analyzeLayeredModel(prep.work(original));
   if (!model) {
-    if (prep.in_place != nullptr) prep.in_place->positions = std::move(prep.original_positions);
+    if (prep.in_place != nullptr)
+      applyLatticeSnap(prep.in_place_snap, prep.in_place->positions, true);
     return model.status();
   }
   prep.model = std::move(*model);
@@ -337,7 +354,7 @@ class LayeringCache {
   explicit LayeringCache(TetMesh* in_place = nullptr) : in_place_(in_place) {}
   ~LayeringCache() {
     if (prepared_ && *prepared_ && (*prepared_)->in_place != nullptr)
-      (*prepared_)->in_place->positions = std::move((*prepared_)->original_positions);
+      applyLatticeSnap((*prepared_)->in_place_snap, (*prepared_)->in_place->positions, true);
   }
   LayeringCache(const LayeringCache&) = delete;
   LayeringCache& operator=(const LayeringCache&) = delete;
@@ -958,9 +975,8 @@ double meanSectionArea(const std::vector<PlaneSection>& sections) {
 // power-of-two unit small enough that every value is an exact float; collinear lattice points
 // are then exactly collinear. Moves are below ~1e-5 of the bounding box. `unit` is the coarser
 // unit of the x and y axes snapped (0 when neither was).
-std::vector<float> latticePositions(const TetMesh& mesh, double* unit) {
-  std::vector<float> out = mesh.positions;
-  *unit = 0;
+LatticeSnap latticeSnap(const TetMesh& mesh) {
+  LatticeSnap out;
   const size_t n = mesh.vertexCount();
   for (int axis = 0; axis < 3; ++axis) {
     std::vector<float> values(n);
@@ -986,6 +1002,7 @@ std::vector<float> latticePositions(const TetMesh& mesh, double* unit) {
     const double g = std::round(gap / step) * step, o = std::round(v0 / step) * step;
     if (!(g > 0)) continue;
     std::unordered_map<uint32_t, float> to;
+    to.reserve(values.size());
     bool small_moves = true;
     for (float v : values) {
       const double k = std::round((double(v) - v0) / gap);
@@ -994,13 +1011,39 @@ std::vector<float> latticePositions(const TetMesh& mesh, double* unit) {
       to[coordinateBits(v)] = float(snapped);
     }
     if (!small_moves) continue;
-    for (size_t v = 0; v < n; ++v) {
-      float& c = out[3 * v + size_t(axis)];
-      c = to[coordinateBits(c)];
-    }
-    if (axis < 2) *unit = std::max(*unit, step);
+    out.to[size_t(axis)] = std::move(to);
+    if (axis < 2) out.unit = std::max(out.unit, step);
   }
   return out;
+}
+
+void applyLatticeSnap(LatticeSnap& snap, std::vector<float>& positions, bool undo) {
+  if (!undo) {
+    snap.negative_zeros.clear();
+    for (size_t i = 0; i < positions.size(); ++i)
+      if (positions[i] == 0.0f && std::signbit(positions[i])) snap.negative_zeros.push_back(i);
+  }
+  for (size_t axis = 0; axis < 3; ++axis) {
+    const auto& to = snap.to[axis];
+    if (to.empty()) continue;
+    std::unordered_map<uint32_t, float> back;
+    if (undo) {
+      back.reserve(to.size());
+      for (const auto& [bits, value] : to) {
+        float original;
+        std::memcpy(&original, &bits, sizeof original);
+        back.emplace(coordinateBits(value), original);
+      }
+    }
+    const auto& map = undo ? back : to;
+    for (size_t i = axis; i < positions.size(); i += 3) {
+      auto it = map.find(coordinateBits(positions[i]));
+      if (it != map.end()) positions[i] = it->second;
+    }
+  }
+  if (undo)
+    for (size_t i : snap.negative_zeros)
+      if (positions[i] == 0.0f) positions[i] = -0.0f;
 }
 
 /// What simplifyOnPlanes shares with its caller across calls on one input: the slab error

@@ -314,19 +314,12 @@ class TriangleGrid {
   explicit TriangleGrid(const Surface& s) {
     const size_t nt = s.triangleCount();
     tri_.resize(9 * nt);
-    box_.resize(6 * nt);
     tri_input_ = s.tri_input;
-    for (size_t t = 0; t < nt; ++t) {
+    // The corners as floats: the surface's coordinates come from float positions
+    // (TriangleMesh), so this loses nothing and halves the grid's largest array.
+    for (size_t t = 0; t < nt; ++t)
       for (int k = 0; k < 3; ++k)
-        std::copy(s.vertex(s.tris[3 * t + k]), s.vertex(s.tris[3 * t + k]) + 3,
-                  &tri_[9 * t + 3 * k]);
-      // Float bounding box rounded outward: a conservative, compact pre-test.
-      for (int k = 0; k < 3; ++k) {
-        const double a = tri_[9 * t + k], b = tri_[9 * t + 3 + k], c = tri_[9 * t + 6 + k];
-        box_[6 * t + k] = std::nextafter(float(std::min({a, b, c})), -HUGE_VALF);
-        box_[6 * t + 3 + k] = std::nextafter(float(std::max({a, b, c})), HUGE_VALF);
-      }
-    }
+        for (int c = 0; c < 3; ++c) tri_[9 * t + 3 * k + c] = float(s.vertex(s.tris[3 * t + k])[c]);
     if (nt == 0) return;
     double extent[3];
     for (int k = 0; k < 3; ++k) {
@@ -352,9 +345,11 @@ class TriangleGrid {
       double refs = 0;
       for (size_t t = 0; t < nt; ++t) {
         double cells = 1;
-        for (int k = 0; k < 3; ++k)
-          cells *= std::floor((box_[6 * t + 3 + k] - origin_[k]) / size) -
-                   std::floor((box_[6 * t + k] - origin_[k]) / size) + 1;
+        for (int k = 0; k < 3; ++k) {
+          const float* c = &tri_[9 * t + k];
+          cells *= std::floor((std::max({c[0], c[3], c[6]}) - origin_[k]) / size) -
+                   std::floor((std::min({c[0], c[3], c[6]}) - origin_[k]) / size) + 1;
+        }
         refs += cells;
       }
       return refs;
@@ -392,9 +387,15 @@ class TriangleGrid {
 
   /// Squared distance from p to the grid's triangle `t` (grid index, as `found` gives it).
   double distanceTo(const double p[3], uint32_t t) const {
-    double q[3];
-    closestOnTriangle(p, &tri_[9 * size_t(t)], q);
+    double tri[9], q[3];
+    corners(t, tri);
+    closestOnTriangle(p, tri, q);
     return dist2(p, q);
+  }
+  /// The corners of triangle t, a, b, c (xyz each).
+  void corners(uint32_t t, double out[9]) const {
+    const float* c = &tri_[9 * size_t(t)];
+    for (int k = 0; k < 9; ++k) out[k] = c[k];
   }
 
   /// Squared distance from p to the surface; the closest point and its (input) triangle.
@@ -431,12 +432,15 @@ class TriangleGrid {
         const uint32_t t = cell_tris_[i];
         if (scratch.stamp[t] == q) continue;
         scratch.stamp[t] = q;
-        const float* box = &box_[6 * size_t(t)];
-        const double bx = axisGap(p[0], box[0], box[3]), by = axisGap(p[1], box[1], box[4]),
-                     bz = axisGap(p[2], box[2], box[5]);
+        // The triangle's bounding box first: a cheap, exact pre-test.
+        const float* c = &tri_[9 * size_t(t)];
+        const double bx = axisGap(p[0], std::min({c[0], c[3], c[6]}), std::max({c[0], c[3], c[6]}));
+        const double by = axisGap(p[1], std::min({c[1], c[4], c[7]}), std::max({c[1], c[4], c[7]}));
+        const double bz = axisGap(p[2], std::min({c[2], c[5], c[8]}), std::max({c[2], c[5], c[8]}));
         if (bx * bx + by * by + bz * bz > best) continue;
-        double point[3];
-        closestOnTriangle(p, &tri_[9 * size_t(t)], point);
+        double tri[9], point[3];
+        corners(t, tri);
+        closestOnTriangle(p, tri, point);
         const double d = dist2(p, point);
         if (d < best || (d == best && t < best_tri)) {
           best = d;
@@ -447,7 +451,9 @@ class TriangleGrid {
     };
     if (hint < triangleCount()) {
       scratch.stamp[hint] = q;
-      closestOnTriangle(p, &tri_[9 * size_t(hint)], best_point);
+      double tri[9];
+      corners(hint, tri);
+      closestOnTriangle(p, tri, best_point);
       best = dist2(p, best_point);
       best_tri = hint;
     }
@@ -496,8 +502,7 @@ class TriangleGrid {
     return (size_t(z) * size_t(n_[1]) + size_t(y)) * size_t(n_[0]) + size_t(x);
   }
 
-  std::vector<double> tri_;  ///< 9 doubles per triangle
-  std::vector<float> box_;   ///< min xyz, max xyz per triangle, rounded outward
+  std::vector<float> tri_;  ///< 9 floats per triangle (exact: see the constructor)
   std::vector<uint32_t> tri_input_;
   double origin_[3] = {0, 0, 0};
   double h_ = 1, inv_h_ = 1;

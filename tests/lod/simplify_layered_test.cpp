@@ -4,8 +4,10 @@
 // run them with `tetlod_lod_tests "[issue3]"`; the liver at 90 % runs by default.
 #include "tetlod/lod/simplify_layered.h"
 
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <cstring>
 #include <set>
 
 #include "atlas_fixture.h"
@@ -338,6 +340,28 @@ TEST_CASE("simplify_layered: in place gives the same level and leaves the input 
   auto refused = lod::simplifyLayeredInPlace(two_labels, options);
   CHECK(refused.status().code() == StatusCode::kInvalidArgument);
   CHECK(two_labels.positions == before.positions);
+  // Bit for bit, -0 included (the snap's keys do not tell -0 from +0): the mesh moved so that
+  // its lowest x is 0, written as -0.
+  lod::TetMesh signed_zeros = liver->mesh;
+  float min_x = signed_zeros.positions[0];
+  for (size_t v = 0; v < signed_zeros.vertexCount(); ++v)
+    min_x = std::min(min_x, signed_zeros.positions[3 * v]);
+  size_t negative = 0;
+  for (size_t v = 0; v < signed_zeros.vertexCount(); ++v) {
+    float& x = signed_zeros.positions[3 * v];
+    x -= min_x;
+    if (x == 0.0f) {
+      x = -0.0f;
+      ++negative;
+    }
+  }
+  REQUIRE(negative > 0);
+  const lod::TetMesh signed_before = signed_zeros;
+  auto moved = lod::simplifyLayeredInPlace(signed_zeros, options);
+  REQUIRE(moved.isOk());
+  REQUIRE(signed_zeros.positions.size() == signed_before.positions.size());
+  CHECK(std::memcmp(signed_zeros.positions.data(), signed_before.positions.data(),
+                    signed_zeros.positions.size() * sizeof(float)) == 0);
 }
 
 TEST_CASE("simplify_layered: bad input gets one clear error") {
