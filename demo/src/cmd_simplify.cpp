@@ -30,6 +30,7 @@ struct SimplifyArgs {
   std::string layering = "collapses";
   std::optional<size_t> extra_slabs;
   std::optional<int> plane_rebuilds;
+  std::string search = "auto";
   bool no_fitting = false;
   bool no_smoothing = false;
   bool verbose = false;
@@ -44,6 +45,7 @@ struct TableArgs {
   std::string layering = "collapses";
   std::optional<size_t> extra_slabs;
   std::optional<int> plane_rebuilds;
+  std::string search = "auto";
   bool no_fitting = false;
   bool no_smoothing = false;
   MeshInputArgs mesh;
@@ -86,6 +88,11 @@ constexpr const char* kPlaneRebuildsHelp =
     "it, keeping the closest (chosen planes only; default 2; 0: the estimate's choice only, "
     "faster)";
 
+constexpr const char* kSearchHelp =
+    "auto (default: full up to 1 000 000 input tets, reduced above; full when --extra-slabs or "
+    "--plane-rebuilds is given), full (the extra slab counts and rebuilds as set) or reduced "
+    "(the paper's slab count on the estimate's planes only: much faster on large inputs)";
+
 constexpr const char* kPlanesHelp =
     "kept planes: chosen (default: the paper's count, placed where the estimated boundary error "
     "of the worst slab is smallest) or every-m (every M-th plane, as in the paper)";
@@ -114,6 +121,15 @@ std::string applySharedOptions(const Args& args, lod::LayeredSimplifyOptions* op
     return "unknown --layering '" + args.layering + "' (collapses, sections or collapses-only)";
   if (args.extra_slabs) options->extra_slabs = *args.extra_slabs;
   if (args.plane_rebuilds) options->plane_refinements = *args.plane_rebuilds;
+  if (args.search == "auto")
+    options->search = args.extra_slabs || args.plane_rebuilds ? lod::SearchEffort::kFull
+                                                              : lod::SearchEffort::kAuto;
+  else if (args.search == "full")
+    options->search = lod::SearchEffort::kFull;
+  else if (args.search == "reduced")
+    options->search = lod::SearchEffort::kReduced;
+  else
+    return "unknown --search '" + args.search + "' (auto, full or reduced)";
   if (args.no_fitting) options->fit_boundary = false;
   if (args.no_smoothing) options->smooth_slivers = false;
   return std::string();
@@ -127,6 +143,7 @@ void addSharedOptions(CLI::App* app, Args* args) {
   app->add_option("--extra-slabs", args->extra_slabs, kExtraSlabsHelp);
   app->add_option("--plane-rebuilds", args->plane_rebuilds, kPlaneRebuildsHelp)
       ->check(CLI::Range(0, 16));
+  app->add_option("--search", args->search, kSearchHelp);
   app->add_flag("--no-fitting", args->no_fitting, kNoFittingHelp);
   app->add_flag("--no-smoothing", args->no_smoothing, kNoSmoothingHelp);
 }

@@ -125,15 +125,15 @@ std::string levelReportToJson(const lod::LevelReport& r, int indent) {
                   {"layers_per_slab", r.layers_per_slab},
                   {"kept_planes", r.kept_planes},
                   {"adaptive_planes", r.adaptive_planes},
-                  {"plane_objective", r.plane_objective == lod::PlaneObjective::kSlabSum
-                                          ? "slab_sum"
-                                          : "worst_slab"},
+                  {"plane_objective",
+                   r.plane_objective == lod::PlaneObjective::kSlabSum ? "slab_sum" : "worst_slab"},
                   {"plane_estimate_mm", number(r.plane_estimate_mm)},
                   {"uniform_plane_estimate_mm", number(r.uniform_plane_estimate_mm)},
                   {"plane_rebuilds", r.plane_rebuilds},
                   {"levels_built", r.levels_built},
                   {"extra_slabs", r.extra_slabs},
                   {"extra_slabs_tried", r.extra_slabs_tried},
+                  {"search_reduced", r.search_reduced},
                   {"planes_refined", r.planes_refined},
                   {"vertices", r.vertices},
                   {"tets", r.tets},

@@ -2103,8 +2103,16 @@ namespace {
 
 // simplifyLayered; `in_place` is `input` when the caller handed it over.
 StatusOr<LayeredLevel> simplifyLayeredImpl(const TetMesh& input, TetMesh* in_place,
-                                           const LayeredSimplifyOptions& options) {
+                                           const LayeredSimplifyOptions& asked) {
   const double t_start = nowSeconds();
+  const bool reduced =
+      asked.search == SearchEffort::kReduced ||
+      (asked.search == SearchEffort::kAuto && input.tetCount() > kReducedSearchTets);
+  LayeredSimplifyOptions options = asked;
+  if (reduced) {
+    options.extra_slabs = 0;
+    options.plane_refinements = 0;
+  }
   double layering_seconds = 0, unlayered_seconds = 0;
   size_t layered_slabs = 0, unlayered_slabs = 0, levels_built = 0;
   // The cache (the search's layered slabs, levels and prepared input) is gone before the
@@ -2123,6 +2131,7 @@ StatusOr<LayeredLevel> simplifyLayeredImpl(const TetMesh& input, TetMesh* in_pla
   level->report.layering_seconds = layering_seconds;
   level->report.layered_slabs = layered_slabs;
   level->report.levels_built = levels_built;
+  level->report.search_reduced = reduced;
   level->report.layering = options.layering;
   level->report.unlayered_slabs = unlayered_slabs;
   level->report.unlayered_seconds = unlayered_seconds;
@@ -2186,6 +2195,13 @@ std::string formatLevelReport(const LevelReport& r) {
                     r.planes_refined ? "a rebuilt level kept (closer)" : "the first level kept");
       out += buf;
     }
+  }
+  if (r.search_reduced) {
+    std::snprintf(buf, sizeof buf,
+                  "Search      reduced: the paper's slab count on the estimate's planes only, no "
+                  "extra slab counts or rebuilds (%zu input tets; by default above %zu)\n",
+                  r.input_tets, kReducedSearchTets);
+    out += buf;
   }
   std::snprintf(buf, sizeof buf,
                 "Fidelity    volume %.6g mm^3 (error %+.2f %%), Hausdorff %.4g mm = %.2f %% of the "

@@ -224,6 +224,26 @@ TEST_CASE("cli: simplify and table a layered volume") {
     CHECK(runCli("simplify " + q(vol) + " --label 3 --rate 0.75 --plane-rebuilds -1 -o " + q(once))
               .exit_code == 2);
   }
+  // --search reduced: no extra slab count and no rebuild, said in the text and the JSON (the
+  // default run above was full: a small input); an unknown value is refused.
+  {
+    const std::string quick = test::scratchPath("block75_reduced.vtu");
+    const std::string quick_report = test::scratchPath("block75_reduced.json");
+    Run r = runCli("simplify " + q(vol) + " --label 3 --rate 0.75 --search reduced -o " + q(quick) +
+                   " --report " + q(quick_report));
+    INFO(r.out << r.err);
+    REQUIRE(r.exit_code == 0);
+    CHECK(r.out.find("Search      reduced") != std::string::npos);
+    const auto reduced = parseFile(quick_report).at("level");
+    CHECK(reduced.at("search_reduced").get<bool>());
+    CHECK(reduced.at("extra_slabs_tried").get<int>() == 0);
+    CHECK(reduced.at("plane_rebuilds").get<int>() == 0);
+    CHECK_FALSE(level.at("search_reduced").get<bool>());
+    CHECK(s.out.find("Search      reduced") == std::string::npos);
+    Run bad = runCli("simplify " + q(vol) + " --label 3 --rate 0.75 --search quick -o " + q(quick));
+    CHECK(bad.exit_code != 0);
+    CHECK(bad.err.find("--search") != std::string::npos);
+  }
   // The boundary fitting: reported, and when kept it brought the level closer.
   const auto& fitting = doc.at("boundary_fitting");
   const double fitted_mm = doc.at("fidelity").at("hausdorff_mm").get<double>();

@@ -468,6 +468,15 @@ TEST_CASE("simplify_layered: extra slabs keep a part the paper's slabs lose") {
   requireGoodLevel(mesh, *level, 0.9);  // valid, on budget, both parts, on input planes
   CHECK(lod::formatLevelReport(r).find("3 + " + std::to_string(r.extra_slabs) + " slabs") !=
         std::string::npos);
+  CHECK_FALSE(r.search_reduced);  // kAuto on a small input: the full search
+  // A reduced search tries the paper's count only (and rebuilds nothing): here it loses the
+  // voxel, so the rate is out of reach, and the message does not mention extra slabs.
+  options.search = lod::SearchEffort::kReduced;
+  auto reduced = lod::simplifyLayered(mesh, options);
+  REQUIRE_FALSE(reduced.isOk());
+  INFO(reduced.status().toString());
+  CHECK(reduced.status().code() == StatusCode::kUnreachable);
+  CHECK(reduced.status().message().find("extra slabs") == std::string::npos);
 }
 
 TEST_CASE("simplify_layered: slabs the collapses cannot layer are built from their sections, not "

@@ -59,6 +59,21 @@ enum class SlabLayering : uint8_t {
   kCollapsesOnly = 2,
 };
 
+/// How much of the budget search runs beyond the paper's slab count on the estimate's planes
+/// (LayeredSimplifyOptions::search).
+enum class SearchEffort : uint8_t {
+  /// kFull for an input of at most kReducedSearchTets tets, kReduced above.
+  kAuto = 0,
+  /// extra_slabs and plane_refinements as set.
+  kFull = 1,
+  /// The paper's slab count on the estimate's planes only: extra_slabs and plane_refinements
+  /// taken as 0. Each of those levels is a search of its own; on a large input one costs
+  /// minutes and they buy little (the liver at 2 x 2 x 2, 2.3 M tets, at 90 %: 682 s and
+  /// 0.93 % of the diagonal in full, 192 s and 1.00 % reduced).
+  kReduced = 2,
+};
+/// Inputs above this many tets get SearchEffort::kReduced under kAuto.
+constexpr size_t kReducedSearchTets = 1000000;
 
 /// Options of simplifyLayered.
 struct LayeredSimplifyOptions {
@@ -84,6 +99,9 @@ struct LayeredSimplifyOptions {
   /// that starts and ends between the paper's planes gets a plane of its own. Each count is a
   /// search of its own (about as long as the paper's count's).
   size_t extra_slabs = 3;
+  /// Whether extra_slabs and plane_refinements apply (SearchEffort; by default, up to
+  /// kReducedSearchTets input tets).
+  SearchEffort search = SearchEffort::kAuto;
   /// Beyond the paper: the returned level's boundary vertices are moved in their planes towards
   /// the input's boundary (boundary_fitting.h). The fitted level is checked (checkTetMesh) and
   /// measured again, and kept only when it is valid and closer to the input (by more than a
@@ -215,6 +233,9 @@ struct LevelReport {
   /// were tried.
   size_t extra_slabs = 0;
   size_t extra_slabs_tried = 0;
+  /// The search ran reduced (SearchEffort::kReduced, asked for or by kAuto on a large input):
+  /// no extra slab counts and no rebuilds on measured slab errors.
+  bool search_reduced = false;
   std::vector<size_t> kept_planes;  ///< input plane indices of the level's planes
   /// Whether the kept planes were chosen by chooseKeptPlanes (else every M-th plane), and the
   /// estimated worst slab error of its choice and of the uniform one (mm; plane_choice.h).
