@@ -252,6 +252,15 @@ class TetCollapser {
     ++change_stamp_;
     for (int k = 0; k < 4; ++k) changed_at_[tets_[4 * size_t(t) + k]] = change_stamp_;
   }
+  // tryCollapse's orientation refusals: (v << 32 | u) and v's change stamp + 1 then (0: an empty
+  // slot). That test reads v's star, u and the fixed positions only, so until v's stamp moves
+  // the answer stands. A small direct-mapped table: a slot taken by another pair only costs a
+  // test again.
+  struct OrientationRefusal {
+    uint64_t key = 0;
+    uint64_t stamp = 0;
+  };
+  std::vector<OrientationRefusal> orientation_refusals_;
   bool refuse_dead_ends_ = false;
   std::vector<uint32_t> dead_check_;
   std::vector<uint32_t> zero_tets_;
