@@ -60,6 +60,10 @@ std::vector<double> g_rates = {0.5, 0.75, 0.9, 0.95, 0.99};
 size_t g_extra_slabs = lod::LayeredSimplifyOptions{}.extra_slabs;
 // Rebuilds of the plane choice (--plane-rebuilds; LayeredSimplifyOptions::plane_refinements).
 int g_plane_rebuilds = lod::LayeredSimplifyOptions{}.plane_refinements;
+// --search (LayeredSimplifyOptions::search); an explicit --extra-slabs or --plane-rebuilds
+// without it means full, as in the CLI.
+lod::SearchEffort g_search = lod::SearchEffort::kAuto;
+bool g_search_given = false, g_counts_given = false;
 // A fixed core spacing in mm (--scale): one build per rate instead of the budget search, for
 // the memory growth with the input's size (the search repeats builds; it adds time, not input).
 double g_scale = -1.0;
@@ -84,6 +88,7 @@ struct RateResult {
   size_t fallbacks = 0, splits = 0, steiner = 0;
   size_t layered = 0, unlayered = 0;  // slabs layered over the search, and those that failed
   size_t levels_built = 0;
+  bool search_reduced = false;
   size_t from_sections = 0;           // slabs of the level built from their two sections
   size_t below5 = 0;  // tets with a dihedral angle below 5 degrees
 };
@@ -155,6 +160,7 @@ CaseResult runCase(const std::string& path, std::array<int, 3> f) {
     options.threads = 1;  // the per-core throughput
     options.extra_slabs = g_extra_slabs;
     options.plane_refinements = g_plane_rebuilds;
+    options.search = g_search;
     options.fixed_scale = g_scale;
     options.layering = g_layering;
     auto level = lod::simplifyLayeredInPlace(*mesh, options);
@@ -184,6 +190,7 @@ CaseResult runCase(const std::string& path, std::array<int, 3> f) {
     rr.fit_s = rep.fit_seconds;
     rr.smooth_s = rep.smooth_seconds;
     rr.levels_built = rep.levels_built;
+    rr.search_reduced = rep.search_reduced;
     rr.peak_over_baseline_mib = peak - baseline;
     rr.level_mib = meshMiB(level->mesh);
     for (const auto& fb : rep.fallbacks) rr.fallbacks += fb.count;
@@ -373,10 +380,25 @@ int main(int argc, char** argv) {
       const auto n = parseCount(a, argv[++i], 64);
       if (!n) return 2;
       g_extra_slabs = size_t(*n);
+      g_counts_given = true;
     } else if (a == "--plane-rebuilds" && i + 1 < argc) {
       const auto n = parseCount(a, argv[++i], 16);
       if (!n) return 2;
       g_plane_rebuilds = int(*n);
+      g_counts_given = true;
+    } else if (a == "--search" && i + 1 < argc) {
+      const std::string value = argv[++i];
+      g_search_given = true;
+      if (value == "auto")
+        g_search = lod::SearchEffort::kAuto;
+      else if (value == "full")
+        g_search = lod::SearchEffort::kFull;
+      else if (value == "reduced")
+        g_search = lod::SearchEffort::kReduced;
+      else {
+        std::fprintf(stderr, "--search: '%s' is not auto, full or reduced\n", value.c_str());
+        return 2;
+      }
     } else if (a == "--scale" && i + 1 < argc) {
       char* end = nullptr;
       const char* value = argv[++i];
@@ -408,17 +430,23 @@ int main(int argc, char** argv) {
       std::fprintf(stderr,
                    "usage: bench_layered_simplifier [--liver PATH] [--peer-max-tets N] "
                    "[--no-peer] [--cases 12x12x5,4x4x5] [--rates 0.9,0.99] "
-                   "[--extra-slabs N] [--plane-rebuilds N] [--scale MM] "
+                   "[--extra-slabs N] [--plane-rebuilds N] [--search auto|full|reduced] "
+                   "[--scale MM] "
                    "[--layering collapses|sections|collapses-only] [--default-malloc] "
                    "[--in-process]\n");
       return 2;
     }
   }
   if (!g_default_malloc) mallopt(M_MMAP_THRESHOLD, 128 * 1024);
+  if (g_counts_given && !g_search_given) g_search = lod::SearchEffort::kFull;
   std::printf(
       "layered simplifier on %s, label 255, largest component, 1 thread, up to %zu slabs "
-      "beyond the paper's, up to %d plane rebuilds, layering by %s, %s",
-      path.c_str(), g_extra_slabs, g_plane_rebuilds, layeringName(g_layering),
+      "beyond the paper's, up to %d plane rebuilds (search %s), layering by %s, %s",
+      path.c_str(), g_extra_slabs, g_plane_rebuilds,
+      g_search == lod::SearchEffort::kFull      ? "full"
+      : g_search == lod::SearchEffort::kReduced ? "reduced: neither"
+                                                : "auto: neither above 1 000 000 input tets",
+      layeringName(g_layering),
       g_default_malloc ? "glibc's default malloc"
                        : "glibc's mmap threshold fixed at 128 KiB (as in the CLI)");
   if (g_scale > 0)
@@ -426,13 +454,16 @@ int main(int argc, char** argv) {
                 "the level again on the planes its measurements choose: `levels built`)",
                 g_scale);
   std::printf("\n\n");
-  std::printf("| input | N0 | layers | rate | target | tets | reached | layers out | valid | "
-              "Hausdorff | volume | min dihedral | tets < 5° | total (s) | layering (s) | "
-              "slabs not layerable / layered | of the layering, theirs (s) | build (s) | "
-              "of it conformity + coarsening (s) | levels built | fitting (s) | smoothing (s) | "
-              "N0/total (M/s) | N0/(layering+build) (M/s) | peak - base (MiB) | input (MiB) | "
-              "level (MiB) | fallbacks | splits | level slabs from sections | Steiner |\n");
-  std::printf("|---|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+  std::printf(
+      "| input | N0 | layers | rate | target | tets | reached | layers out | valid | "
+      "Hausdorff | volume | min dihedral | tets < 5° | total (s) | layering (s) | "
+      "slabs not layerable / layered | of the layering, theirs (s) | build (s) | "
+      "of it conformity + coarsening (s) | levels built | fitting (s) | smoothing (s) | "
+      "N0/total (M/s) | N0/(layering+build) (M/s) | peak - base (MiB) | input (MiB) | "
+      "level (MiB) | fallbacks | splits | level slabs from sections | Steiner | search |\n");
+  std::printf(
+      "|---|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---"
+      ":|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|\n");
   int failures = 0;
   for (const auto& f : cases) {
     const CaseResult r = inChild<CaseResult>([&] { return runCase(path, f); });
@@ -453,19 +484,19 @@ int main(int argc, char** argv) {
         continue;
       }
       const double n0 = double(r.input_tets);
-      std::printf("| %s | %zu | %zu | %g %% | %.0f | %zu | %.1f %% | %zu | yes | %.2f %% | %+.2f %% | "
-                  "%.1f | %zu | %.2f | %.2f | %zu / %zu | %.2f | %.2f | %.2f | %zu | %.2f | %.2f | "
-                  "%.4f | %.4f | %.1f | "
-                  "%.1f | "
-                  "%.2f | %zu | %zu | %zu | %zu |\n",
-                  label, r.input_tets, r.input_layers, 100 * g_rates[size_t(i)], rr.target, rr.tets,
-                  100.0 * (1.0 - double(rr.tets) / n0), rr.layers, rr.hausdorff_pct,
-                  100 * rr.volume_error, rr.dihedral_min, rr.below5, rr.total_s, rr.surface_s,
-                  rr.unlayered, rr.layered, rr.unlayered_s, rr.build_s,
-                  rr.conform_s, rr.levels_built, rr.fit_s, rr.smooth_s,
-                  n0 / rr.total_s / 1e6, n0 / (rr.surface_s + rr.build_s) / 1e6,
-                  rr.peak_over_baseline_mib, r.input_mib, rr.level_mib, rr.fallbacks, rr.splits,
-                  rr.from_sections, rr.steiner);
+      std::printf(
+          "| %s | %zu | %zu | %g %% | %.0f | %zu | %.1f %% | %zu | yes | %.2f %% | %+.2f %% | "
+          "%.1f | %zu | %.2f | %.2f | %zu / %zu | %.2f | %.2f | %.2f | %zu | %.2f | %.2f | "
+          "%.4f | %.4f | %.1f | "
+          "%.1f | "
+          "%.2f | %zu | %zu | %zu | %zu | %s |\n",
+          label, r.input_tets, r.input_layers, 100 * g_rates[size_t(i)], rr.target, rr.tets,
+          100.0 * (1.0 - double(rr.tets) / n0), rr.layers, rr.hausdorff_pct, 100 * rr.volume_error,
+          rr.dihedral_min, rr.below5, rr.total_s, rr.surface_s, rr.unlayered, rr.layered,
+          rr.unlayered_s, rr.build_s, rr.conform_s, rr.levels_built, rr.fit_s, rr.smooth_s,
+          n0 / rr.total_s / 1e6, n0 / (rr.surface_s + rr.build_s) / 1e6, rr.peak_over_baseline_mib,
+          r.input_mib, rr.level_mib, rr.fallbacks, rr.splits, rr.from_sections, rr.steiner,
+          rr.search_reduced ? "reduced" : "full");
       std::fflush(stdout);
     }
   }
