@@ -353,7 +353,7 @@ Status TetCollapser::prepare(double sharp_angle_deg) {
   faces_.clear();
   face_alive_.clear();
   face_stamp_.clear();
-  face_index_.clear();
+  face_index_ = FaceTable();
   face_index_.reserve(bfaces.size() * 2);
   faces_.reserve(bfaces.size() * 2);
   for (const Tri& f : bfaces) gridAdd(f);
@@ -552,7 +552,7 @@ uint32_t TetCollapser::gridAdd(const Tri& face) {
   faces_.push_back(face);
   face_alive_.push_back(1);
   face_stamp_.push_back(0);
-  face_index_[sortedTri(face)] = id;
+  face_index_.tryEmplace(sortedTri(face), {id, FaceTable::kNone}).first->at(0) = id;
   int lo[3], hi[3];
   cellRange(face, lo, hi);
   for (int z = lo[2]; z <= hi[2]; ++z)
@@ -564,8 +564,9 @@ uint32_t TetCollapser::gridAdd(const Tri& face) {
 
 void TetCollapser::gridRemove(uint32_t id) {
   face_alive_[id] = 0;
-  auto it = face_index_.find(sortedTri(faces_[id]));
-  if (it != face_index_.end() && it->second == id) face_index_.erase(it);
+  const Tri key = sortedTri(faces_[id]);
+  const FaceTable::Value* found = face_index_.find(key);
+  if (found != nullptr && (*found)[0] == id) face_index_.erase(key);
   int lo[3], hi[3];
   cellRange(faces_[id], lo, hi);
   for (int z = lo[2]; z <= hi[2]; ++z)
@@ -582,8 +583,8 @@ void TetCollapser::gridRemove(uint32_t id) {
 }
 
 uint32_t TetCollapser::gridFind(const Tri& face) {
-  const auto it = face_index_.find(sortedTri(face));
-  return it == face_index_.end() ? UINT32_MAX : it->second;
+  const FaceTable::Value* found = face_index_.find(sortedTri(face));
+  return found == nullptr ? UINT32_MAX : (*found)[0];
 }
 
 bool TetCollapser::boundaryIntersects(const Tri& face, const std::vector<uint32_t>& skip_ids) {

@@ -23,9 +23,9 @@
 #include <cassert>
 #include <cstddef>
 #include <cstdint>
-#include <unordered_map>
 #include <vector>
 
+#include "face_table.h"
 #include "tetlod/lod/slab_mesh.h"
 #include "tetlod/lod/status.h"
 
@@ -271,16 +271,8 @@ class TetCollapser {
   std::vector<uint32_t> face_stamp_;
   uint32_t face_stamp_value_ = 0;
   std::vector<std::vector<uint32_t>> cells_;
-  /// Alive boundary faces by their sorted vertices (gridFind in O(1)).
-  struct TriHash {
-    size_t operator()(const Tri& t) const {
-      uint64_t h = t[0];
-      h = h * 0x9E3779B97F4A7C15ull ^ t[1];
-      h = h * 0x9E3779B97F4A7C15ull ^ t[2];
-      return size_t(h ^ (h >> 29));
-    }
-  };
-  std::unordered_map<Tri, uint32_t, TriHash> face_index_;
+  /// Alive boundary faces' ids by their sorted vertices (value[0]; gridFind in O(1)).
+  FaceTable face_index_;
   double grid_origin_[3] = {0, 0, 0};
   double inv_cell_ = 1;
   int grid_dims_[3] = {1, 1, 1};
