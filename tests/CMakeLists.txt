@@ -26,8 +26,15 @@ foreach(module lod io collision demo)
       target_link_libraries(tetlod_${module}_tests PRIVATE tetlod::${module})
     endif()
     tetlod_set_flags(tetlod_${module}_tests)
+    # The CLI tests run whole simplifications in child processes (minutes under the
+    # sanitizers): a higher cost makes a parallel ctest start them first, not leave one for last.
+    if(module STREQUAL "demo")
+      set(test_cost 10)
+    else()
+      set(test_cost 0)
+    endif()
     catch_discover_tests(tetlod_${module}_tests TEST_PREFIX "${module}/"
-      PROPERTIES ENVIRONMENT "TETLOD_BINARY_DIR=${PROJECT_BINARY_DIR}")
+      PROPERTIES ENVIRONMENT "TETLOD_BINARY_DIR=${PROJECT_BINARY_DIR}" COST ${test_cost})
   endif()
 endforeach()
 if(TARGET tetlod_demo_tests)

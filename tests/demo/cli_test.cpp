@@ -225,12 +225,13 @@ TEST_CASE("cli: simplify and table a layered volume") {
               .exit_code == 2);
   }
   // --search reduced: no extra slab count and no rebuild, said in the text and the JSON (the
-  // default run above was full: a small input); an unknown value is refused.
+  // default run above was full: a small input); an unknown value is refused. (Without the
+  // fitting and smoothing, which do not depend on the search: the sanitizer build is slow.)
   {
     const std::string quick = test::scratchPath("block75_reduced.vtu");
     const std::string quick_report = test::scratchPath("block75_reduced.json");
-    Run r = runCli("simplify " + q(vol) + " --label 3 --rate 0.75 --search reduced -o " + q(quick) +
-                   " --report " + q(quick_report));
+    Run r = runCli("simplify " + q(vol) + " --label 3 --rate 0.75 --search reduced " +
+                   "--no-fitting --no-smoothing -o " + q(quick) + " --report " + q(quick_report));
     INFO(r.out << r.err);
     REQUIRE(r.exit_code == 0);
     CHECK(r.out.find("Search      reduced") != std::string::npos);
