@@ -223,11 +223,7 @@ Status TetCollapser::build(const SlabMesh& slab) {
   vertex_tets_.assign(n, {});
   changed_at_.assign(n, 0);
   change_stamp_ = 0;
-  {
-    size_t slots = 256;  // about two per vertex, a power of two, at most 32 768
-    while (slots < 2 * n && slots < (size_t(1) << 15)) slots *= 2;
-    orientation_refusals_.assign(slots, OrientationRefusal{});
-  }
+  orientation_refusals_.clear();  // made by the first tryCollapse (most engines never try)
   for (size_t v = 0; v < n; ++v) vertex_tets_[v].reserve(count[v]);
   for (size_t t = 0; t < tc; ++t)
     for (int k = 0; k < 4; ++k) vertex_tets_[tets_[4 * t + k]].push_back(uint32_t(t));
@@ -822,7 +818,12 @@ CollapseRefusal TetCollapser::collapse(uint32_t v, uint32_t u, PlaneFaceRule rul
 CollapseRefusal TetCollapser::tryCollapse(uint32_t v, uint32_t u, PlaneFaceRule rule) {
   const uint64_t key = uint64_t(v) << 32 | u;
   OrientationRefusal* slot = nullptr;
-  if (!orientation_refusals_.empty() && v < changed_at_.size()) {
+  if (orientation_refusals_.empty()) {
+    size_t slots = 256;  // about two per vertex, a power of two, at most 32 768
+    while (slots < 2 * changed_at_.size() && slots < (size_t(1) << 15)) slots *= 2;
+    orientation_refusals_.assign(slots, OrientationRefusal{});
+  }
+  if (v < changed_at_.size()) {
     const uint64_t h = key * 0x9E3779B97F4A7C15ull;
     slot = &orientation_refusals_[size_t(h >> 40) & (orientation_refusals_.size() - 1)];
     if (slot->key == key && slot->stamp == changed_at_[v] + 1) return CollapseRefusal::kOrientation;

@@ -254,8 +254,8 @@ class TetCollapser {
   }
   // tryCollapse's orientation refusals: (v << 32 | u) and v's change stamp + 1 then (0: an empty
   // slot). That test reads v's star, u and the fixed positions only, so until v's stamp moves
-  // the answer stands. A small direct-mapped table: a slot taken by another pair only costs a
-  // test again.
+  // the answer stands. A small direct-mapped table, made on the first tryCollapse after build():
+  // a slot taken by another pair only costs a test again.
   struct OrientationRefusal {
     uint64_t key = 0;
     uint64_t stamp = 0;
