@@ -1104,6 +1104,35 @@ std::vector<double> slabDistances(const TriangleMesh& a, const TetMesh& level,
   return out;
 }
 
+// The reduced search's next core spacing after a valid level of `count` tets at `scale` that
+// missed the budget: the count taken as c * s^-p, with p from the last valid level of the search
+// (`last_scale`, `last_count`) where there is one (else 1.5, about what the liver's builds show),
+// aimed at `target`. Unbracketed, a step of a factor 1.03 .. 1.6; between a scale with too many
+// tets (`s_lo`, `c_lo`) and one with too few (`s_hi`, `c_hi`), the same model through those two,
+// kept within the middle 70 % of the bracket (log scale), so that a count that is not monotone
+// in the scale still closes it.
+double modelScale(double scale, double count, double s_lo, double c_lo, double s_hi, double c_hi,
+                  double last_scale, double last_count, double target) {
+  if (s_lo > 0 && s_hi > 0) {
+    if (!(c_lo > target && c_hi > 0 && c_hi < target)) return std::sqrt(s_lo * s_hi);
+    const double t = std::clamp(std::log(c_lo / target) / std::log(c_lo / c_hi), 0.15, 0.85);
+    return std::exp(std::log(s_lo) + t * (std::log(s_hi) - std::log(s_lo)));
+  }
+  double p = 1.5;
+  if (last_scale > 0 && last_count > 0 && count > 0 &&
+      std::abs(std::log(last_scale / scale)) > 1e-3) {
+    const double q = std::log(count / last_count) / std::log(last_scale / scale);
+    if (std::isfinite(q)) p = std::clamp(q, 0.5, 3.0);
+  }
+  double factor = count > 0 ? std::pow(count / target, 1.0 / p) : 1.0 / 1.6;
+  // More tets than the target: coarser (factor > 1); fewer: finer.
+  if (count > target)
+    factor = std::clamp(factor, 1.03, 1.6);
+  else
+    factor = std::clamp(factor, 1.0 / 1.6, 1.0 / 1.03);
+  return scale * factor;
+}
+
 StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
                                         const LayeredSimplifyOptions& options,
                                         LayeringCache& cache, PlaneHints* hints = nullptr) {
@@ -1129,6 +1158,10 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
   if (!std::isfinite(options.fixed_scale))
     return Status(StatusCode::kInvalidArgument, "fixed scale must be finite");
 
+  // SearchEffort::kReduced (simplifyLayeredImpl resolved kAuto): the scale steps follow a model
+  // of the count, the finer contour tolerances stop near the estimated slab error, and the
+  // carved triangles' search is left out.
+  const bool reduced = options.search == SearchEffort::kReduced;
   auto prepared = cache.prepared(original);
   if (!prepared) return prepared.status();
   const PreparedInput& prep = **prepared;
@@ -1262,6 +1295,8 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
     Search out;
     double best_miss = INFINITY;
     double s_lo = 0, s_hi = 0;  // s_lo: too many tets; s_hi: too few
+    double c_lo = 0, c_hi = 0;  // their counts
+    double last_scale = 0, last_count = 0;  // the last valid level of this search
     int& steps = out.steps;
     int& failures = out.failures;
     std::string last_failure;
@@ -1309,6 +1344,7 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
         failure = "the level has no tets (every part of the input vanished)";
         empty_level = true;
         s_hi = scale;
+        c_hi = 0;
       } else {
         const double count = double(attempt->mesh.tetCount());
         const double miss = std::abs(count - target) / target;
@@ -1367,11 +1403,19 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
               traceStop(floor_scale, "the count's floor");
               break;
             }
+            // The reduced search's steps are smaller: a core 10 % coarser than the last that
+            // leaves the count within 1 % is the floor too.
+            if (reduced && last_count > hi_ok && scale >= 1.1 * last_scale &&
+                count >= 0.99 * last_count) {
+              traceStop(last_scale, "the count's floor");
+              break;
+            }
             if (floor_scale == 0 || scale > floor_scale) {
               floor_scale = scale;
               floor_count = count;
             }
             s_lo = scale;
+            c_lo = count;
           } else {
             // Likewise a much finer core that adds no tets (no core cell fits the parts): finer
             // ones only cost more. (Two steps of the search, as a core may start to fit.)
@@ -1386,6 +1430,7 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
               ceiling_count = count;
             }
             s_hi = scale;
+            c_hi = count;
           }
         }
       }
@@ -1414,12 +1459,19 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
       if (!failure.empty() && !empty_level) {
         // Step aside a little, alternating up and down.
         next = scale * (failures % 2 ? 1.0 + 0.013 * failures : 1.0 / (1.0 + 0.013 * failures));
+      } else if (reduced && !empty_level) {
+        next = modelScale(scale, double(attempt_tets), s_lo, c_lo, s_hi, c_hi, last_scale,
+                          last_count, target);
       } else if (s_lo > 0 && s_hi > 0) {
         next = std::sqrt(s_lo * s_hi);
       } else if (s_lo > 0) {
         next = scale * 1.6;
       } else {
         next = scale / 1.6;
+      }
+      if (failure.empty() && !empty_level) {
+        last_scale = scale;
+        last_count = double(attempt_tets);
       }
       if (next > 4 * diag || next < diag * 1e-5) break;
       // Bracketed within 1 %: the count jumps there (a ring fills or falls back); the other
@@ -1492,8 +1544,18 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
   // not change the boundary, the tolerance does. Each search starts from the scale found (the
   // coarsening brings the extra tets down to the budget; the search moves to coarser cores when
   // it cannot).
+  // Reduced: not below a quarter of the estimated worst slab error, which a finer contour
+  // cannot bring down.
+  const double rung_floor = reduced ? 0.25 * report.plane_estimate_mm : 0.0;
   for (int k = rungs;
        k < options.tolerance_refinements && found.accepted && options.fixed_scale <= 0; ++k) {
+    if (found.best->tolerance <= rung_floor) {
+      if (options.trace)
+        options.trace("contour tolerance " + fmt("%.4g", found.best->tolerance) +
+                      " mm: within a quarter of the estimated worst slab error (" +
+                      fmt("%.4g", report.plane_estimate_mm) + " mm), no finer one (reduced)");
+      break;
+    }
     ratio *= 0.5;
     LayeredSlabs slabs = *layered;
     Search finer = search(ratio, found.best->scale, options.refinement_steps, slabs);
@@ -1550,7 +1612,7 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
   SurfaceDistanceOptions distance;
   distance.sample_spacing = options.distance_spacing;
   std::optional<SurfaceDistance> measured;
-  if (options.fill_plane_notches && options.fixed_scale <= 0) {
+  if (options.fill_plane_notches && options.fixed_scale <= 0 && !reduced) {
     // A short search with the fills, from the chosen scale and tolerance.
     search_fills = true;
     LayeredSlabs slabs = *layered;
@@ -2109,6 +2171,7 @@ StatusOr<LayeredLevel> simplifyLayeredImpl(const TetMesh& input, TetMesh* in_pla
       asked.search == SearchEffort::kReduced ||
       (asked.search == SearchEffort::kAuto && input.tetCount() > kReducedSearchTets);
   LayeredSimplifyOptions options = asked;
+  options.search = reduced ? SearchEffort::kReduced : SearchEffort::kFull;
   if (reduced) {
     options.extra_slabs = 0;
     options.plane_refinements = 0;

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <set>
 
@@ -477,6 +478,70 @@ TEST_CASE("simplify_layered: extra slabs keep a part the paper's slabs lose") {
   INFO(reduced.status().toString());
   CHECK(reduced.status().code() == StatusCode::kUnreachable);
   CHECK(reduced.status().message().find("extra slabs") == std::string::npos);
+}
+
+TEST_CASE(
+    "simplify_layered: a reduced search on the liver steps by its count model and stops its "
+    "finer tolerances near the slab error") {
+  const lod::VoxelMeshResult* liver = test::liverVoxelMesh({12, 12, 5});
+  if (!liver) return;
+  lod::LayeredSimplifyOptions options{0.9};
+  options.search = lod::SearchEffort::kReduced;
+  std::vector<std::string> trace;
+  options.trace = [&](const std::string& line) { trace.push_back(line); };
+  auto level = lod::simplifyLayered(liver->mesh, options);
+  REQUIRE(level.isOk());
+  requireGoodLevel(liver->mesh, *level, 0.9);
+  const lod::LevelReport& r = level->report;
+  CHECK(r.search_reduced);
+  CHECK(r.extra_slabs_tried == 0);
+  CHECK(r.plane_rebuilds == 0);
+  REQUIRE(r.plane_estimate_mm > 0);
+  std::string all;
+  for (const std::string& line : trace) all += line + "\n";
+  INFO(all);
+  // No finer contour tolerance than one halving below a quarter of the estimated worst slab
+  // error, and the carved triangles' search left out.
+  CHECK(r.tolerance > 0.125 * r.plane_estimate_mm);
+  CHECK(all.find("carved triangles given back") == std::string::npos);
+  // Each search's tries (the trace names those outside the budget; a search starts again at
+  // try 1): each step goes towards the target (coarser after too many tets, finer after too
+  // few) by a factor of at most 1.6 (and the spacing's rounding to the lattice), or stays
+  // inside the bracket that the search's earlier tries made.
+  std::vector<std::vector<std::pair<double, double>>> searches;  // core spacing, tets
+  for (const std::string& line : trace) {
+    int k = 0;
+    double scale = 0, tets = 0;
+    if (std::sscanf(line.c_str(), "try %d: core spacing %lf mm: %lf tets", &k, &scale, &tets) != 3)
+      continue;
+    if (k == 1 || searches.empty()) searches.emplace_back();
+    searches.back().emplace_back(scale, tets);
+  }
+  REQUIRE(searches.size() >= 2);
+  const double target = 0.1 * double(liver->mesh.tetCount());
+  size_t steps = 0;
+  for (const auto& tries : searches) {
+    double s_lo = 0, s_hi = INFINITY;  // too many tets at s_lo, too few at s_hi
+    for (size_t i = 0; i + 1 < tries.size(); ++i, ++steps) {
+      const auto [scale, tets] = tries[i];
+      const double next = tries[i + 1].first;
+      INFO("try " << i + 1 << ": " << scale << " mm, " << tets << " tets; next " << next);
+      if (tets > target) {
+        s_lo = std::max(s_lo, scale);
+        CHECK(next > scale);
+      } else {
+        s_hi = std::min(s_hi, scale);
+        CHECK(next < scale);
+      }
+      if (s_lo > 0 && std::isfinite(s_hi)) {
+        CHECK(next > s_lo);
+        CHECK(next < s_hi);
+      } else {
+        CHECK(std::max(next / scale, scale / next) <= 1.6 * 1.05);
+      }
+    }
+  }
+  CHECK(steps >= 2);
 }
 
 TEST_CASE("simplify_layered: slabs the collapses cannot layer are built from their sections, not "
