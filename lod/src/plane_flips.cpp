@@ -90,18 +90,27 @@ class Side {
   /// Alive tets having edge (a, b), a and b on the plane.
   std::vector<uint32_t> star(uint32_t a, uint32_t b) const {
     std::vector<uint32_t> out;
-    auto it = edge_tets_.find(edgeKey(a, b));
-    if (it == edge_tets_.end()) return out;
-    for (uint32_t t : it->second)
-      if (alive_[t]) out.push_back(t);
+    star(a, b, &out);
     return out;
+  }
+  void star(uint32_t a, uint32_t b, std::vector<uint32_t>* out) const {
+    out->clear();
+    const std::vector<uint32_t>* tets = edgeTets(a, b);
+    if (tets) out->assign(tets->begin(), tets->end());
+  }
+  /// Whether an alive tet has edge (a, b).
+  bool hasEdge(uint32_t a, uint32_t b) const {
+    const std::vector<uint32_t>* tets = edgeTets(a, b);
+    return tets && !tets->empty();
   }
   /// The alive tets with a face on the plane containing edge (a, b), and their third vertices.
   void planeFaces(uint32_t a, uint32_t b, std::vector<uint32_t>* tets,
                   std::vector<uint32_t>* thirds) const {
     tets->clear();
     thirds->clear();
-    for (uint32_t t : star(a, b)) {
+    const std::vector<uint32_t>* around = edgeTets(a, b);
+    if (!around) return;
+    for (uint32_t t : *around) {
       uint32_t third = UINT32_MAX;
       int on = 0;
       for (uint32_t v : tet(t))
@@ -197,6 +206,17 @@ class Side {
     }
   }
 
+  /// The alive tets of edge (a, b) in the order they were made; null when it never had one. The
+  /// dead ones are dropped from the index here, as they are met.
+  const std::vector<uint32_t>* edgeTets(uint32_t a, uint32_t b) const {
+    auto it = edge_tets_.find(edgeKey(a, b));
+    if (it == edge_tets_.end()) return nullptr;
+    std::vector<uint32_t>& tets = it->second;
+    tets.erase(std::remove_if(tets.begin(), tets.end(), [&](uint32_t t) { return !alive_[t]; }),
+               tets.end());
+    return &tets;
+  }
+
   void index(uint32_t t) {
     uint32_t on[4];
     int n = 0;
@@ -213,7 +233,7 @@ class Side {
   size_t original_tets_ = 0;
   std::vector<uint8_t> alive_;
   std::unordered_map<XYKey, uint32_t> vertex_at_;
-  std::unordered_map<uint64_t, std::vector<uint32_t>> edge_tets_;
+  mutable std::unordered_map<uint64_t, std::vector<uint32_t>> edge_tets_;
   std::vector<uint32_t> face_tets_;  // every tet ever made with a face on the plane
   // Change clock: bumped by every tet killed or added; touched_[v] is its value when a tet at v
   // last changed, unflippable_ its value when an edge's flip last failed.
@@ -319,7 +339,7 @@ class SideWork {
   Recovery recover(XYKey ku, XYKey kv, bool constrain, int depth = 0) {
     const uint32_t u = side_.vertexAt(ku), v = side_.vertexAt(kv);
     if (u == UINT32_MAX || v == UINT32_MAX || u == v) return Recovery::kOutside;
-    if (!side_.star(u, v).empty()) return Recovery::kPresent;
+    if (side_.hasEdge(u, v)) return Recovery::kPresent;
     const auto pu = side_.xy(u), pv = side_.xy(v);
     const double lo[2] = {std::min(pu[0], pv[0]), std::min(pu[1], pv[1])};
     const double hi[2] = {std::max(pu[0], pv[0]), std::max(pu[1], pv[1])};
@@ -375,7 +395,7 @@ class SideWork {
       stuck = 0;
       if (crosses(u, v, b, e)) queue.emplace_back(std::min(b, e), std::max(b, e));
     }
-    return side_.star(u, v).empty() ? Recovery::kLeft : Recovery::kRecovered;
+    return side_.hasEdge(u, v) ? Recovery::kRecovered : Recovery::kLeft;
   }
 
   /// Plane edge (a, c) lies between two plane faces whose quad is strictly convex; their third
@@ -531,9 +551,9 @@ class SideWork {
 
   /// The boundary of `faces` off the plane (faces on the plane are the ones a flip changes):
   /// the faces whose sums are not zero, in sorted order.
-  Oriented boundaryOffPlane(Oriented& faces) const {
+  void boundaryOffPlane(Oriented& faces, Oriented& out) const {
     std::sort(faces.begin(), faces.end());
-    Oriented out;
+    out.clear();
     for (size_t i = 0; i < faces.size();) {
       int sum = 0;
       size_t j = i;
@@ -543,7 +563,6 @@ class SideWork {
         out.push_back({f, sum});
       i = j;
     }
-    return out;
   }
 
   /// Flips plane edge (a, c) between plane faces (a, c, b) and (a, c, e) when the edge's star
@@ -574,51 +593,56 @@ class SideWork {
   /// the star is not a flippable one. `star` receives the star's tets.
   template <typename Visit>
   bool tilings(uint32_t a, uint32_t c, std::vector<uint32_t>* star_out, Visit&& visit) {
-    std::vector<uint32_t> tets, thirds;
-    side_.planeFaces(a, c, &tets, &thirds);
-    if (tets.size() != 2) return false;
-    const uint32_t b = thirds[0], e = thirds[1];
-    const auto star = side_.star(a, c);
-    *star_out = star;
-    // The link path from b to e.
-    std::map<uint32_t, std::vector<uint32_t>> link;
-    Oriented old_faces;
+    side_.planeFaces(a, c, &tets_, &thirds_);
+    if (tets_.size() != 2) return false;
+    const uint32_t b = thirds_[0], e = thirds_[1];
+    side_.star(a, c, star_out);
+    const std::vector<uint32_t>& star = *star_out;
+    // The link path from b to e: each star tet's two other vertices joined, both ways, in the
+    // star's order (a vertex's neighbours are visited in that order).
+    link_.clear();
+    old_faces_.clear();
     for (uint32_t t : star) {
       const auto q = side_.tet(t);
       uint32_t other[2], n = 0;
       for (uint32_t v : q)
         if (v != a && v != c) other[n++ % 2] = v;
       if (n != 2) return false;
-      link[other[0]].push_back(other[1]);
-      link[other[1]].push_back(other[0]);
-      addFaces(q, old_faces);
+      link_.emplace_back(other[0], other[1]);
+      link_.emplace_back(other[1], other[0]);
+      addFaces(q, old_faces_);
     }
-    std::vector<uint32_t> path{b};
+    path_.assign(1, b);
     for (uint32_t prev = UINT32_MAX, at = b; at != e;) {
-      const auto& next = link[at];
       uint32_t step = UINT32_MAX;
-      for (uint32_t w : next)
-        if (w != prev) step = w;
-      if (step == UINT32_MAX || path.size() > star.size() + 1) return false;
-      if (next.size() > 2 || (at == b && next.size() != 1)) return false;
+      size_t next = 0;
+      for (const auto& [from, to] : link_)
+        if (from == at) {
+          ++next;
+          if (to != prev) step = to;
+        }
+      if (step == UINT32_MAX || path_.size() > star.size() + 1) return false;
+      if (next > 2 || (at == b && next != 1)) return false;
       prev = at;
       at = step;
-      path.push_back(at);
+      path_.push_back(at);
     }
+    const std::vector<uint32_t>& path = path_;
     if (path.size() != star.size() + 1) return false;
     const size_t m = path.size() - 2;  // r_1 .. r_m = path[1 .. m]
     for (size_t i = 1; i <= m; ++i)
       if (side_.onPlane(path[i])) return false;
-    const Oriented old_boundary = boundaryOffPlane(old_faces);
+    boundaryOffPlane(old_faces_, old_boundary_);
     uint64_t old_hash = 0;
     for (uint32_t t : star) old_hash += faceHash(side_.tet(t));
 
-    auto sheet = [&](size_t j) {  // triangles of the sheet through r_j
-      std::vector<std::array<uint32_t, 3>> out;
-      for (size_t i = 1; i < j; ++i) out.push_back({b, path[i], path[i + 1]});
-      out.push_back({b, path[j], e});
-      for (size_t i = j; i < m; ++i) out.push_back({path[i], path[i + 1], e});
-      return out;
+    // The sheet through r_j has m triangles: (b, r_i, r_i+1) for i < j, (b, r_j, e), then
+    // (r_i, r_i+1, e) for i >= j.
+    auto sheetTriangle = [&](size_t j, size_t k) -> std::array<uint32_t, 3> {
+      const size_t i = k + 1;  // k = 0 .. m - 1
+      if (i < j) return {b, path[i], path[i + 1]};
+      if (i == j) return {b, path[j], e};
+      return {path[i - 1], path[i], e};
     };
     // A tet made positive (swapping its first two vertices when it is not); false when neither
     // order is.
@@ -629,56 +653,57 @@ class SideWork {
     };
     // The cones from a and from c over each sheet, and the T2 tets between sheets, oriented
     // once (a candidate is the cone of a over sheet ja, that of c over sheet jc and the T2 tets
-    // between them; it is positive when its three parts are).
-    std::vector<std::vector<std::array<uint32_t, 4>>> cone_a(m + 1), cone_c(m + 1);
-    std::vector<uint8_t> cone_a_ok(m + 1, 0), cone_c_ok(m + 1, 0);
-    std::vector<uint64_t> hash_a(m + 1, 0), hash_c(m + 1, 0);
+    // between them; it is positive when its three parts are). Cone j's tets: [j * m, j * m + m).
+    cone_a_.resize((m + 1) * m);
+    cone_c_.resize((m + 1) * m);
+    cone_ok_.assign(2 * (m + 1), 0);  // [j]: a's, [m + 1 + j]: c's
+    hashes_.assign(3 * (m + 1), 0);   // [j]: a's, [m + 1 + j]: c's, [2 (m + 1) + i]: between
     for (size_t j = 1; j <= m; ++j) {
       bool ok_a = true, ok_c = true;
-      for (const auto& f : sheet(j)) {
+      for (size_t k = 0; k < m; ++k) {
+        const auto f = sheetTriangle(j, k);
         std::array<uint32_t, 4> qa{f[0], f[1], f[2], a}, qc{f[0], f[1], f[2], c};
         ok_a = ok_a && orient(qa);
         ok_c = ok_c && orient(qc);
-        cone_a[j].push_back(qa);
-        cone_c[j].push_back(qc);
+        cone_a_[j * m + k] = qa;
+        cone_c_[j * m + k] = qc;
       }
-      cone_a_ok[j] = ok_a;
-      cone_c_ok[j] = ok_c;
+      cone_ok_[j] = ok_a;
+      cone_ok_[m + 1 + j] = ok_c;
       if (ok_a)
-        for (const auto& q : cone_a[j]) hash_a[j] += faceHash(q);
+        for (size_t k = 0; k < m; ++k) hashes_[j] += faceHash(cone_a_[j * m + k]);
       if (ok_c)
-        for (const auto& q : cone_c[j]) hash_c[j] += faceHash(q);
+        for (size_t k = 0; k < m; ++k) hashes_[m + 1 + j] += faceHash(cone_c_[j * m + k]);
     }
-    std::vector<std::array<uint32_t, 4>> between(m + 1);
-    std::vector<uint8_t> between_ok(m + 1, 0);
-    std::vector<uint64_t> hash_between(m + 1, 0);
+    between_.resize(m + 1);
+    between_ok_.assign(m + 1, 0);
     for (size_t i = 1; i < m; ++i) {
-      between[i] = {b, e, path[i], path[i + 1]};
-      between_ok[i] = orient(between[i]);
-      if (between_ok[i]) hash_between[i] = faceHash(between[i]);
+      between_[i] = {b, e, path[i], path[i + 1]};
+      between_ok_[i] = orient(between_[i]);
+      if (between_ok_[i]) hashes_[2 * (m + 1) + i] = faceHash(between_[i]);
     }
-    std::vector<std::array<uint32_t, 4>> made;
-    Oriented new_faces;
     bool any = false;
     for (size_t ja = 1; ja <= m; ++ja) {
-      if (!cone_a_ok[ja]) continue;
+      if (!cone_ok_[ja]) continue;
       for (size_t jc = 1; jc <= m; ++jc) {
-        if (!cone_c_ok[jc]) continue;
+        if (!cone_ok_[m + 1 + jc]) continue;
         bool ok = true;
-        uint64_t hash = hash_a[ja] + hash_c[jc];
+        uint64_t hash = hashes_[ja] + hashes_[m + 1 + jc];
         for (size_t i = std::min(ja, jc); i < std::max(ja, jc) && ok; ++i) {
-          ok = between_ok[i];
-          hash += hash_between[i];
+          ok = between_ok_[i];
+          hash += hashes_[2 * (m + 1) + i];
         }
         if (!ok || hash != old_hash) continue;
-        made = cone_a[ja];
-        made.insert(made.end(), cone_c[jc].begin(), cone_c[jc].end());
-        for (size_t i = std::min(ja, jc); i < std::max(ja, jc); ++i) made.push_back(between[i]);
-        new_faces.clear();
-        for (const auto& q : made) addFaces(q, new_faces);
-        if (boundaryOffPlane(new_faces) != old_boundary) continue;
+        made_.assign(cone_a_.begin() + ptrdiff_t(ja * m), cone_a_.begin() + ptrdiff_t(ja * m + m));
+        made_.insert(made_.end(), cone_c_.begin() + ptrdiff_t(jc * m),
+                     cone_c_.begin() + ptrdiff_t(jc * m + m));
+        for (size_t i = std::min(ja, jc); i < std::max(ja, jc); ++i) made_.push_back(between_[i]);
+        new_faces_.clear();
+        for (const auto& q : made_) addFaces(q, new_faces_);
+        boundaryOffPlane(new_faces_, new_boundary_);
+        if (new_boundary_ != old_boundary_) continue;
         any = true;
-        if (visit(made)) return true;
+        if (visit(made_)) return true;
       }
     }
     return any;
@@ -696,6 +721,13 @@ class SideWork {
   FaceGrid& grid_;
   std::set<Segment>& constraints_;
   PlaneFlipStats& stats_;
+  // tilings()'s scratch (no visit calls back into it).
+  std::vector<uint32_t> tets_, thirds_, path_;
+  std::vector<std::pair<uint32_t, uint32_t>> link_;
+  Oriented old_faces_, new_faces_, old_boundary_, new_boundary_;
+  std::vector<std::array<uint32_t, 4>> cone_a_, cone_c_, between_, made_;
+  std::vector<uint8_t> cone_ok_, between_ok_;
+  std::vector<uint64_t> hashes_;
 };
 
 }  // namespace
@@ -897,7 +929,7 @@ Status improvePlaneQuality(SlabMesh* below, SlabMesh* above, double target_deg,
     for (size_t s = 0; s < sides.size() && ok; ++s) {
       Side& side = *sides[s];
       const uint32_t a = side.vertexAt(seg.first), c = side.vertexAt(seg.second);
-      if (a == UINT32_MAX || c == UINT32_MAX || side.star(a, c).empty()) continue;
+      if (a == UINT32_MAX || c == UINT32_MAX || !side.hasEdge(a, c)) continue;
       uint32_t b, e;
       if (!work[s]->flippable(a, c, &b, &e)) {
         ok = false;  // a contour edge, or a reflex quad, on this side
