@@ -56,8 +56,15 @@ class LevelCoarsener {
       e.setQuadrics(false);  // in-plane collapses are judged by angles and contours only
       TETLOD_RETURN_IF_ERROR(e.build(slabs_[i]));
       TETLOD_RETURN_IF_ERROR(e.prepare(0));
+      auto& keyed = vertex_of_[i];
       for (uint32_t v = 0; v < uint32_t(e.vertexCount()); ++v)
-        if (e.used(v)) vertex_of_[i].emplace(keyOf(i, v), v);
+        if (e.used(v)) keyed.emplace_back(keyOf(i, v), v);
+      // By key; of vertices with the same key, the first.
+      std::sort(keyed.begin(), keyed.end());
+      keyed.erase(std::unique(keyed.begin(), keyed.end(),
+                              [](const auto& x, const auto& y) { return x.first == y.first; }),
+                  keyed.end());
+      keyed.shrink_to_fit();
       stats_.tets_before += e.tetCount();
     }
     tets_ = stats_.tets_before;
@@ -90,8 +97,11 @@ class LevelCoarsener {
 
   /// The vertex of key `k` in slab j, or UINT32_MAX.
   uint32_t find(size_t j, const PointKey& k) {
-    auto it = vertex_of_[j].find(k);
-    return it == vertex_of_[j].end() || !engines_[j].used(it->second) ? UINT32_MAX : it->second;
+    const auto& keyed = vertex_of_[j];
+    auto it = std::lower_bound(keyed.begin(), keyed.end(), k,
+                               [](const auto& x, const PointKey& key) { return x.first < key; });
+    return it == keyed.end() || it->first != k || !engines_[j].used(it->second) ? UINT32_MAX
+                                                                                : it->second;
   }
 
   /// The third vertex of the boundary face of slab i on the plane of a and b that contains the
@@ -494,7 +504,8 @@ class LevelCoarsener {
   const PlaneCoarseningOptions& options_;
   PlaneCoarseningStats& stats_;
   std::vector<TetCollapser> engines_;
-  std::vector<std::map<PointKey, uint32_t>> vertex_of_;  // plane vertices by key, per slab
+  // Per slab: its vertices by key, sorted (one per key).
+  std::vector<std::vector<std::pair<PointKey, uint32_t>>> vertex_of_;
   std::map<PointKey, double> carried_;  // contour error a vertex already stands for (mm)
   size_t tets_ = 0;
   std::vector<Side> sides_;

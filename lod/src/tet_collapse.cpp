@@ -350,7 +350,7 @@ Status TetCollapser::prepare(double sharp_angle_deg) {
   face_alive_.clear();
   face_stamp_.clear();
   face_index_ = FaceTable();
-  face_index_.reserve(bfaces.size() * 2);
+  face_index_.reserve(bfaces.size());
   faces_.reserve(bfaces.size() * 2);
   for (const Tri& f : bfaces) gridAdd(f);
   // Boundary edges: each must be shared by exactly two boundary faces; sharp ones recorded.
