@@ -1486,7 +1486,13 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
   // ratio (the ratio one of the finer tolerances below reached, `rungs` of them). When that
   // meets the budget, the finer tolerances go on from there: the coarser ones were met by the
   // last level, on slabs that these mostly share. Otherwise the search starts over.
-  double ratio = options.tolerance_ratio;
+  // Reduced (and searching): the first search is at the first finer tolerance already (half the
+  // ratio), as that is where the full search's first refinement takes it anyway, and a coarser
+  // contour makes the two sides of a shared plane differ more (the liver at 2 x 2 x 2, 90 %:
+  // 1.3 M conformity flips at ratio 0.5 against 0.15 M at 0.25, at about the same core).
+  const double base_ratio =
+      reduced && options.fixed_scale <= 0 ? 0.5 * options.tolerance_ratio : options.tolerance_ratio;
+  double ratio = base_ratio;
   int rungs = 0;  // the finer tolerances passed over
   Search hinted;
   if (start_ratio > 0 && options.fixed_scale <= 0 && start_ratio < options.tolerance_ratio) {
@@ -1506,8 +1512,8 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
       }
     }
   }
-  Search found = hinted.accepted ? std::move(hinted)
-                                 : search(options.tolerance_ratio, scale, max_steps, *layered);
+  Search found =
+      hinted.accepted ? std::move(hinted) : search(base_ratio, scale, max_steps, *layered);
   planes_dropped += found.planes_dropped;
   int steps = found.steps, failures = found.failures, part_failures = found.part_failures;
   if (rungs == 0) {  // a hinted search that missed: its tries count too
@@ -1525,12 +1531,12 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
     if (found.accepted || options.fixed_scale > 0) break;
     LayeredSlabs slabs = *layered;
     const double start = found.best ? found.best->scale : scale;
-    Search other = search(options.tolerance_ratio * factor, start, options.refinement_steps, slabs);
+    Search other = search(base_ratio * factor, start, options.refinement_steps, slabs);
     steps += other.steps;
     failures += other.failures;
     part_failures += other.part_failures;
     if (options.trace)
-      options.trace("tolerance ratio " + fmt("%g", options.tolerance_ratio * factor) + ": " +
+      options.trace("tolerance ratio " + fmt("%g", base_ratio * factor) + ": " +
                     (other.accepted ? "within the budget" : "not within the budget"));
     if (!other.accepted && !(missOf(other) < missOf(found))) continue;
     if (found.first_failure.empty()) found.first_failure = other.first_failure;
@@ -1538,17 +1544,18 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
     planes_dropped += other.planes_dropped;
     found = std::move(other);
     *layered = std::move(slabs);
-    ratio = options.tolerance_ratio * factor;
+    ratio = base_ratio * factor;
   }
   // Then a finer contour tolerance, while the budget is still met: the core's resolution does
   // not change the boundary, the tolerance does. Each search starts from the scale found (the
   // coarsening brings the extra tets down to the budget; the search moves to coarser cores when
   // it cannot).
-  // Reduced: not below a quarter of the estimated worst slab error, which a finer contour
-  // cannot bring down.
+  // Reduced: one at most (each is a search of its own), and none below a quarter of the
+  // estimated worst slab error, which a finer contour cannot bring down.
   const double rung_floor = reduced ? 0.25 * report.plane_estimate_mm : 0.0;
-  for (int k = rungs;
-       k < options.tolerance_refinements && found.accepted && options.fixed_scale <= 0; ++k) {
+  const int last_rung =
+      reduced ? std::min(options.tolerance_refinements, rungs + 1) : options.tolerance_refinements;
+  for (int k = rungs; k < last_rung && found.accepted && options.fixed_scale <= 0; ++k) {
     if (found.best->tolerance <= rung_floor) {
       if (options.trace)
         options.trace("contour tolerance " + fmt("%.4g", found.best->tolerance) +

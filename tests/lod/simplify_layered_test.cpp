@@ -481,8 +481,8 @@ TEST_CASE("simplify_layered: extra slabs keep a part the paper's slabs lose") {
 }
 
 TEST_CASE(
-    "simplify_layered: a reduced search on the liver steps by its count model and stops its "
-    "finer tolerances near the slab error") {
+    "simplify_layered: a reduced search on the liver starts at a finer tolerance and steps by a "
+    "count model and stops its refinements near the slab error") {
   const lod::VoxelMeshResult* liver = test::liverVoxelMesh({12, 12, 5});
   if (!liver) return;
   lod::LayeredSimplifyOptions options{0.9};
@@ -504,6 +504,10 @@ TEST_CASE(
   // error, and the carved triangles' search left out.
   CHECK(r.tolerance > 0.125 * r.plane_estimate_mm);
   CHECK(all.find("carved triangles given back") == std::string::npos);
+  // It starts at half the tolerance ratio and refines once at most: at least a quarter of it
+  // (the full search goes down to an eighth).
+  CHECK(r.tolerance >= 0.25 * options.tolerance_ratio * r.scale * (1 - 1e-9));
+  CHECK(r.tolerance <= 0.5 * options.tolerance_ratio * r.scale * (1 + 1e-9));
   // Each search's tries (the trace names those outside the budget; a search starts again at
   // try 1): each step goes towards the target (coarser after too many tets, finer after too
   // few) by a factor of at most 1.6 (and the spacing's rounding to the lattice), or stays

@@ -68,11 +68,12 @@ enum class SearchEffort : uint8_t {
   kFull = 1,
   /// The paper's slab count on the estimate's planes only: extra_slabs and plane_refinements
   /// taken as 0. Each of those levels is a search of its own; on a large input one costs
-  /// minutes and they buy little. The search on the scale also steps by a model of the count
-  /// (c * s^-p, p from its last two levels) instead of by factors of 1.6 and halvings, the finer
-  /// contour tolerances stop at a quarter of the estimated worst slab error, and the carved
-  /// triangles' short search is left out. (The liver at 2 x 2 x 2, 2.3 M tets, at 90 %: 682 s
-  /// and 0.93 % of the diagonal in full, 65 s and 1.10 % reduced.)
+  /// minutes and they buy little. The search also starts at half the tolerance ratio (the full
+  /// search's first refinement) and refines it once at most, and not below a quarter of the
+  /// estimated worst slab error; it steps the scale by a model of the count (c * s^-p, p from
+  /// its last two levels) instead of by factors of 1.6 and halvings; and the carved triangles'
+  /// short search is left out. (The liver at 2 x 2 x 2, 2.3 M tets, at 90 %: 682 s and 0.93 %
+  /// of the diagonal in full, 33 s and 1.10 % reduced.)
   kReduced = 2,
 };
 /// Inputs above this many tets get SearchEffort::kReduced under kAuto.
