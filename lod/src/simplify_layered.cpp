@@ -1158,9 +1158,10 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
   if (!std::isfinite(options.fixed_scale))
     return Status(StatusCode::kInvalidArgument, "fixed scale must be finite");
 
-  // SearchEffort::kReduced (simplifyLayeredImpl resolved kAuto): the scale steps follow a model
-  // of the count, the finer contour tolerances stop near the estimated slab error, and the
-  // carved triangles' search is left out.
+  // SearchEffort::kReduced (simplifyLayeredImpl resolved kAuto): the search starts at half the
+  // tolerance ratio and refines it once at most (not below a quarter of the estimated slab
+  // error), the scale steps follow a model of the count, and the carved triangles' search is
+  // left out.
   const bool reduced = options.search == SearchEffort::kReduced;
   auto prepared = cache.prepared(original);
   if (!prepared) return prepared.status();
@@ -1399,15 +1400,10 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
             // A much coarser core that leaves the count where it was: the count is at its floor
             // for these slabs and this tolerance (the contours and rings hold the tets, not the
             // core), and coarser cores cannot reach the budget.
-            if (floor_scale > 0 && scale >= 1.5 * floor_scale && count >= 0.99 * floor_count) {
+            // (The reduced search's steps are smaller: 10 % coarser is much coarser there.)
+            if (floor_scale > 0 && scale >= (reduced ? 1.1 : 1.5) * floor_scale &&
+                count >= 0.99 * floor_count) {
               traceStop(floor_scale, "the count's floor");
-              break;
-            }
-            // The reduced search's steps are smaller: a core 10 % coarser than the last that
-            // leaves the count within 1 % is the floor too.
-            if (reduced && last_count > hi_ok && scale >= 1.1 * last_scale &&
-                count >= 0.99 * last_count) {
-              traceStop(last_scale, "the count's floor");
               break;
             }
             if (floor_scale == 0 || scale > floor_scale) {
