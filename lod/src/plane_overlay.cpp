@@ -8,7 +8,10 @@
 // their own: two distinct collinear overlapping segments always have an endpoint strictly inside
 // the other, and once split there their common parts are the same sub-segment. Split points are
 // sorted along each sub-segment once, in its canonical direction, so every edge sharing it gets
-// the same pieces. The rounds stop when nothing is found.
+// the same pieces. Points near segments are split one per segment and round; crossings, once
+// no point is on or near a segment, all in the same round (each checked against the piece of
+// its segment between the round's split points next to it). The rounds stop when nothing is
+// found.
 #include "plane_overlay.h"
 
 #include <algorithm>
@@ -28,7 +31,8 @@ namespace tetlod::lod::detail {
 namespace {
 
 /// Rounds of detection before the splitting is declared non-convergent. Rounding of a crossing
-/// point creates new events only near that point, and they vanish after one or two rounds.
+/// point creates new events only near that point, and they vanish after one or two rounds; a
+/// near point is split one per segment and round.
 constexpr size_t kMaxRounds = 64;
 
 /// Points closer to a segment than this many float steps (at the plane's largest coordinate)
@@ -395,9 +399,12 @@ StatusOr<PlaneOverlay> overlayPlaneTriangulations(const PlaneOverlayInput& input
   // strictly between the segment's endpoints along it; it keeps the joins of the tets along
   // those edges positive when both pieces have the segment's sign against each join's edge
   // (lifted to z = 0 and z = 1, the sign of cross(q - a, c - d) is an exact orient3d).
-  auto keepsFacesSimple = [&](size_t seg, const std::array<double, 2>& q) {
-    const auto& a = pts[keyFirst(segments[seg])];
-    const auto& b = pts[keySecond(segments[seg])];
+  // (ia, ib) is the piece of the segment being split: the whole segment, or the part of it
+  // between two points it was already split at in this round.
+  auto keepsFacesSimple = [&](size_t seg, uint32_t ia, uint32_t ib,
+                              const std::array<double, 2>& q) {
+    const auto& a = pts[ia];
+    const auto& b = pts[ib];
     const double ux = b[0] - a[0], uy = b[1] - a[1];
     if ((q[0] - a[0]) * ux + (q[1] - a[1]) * uy <= 0) return false;
     if ((q[0] - b[0]) * ux + (q[1] - b[1]) * uy >= 0) return false;
@@ -493,9 +500,9 @@ StatusOr<PlaneOverlay> overlayPlaneTriangulations(const PlaneOverlayInput& input
   };
   // `into_outside`: whether the bend may sweep outside a side's region (a crossing must be
   // split somewhere; a near point is only taken inside the faces).
-  auto splitIsValid = [&](size_t seg, const std::array<double, 2>& q, bool into_outside) {
-    if (!keepsFacesSimple(seg, q)) return false;
-    const uint32_t ia = keyFirst(segments[seg]), ib = keySecond(segments[seg]);
+  auto splitIsValid = [&](size_t seg, uint32_t ia, uint32_t ib, const std::array<double, 2>& q,
+                          bool into_outside) {
+    if (!keepsFacesSimple(seg, ia, ib, q)) return false;
     auto it = std::lower_bound(segment_lines.begin(), segment_lines.end(),
                                std::make_pair(segments[seg], uint32_t(0)));
     for (; it != segment_lines.end() && it->first == segments[seg]; ++it)
@@ -503,11 +510,10 @@ StatusOr<PlaneOverlay> overlayPlaneTriangulations(const PlaneOverlayInput& input
     return true;
   };
 
-  // Splits segment `seg` at the points `along` (ordered from its first to its second endpoint)
-  // in every line holding it, at once, so that later checks in the round see the bent lines.
+  // Splits the piece (ia, ib) of segment `seg` at the points `along` (ordered from ia to ib) in
+  // every line holding it, at once, so that later checks in the round see the bent lines.
   std::vector<uint8_t> dirty;  // per segment: split in this round
-  auto applySplit = [&](size_t seg, const std::vector<uint32_t>& along) {
-    const uint32_t ia = keyFirst(segments[seg]), ib = keySecond(segments[seg]);
+  auto applySplit = [&](size_t seg, uint32_t ia, uint32_t ib, const std::vector<uint32_t>& along) {
     auto it = std::lower_bound(segment_lines.begin(), segment_lines.end(),
                                std::make_pair(segments[seg], uint32_t(0)));
     for (; it != segment_lines.end() && it->first == segments[seg]; ++it) {
@@ -551,7 +557,7 @@ StatusOr<PlaneOverlay> overlayPlaneTriangulations(const PlaneOverlayInput& input
       std::sort(order.begin(), order.end());
       std::vector<uint32_t> along;
       for (const auto& item : order) along.push_back(item.second);
-      applySplit(s, along);
+      applySplit(s, keyFirst(segments[s]), keySecond(segments[s]), along);
       split_any = true;
     }
     // Then points near segments, one per segment and round, each checked against the lines
@@ -562,31 +568,63 @@ StatusOr<PlaneOverlay> overlayPlaneTriangulations(const PlaneOverlayInput& input
           deferred = true;
           continue;
         }
-        if (!splitIsValid(s, pts[q], false)) continue;
-        applySplit(s, {q});
+        const uint32_t a = keyFirst(segments[s]), b = keySecond(segments[s]);
+        if (!splitIsValid(s, a, b, pts[q], false)) continue;
+        applySplit(s, a, b, {q});
         ++out.near_points;
         last_event = pts[q];
         split_any = true;
       }
     }
     // Crossings wait until no point is on or near a segment: a crossing next to such a point
-    // is usually one of the segments through it, and vanishes once they are split there.
+    // is usually one of the segments through it, and vanishes once they are split there. Every
+    // crossing of a segment is split in the same round: its points are kept in order of the
+    // exact crossing's place along the segment, and each is checked against the piece between
+    // the points of this round next to it.
     if (!split_any) {
-      for (const auto& [s, t] : events.crossing) {
-        if (dirty[s] || dirty[t]) {
-          deferred = true;
-          continue;
+      std::vector<int32_t> slot(segments.size(), -1);
+      std::vector<std::vector<std::pair<long double, uint32_t>>> placed;  // per slot, by place
+      auto placedOn = [&](uint32_t seg) -> std::vector<std::pair<long double, uint32_t>>& {
+        if (slot[seg] < 0) {
+          slot[seg] = static_cast<int32_t>(placed.size());
+          placed.emplace_back();
         }
+        return placed[size_t(slot[seg])];
+      };
+      // The piece of `seg` around place `lambda`: the points of this round before and after it.
+      auto pieceAround = [&](uint32_t seg, long double lambda) {
+        std::array<uint32_t, 2> piece{keyFirst(segments[seg]), keySecond(segments[seg])};
+        if (slot[seg] < 0) return piece;
+        for (const auto& [place, point] : placed[size_t(slot[seg])]) {
+          if (place < lambda) piece[0] = point;
+          if (place >= lambda) {
+            piece[1] = point;
+            break;
+          }
+        }
+        return piece;
+      };
+      auto placeAlong = [&](uint32_t seg, const std::array<long double, 2>& x) {
+        using L = long double;
+        const auto& a = pts[keyFirst(segments[seg])];
+        const auto& b = pts[keySecond(segments[seg])];
+        const L ux = L(b[0]) - L(a[0]), uy = L(b[1]) - L(a[1]);
+        return ((x[0] - L(a[0])) * ux + (x[1] - L(a[1])) * uy) / (ux * ux + uy * uy);
+      };
+      for (const auto& [s, t] : events.crossing) {
         const uint32_t a = keyFirst(segments[s]), b = keySecond(segments[s]);
         const uint32_t c = keyFirst(segments[t]), d = keySecond(segments[t]);
-        // The nearest float unless it would fold a face or a join next to either segment;
-        // then the nearest float around it that does not (the later rounds repair the rest).
-        const auto candidates =
-            roundingCandidates(crossingPoint(pts[a], pts[b], pts[c], pts[d]));
+        const std::array<long double, 2> exact = crossingPoint(pts[a], pts[b], pts[c], pts[d]);
+        const long double place_s = placeAlong(s, exact), place_t = placeAlong(t, exact);
+        const auto piece_s = pieceAround(s, place_s), piece_t = pieceAround(t, place_t);
+        // The nearest float unless it would fold a face or a join next to either piece; then
+        // the nearest float around it that does not (the later rounds repair the rest).
+        const auto candidates = roundingCandidates(exact);
         std::array<float, 2> x = candidates[0];
         for (const auto& candidate : candidates) {
           const std::array<double, 2> q{double(candidate[0]), double(candidate[1])};
-          if (splitIsValid(s, q, true) && splitIsValid(t, q, true)) {
+          if (splitIsValid(s, piece_s[0], piece_s[1], q, true) &&
+              splitIsValid(t, piece_t[0], piece_t[1], q, true)) {
             if (candidate != candidates[0]) ++out.rounding_choices;
             x = candidate;
             break;
@@ -602,9 +640,17 @@ StatusOr<PlaneOverlay> overlayPlaneTriangulations(const PlaneOverlayInput& input
           out.points.push_back(x);
           pts.push_back({double(x[0]), double(x[1])});
         }
-        if (p != a && p != b) applySplit(s, {p});
-        if (p != c && p != d) applySplit(t, {p});
-        dirty[s] = dirty[t] = 1;
+        auto splitAt = [&](uint32_t seg, const std::array<uint32_t, 2>& piece, long double place) {
+          if (p == piece[0] || p == piece[1]) return;
+          auto& list = placedOn(seg);
+          for (const auto& item : list)
+            if (item.second == p) return;
+          applySplit(seg, piece[0], piece[1], {p});
+          list.insert(std::upper_bound(list.begin(), list.end(), std::make_pair(place, p)),
+                      {place, p});
+        };
+        splitAt(s, piece_s, place_s);
+        splitAt(t, piece_t, place_t);
         ++out.crossings;
         if (round > 0) ++out.rounding_repairs;
         last_event = pts[p];

@@ -10,7 +10,9 @@
 // near point) is accepted only where it keeps the faces next to the edge simple and the joins
 // of the tets along the edge positive (PlaneOverlayJoin); a crossing tries the float points
 // around the exact one, nearest first. Rounding can move a point off its edges and create new
-// crossings or points on edges, so detection is repeated on the sub-segments until none is left. The sub-segments are then the constraints of
+// crossings or points on edges, so detection is repeated on the sub-segments until none is left
+// (every crossing found in a round is split in that round, however many a segment has). The
+// sub-segments are then the constraints of
 // one constrained Delaunay triangulation (plane_triangulation.h), and every CDT triangle is
 // labelled, per side, with the face of that side it lies in, by flood fill across the edges that
 // are not sub-segments of that side, seeded from the two sides of every sub-segment: no inside

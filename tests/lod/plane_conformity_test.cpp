@@ -626,6 +626,41 @@ TEST_CASE("plane conformity: 100 km from the origin (cells of 90 float steps), v
   std::printf("plane conformity 100 km from the origin: %zu of 6 seeds conform\n", ok);
 }
 
+TEST_CASE("plane conformity: an edge crossing 200 edges of the other side is split at all of "
+          "them in one round") {
+  // Side 0: one long, slightly slanted edge; side 1: 200 short vertical edges across it. Split
+  // one crossing per segment and round, this needed 200 rounds (more than the limit of 64).
+  detail::PlaneOverlayInput input;
+  input.plane_name = "comb";
+  input.points.push_back({0.0f, 0.0f});
+  input.points.push_back({201.0f, 1.0f});
+  input.sides[0].edges.push_back({0, 1});
+  const int kTeeth = 200;
+  for (int k = 1; k <= kTeeth; ++k) {
+    input.points.push_back({float(k) + 0.25f, -3.0f});
+    input.points.push_back({float(k) + 0.25f, 3.0f});
+    input.sides[1].edges.push_back(
+        {uint32_t(input.points.size() - 2), uint32_t(input.points.size() - 1)});
+  }
+  auto overlay = detail::overlayPlaneTriangulations(input);
+  INFO(overlay.status().toString());
+  REQUIRE(overlay.isOk());
+  CHECK(overlay->crossings == size_t(kTeeth));
+  CHECK(overlay->rounds <= 3);
+  // The long edge passes through every crossing point, in order along x; every tooth through
+  // its own one.
+  const auto& line = overlay->edge_pieces[0][0];
+  REQUIRE(line.size() == size_t(kTeeth) + 2);
+  for (size_t k = 0; k + 1 < line.size(); ++k)
+    CHECK(overlay->points[line[k]][0] < overlay->points[line[k + 1]][0]);
+  for (int k = 0; k < kTeeth; ++k) {
+    const auto& tooth = overlay->edge_pieces[1][size_t(k)];
+    REQUIRE(tooth.size() == 3);
+    CHECK(tooth[1] == line[size_t(k) + 1]);
+    CHECK(overlay->points[tooth[1]][0] == float(k + 1) + 0.25f);
+  }
+}
+
 TEST_CASE("plane conformity: overlay of a dense fan far from the origin splits until no "
           "crossing is left") {
   // Side 1: a fan of segments from one vertex, 0.5 to 1.4 float steps apart where side 0's segments
