@@ -248,6 +248,7 @@ std::string levelReportToJson(const lod::LevelReport& r, int indent) {
                          {"arris_paths", r.fill.arris_paths},
                          {"wall_notches", r.fill.wall_notches},
                          {"relaxed_rings", r.fill.relaxed_rings},
+                         {"moved_start_rings", r.fill.moved_start_rings},
                          {"flips", r.fill.flips},
                          {"split_advances", r.fill.split_advances},
                          {"pockets", r.fill.pockets},

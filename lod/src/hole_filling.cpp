@@ -560,6 +560,7 @@ struct RingOutcome {
   bool rest_t1 = false;
   bool rest_t0 = false;
   bool relaxed = false;
+  bool moved_start = false;
 };
 
 // Eq. 4 distance, then the xy distance from the arris to the unit's centroid (ties of eq. 4 are
@@ -636,16 +637,13 @@ void matchUnits(const Workspace& ws, const LateralBand& band,
 
 // Fills the ring between `band` and the wall whose arrises are (bottom[r], top[r]) in wall
 // order (or the single arris when !wall_loop).
-bool fillRing(const Workspace& ws, const LateralBand& band, const std::vector<uint32_t>& bottom,
-              const std::vector<uint32_t>& top, const std::vector<uint8_t>& top_first,
-              bool wall_loop, RingOutcome* out, std::string* why,
-              detail::RingPocketCache* shared_cache = nullptr) {
-  std::vector<size_t> rest;
-  const std::vector<TriangleSetUnit> units = triangleSetUnits(band, &rest);
-  if (units.empty()) {
-    *why = "band without a triangle-set unit";
-    return false;
-  }
+// The sweep of one ring with the front starting at the first unit of `units` (and `rest` the
+// triangles after the last unit).
+bool fillRingFrom(const Workspace& ws, const LateralBand& band,
+                  const std::vector<TriangleSetUnit>& units, const std::vector<size_t>& rest,
+                  const std::vector<uint32_t>& bottom, const std::vector<uint32_t>& top,
+                  const std::vector<uint8_t>& top_first, bool wall_loop, RingOutcome* out,
+                  std::string* why, detail::RingPocketCache* shared_cache) {
   const size_t n = band.triangles.size(), units_count = units.size(), arrises = bottom.size();
   size_t a0 = 0;
   std::vector<size_t> anchor(units_count, 0);
@@ -734,6 +732,54 @@ bool fillRing(const Workspace& ws, const LateralBand& band, const std::vector<ui
     (band.triangles[rest[0]].t0 ? out->rest_t0 : out->rest_t1) = true;
   }
   return true;
+}
+
+/// Starts of the front tried after the first unit's, as fractions of the band: a start edge
+/// inside a notch, or a contour part next to the start that only arrises on its other side
+/// see, can block every sweep from that start.
+constexpr double kRingStartFractions[] = {0.5, 0.25, 0.75};
+
+// The ring's sweep from the band's first unit (the paper's start); when no order of moves
+// works from there, from units at other places along the band (the first that fills it).
+bool fillRing(const Workspace& ws, const LateralBand& band, const std::vector<uint32_t>& bottom,
+              const std::vector<uint32_t>& top, const std::vector<uint8_t>& top_first,
+              bool wall_loop, RingOutcome* out, std::string* why,
+              detail::RingPocketCache* shared_cache = nullptr) {
+  std::vector<size_t> rest;
+  const std::vector<TriangleSetUnit> units = triangleSetUnits(band, &rest);
+  if (units.empty()) {
+    *why = "band without a triangle-set unit";
+    return false;
+  }
+  // `why` is set on failure only (callers test it afterwards).
+  const std::string entry_why = *why;
+  if (fillRingFrom(ws, band, units, rest, bottom, top, top_first, wall_loop, out, why,
+                   shared_cache))
+    return true;
+  if (*why == "ring sweep too large") return false;
+  const std::string first_reason = *why;
+  *why = entry_why;
+  std::vector<size_t> tried{0};
+  for (double fraction : kRingStartFractions) {
+    const size_t k = std::min(units.size() - 1, size_t(fraction * double(units.size())));
+    if (std::find(tried.begin(), tried.end(), k) != tried.end()) continue;
+    tried.push_back(k);
+    std::vector<size_t> rest_from;
+    const std::vector<TriangleSetUnit> from =
+        triangleSetUnitsFrom(band, units[k].first, &rest_from);
+    if (from.empty()) continue;
+    detail::RingPocketCache cache;  // the pockets depend on the start
+    if (fillRingFrom(ws, band, from, rest_from, bottom, top, top_first, wall_loop, out, why,
+                     &cache)) {
+      *why = entry_why;
+      out->relaxed = true;
+      out->moved_start = true;
+      return true;
+    }
+    if (*why == "ring sweep too large") return false;
+  }
+  *why = first_reason;
+  return false;
 }
 
 // Closed segments (a, b) and (c, d) in the plane meet (exact orient2d).
@@ -1457,6 +1503,7 @@ StatusOr<SlabMesh> fillSlab(const SlabMesh& slab, const CoreGrid& grid,
         part.exception_t1 += ring.rest_t1 ? 1 : 0;
         part.exception_t0 += ring.rest_t0 ? 1 : 0;
         part.relaxed_rings += ring.relaxed ? 1 : 0;
+        part.moved_start_rings += ring.moved_start ? 1 : 0;
         part.ring_tets += ring.tets.size() / 4;
         part.flips += ring.flips;
         part.split_advances += ring.splits;
@@ -1499,6 +1546,7 @@ StatusOr<SlabMesh> fillSlab(const SlabMesh& slab, const CoreGrid& grid,
     local.exception_t1 += part.exception_t1;
     local.exception_t0 += part.exception_t0;
     local.relaxed_rings += part.relaxed_rings;
+    local.moved_start_rings += part.moved_start_rings;
     local.ring_tets += part.ring_tets;
     local.flips += part.flips;
     local.split_advances += part.split_advances;
@@ -1554,6 +1602,7 @@ StatusOr<SlabMesh> fillSlab(const SlabMesh& slab, const CoreGrid& grid,
     stats->core_cells_pinched += local.core_cells_pinched;
     stats->core_pieces_dropped += local.core_pieces_dropped;
     stats->relaxed_rings += local.relaxed_rings;
+    stats->moved_start_rings += local.moved_start_rings;
     stats->flips += local.flips;
     stats->split_advances += local.split_advances;
     stats->pockets += local.pockets;

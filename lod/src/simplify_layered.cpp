@@ -120,6 +120,7 @@ void addStats(HoleFillingStats& sum, const HoleFillingStats& s) {
   sum.core_cells_pinched += s.core_cells_pinched;
   sum.core_pieces_dropped += s.core_pieces_dropped;
   sum.relaxed_rings += s.relaxed_rings;
+  sum.moved_start_rings += s.moved_start_rings;
   sum.flips += s.flips;
   sum.split_advances += s.split_advances;
   sum.pockets += s.pockets;
@@ -1788,6 +1789,10 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
   fallback("budget search attempt failed and was retried at another scale (first: " +
                first_failure + ")",
            report.failed_attempts);
+  fallback(
+      "ring swept from another start along its band: no order of moves worked from its "
+      "first unit",
+      report.fill.moved_start_rings);
   for (const auto& [reason, n] : report.fill.fallbacks)
     fallback("component kept for the fallback coarsening: " + reason, n);
   level.mesh = std::move(chosen.mesh);

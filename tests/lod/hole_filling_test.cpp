@@ -710,3 +710,31 @@ TEST_CASE("measure: hole filling of every liver layer", "[.][hole_filling_measur
   }
   std::printf("all: %zu/%zu filled\n", all_filled, all_components);
 }
+TEST_CASE("hole_filling: a liver ring no sweep from its first unit fills is swept from another "
+          "start",
+          "[hole_filling][data]") {
+  // The liver at 4 x 4 x 5, its third layer as a one-layer slab: from the band's first unit no
+  // order of moves keeps every tet positive (every window, every start arris), so before the
+  // other starts were tried the whole component fell back.
+  const VoxelMeshResult* voxels = test::liverVoxelMesh({4, 4, 5});
+  if (!voxels) return;
+  auto model = analyzeLayeredModel(voxels->mesh);
+  REQUIRE(model.isOk());
+  auto grid = makeCoreGrid(voxels->mesh, 3.0);
+  REQUIRE(grid.isOk());
+  LayerSlab one;
+  one.first_layer = 2;
+  one.layer_count = 1;
+  auto slab = extractSlab(voxels->mesh, *model, one);
+  REQUIRE(slab.isOk());
+  HoleFillingStats stats;
+  auto out = fillSlab(*slab, *grid, {}, &stats);
+  REQUIRE(out.isOk());
+  INFO("fallbacks: " << fallbackText(stats));
+  CHECK(stats.components == 1);
+  CHECK(stats.components_filled == 1);
+  CHECK(stats.moved_start_rings == 1);
+  CHECK(stats.relaxed_rings >= 1);
+  CHECK(fallbackCount(stats) == 0);
+  requireFilledSlab(*slab, *out, *grid, stats);
+}

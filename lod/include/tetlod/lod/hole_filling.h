@@ -138,6 +138,9 @@ struct HoleFillingStats {
   /// Rings whose sweep needed more room than the matched arrises (windows widened: see
   /// fillSlab).
   size_t relaxed_rings = 0;
+  /// Rings swept with the front starting at another unit along the band, after no order of
+  /// moves worked from the first (a start inside a notch; counted in relaxed_rings too).
+  size_t moved_start_rings = 0;
   size_t flips = 0;                ///< T2-tets switching the sweep front's diagonal
   size_t split_advances = 0;       ///< front advances made across the other diagonal (2 tets)
   /// Pocket moves of the ring sweeps (ring_fill.h): ears / notches of the contour cut off by
