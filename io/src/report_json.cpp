@@ -249,6 +249,8 @@ std::string levelReportToJson(const lod::LevelReport& r, int indent) {
                          {"wall_notches", r.fill.wall_notches},
                          {"relaxed_rings", r.fill.relaxed_rings},
                          {"moved_start_rings", r.fill.moved_start_rings},
+                         {"bridged_cores", r.fill.bridged_cores},
+                         {"bridged_pieces", r.fill.bridged_pieces},
                          {"flips", r.fill.flips},
                          {"split_advances", r.fill.split_advances},
                          {"pockets", r.fill.pockets},

@@ -17,7 +17,10 @@
 //    bottom and top contour edge (exact orient2d) with the widest margin.
 // 3. Each ring: units (triangleSetUnits), each matched to its arris by eq. 4-5, then the sweep
 //    (ring_fill.h) with the moves of unit k made at its matched arris; when no order of moves
-//    keeps every tet positive there, the windows are widened step by step.
+//    keeps every tet positive there, the windows are widened step by step, then the front
+//    starts at other units along the band. A cell ring that still fails, in a component with
+//    several core pieces: the pieces joined into one wall by corridors (fillBridgedRing); then
+//    the degenerate core.
 // 4. Validation of the component's new tets: every tet positive (exact), every face shared by
 //    two tets in opposite orientations or on one of the planes or one of the component's lateral
 //    triangles (each used once, same orientation). By the degree argument (ring_fill.h) that
@@ -547,6 +550,74 @@ size_t fillWallNotches(const Workspace& ws, const std::vector<std::array<double,
   return filled;
 }
 
+// The grid points at the corners of `cells`, sorted.
+std::vector<uint32_t> cellCorners(const CoreGrid& grid, const std::vector<uint32_t>& cells) {
+  std::vector<uint32_t> points;
+  for (uint32_t cell : cells) {
+    const size_t i = cell % grid.nx, j = cell / grid.nx;
+    for (size_t dj = 0; dj < 2; ++dj) {
+      for (size_t di = 0; di < 2; ++di) points.push_back(uint32_t(grid.pointIndex(i + di, j + dj)));
+    }
+  }
+  std::sort(points.begin(), points.end());
+  points.erase(std::unique(points.begin(), points.end()), points.end());
+  return points;
+}
+
+// The core of one piece of cells: a bottom and a top vertex at every corner of its cells (in
+// grid point order), and the cells' 6 tets each appended to `tets`.
+struct PieceCore {
+  std::vector<uint32_t> points;     // grid point indices, sorted
+  std::vector<uint32_t> vertex_of;  // per point: bottom, top
+
+  PieceCore(Workspace& ws, const CoreGrid& grid, const std::vector<uint32_t>& cells,
+            std::vector<uint32_t>& tets)
+      : points(cellCorners(grid, cells)) {
+    const size_t px = grid.nx + 1;
+    vertex_of.resize(2 * points.size());
+    for (size_t k = 0; k < points.size(); ++k) {
+      const float x = grid.xs[points[k] % px], y = grid.ys[points[k] / px];
+      vertex_of[2 * k] = ws.addCoreVertex(x, y, false);
+      vertex_of[2 * k + 1] = ws.addCoreVertex(x, y, true);
+    }
+    for (uint32_t cell : cells) {
+      const size_t i = cell % grid.nx, j = cell / grid.nx;
+      uint32_t corner[8];
+      for (int k = 0; k < 8; ++k) {
+        corner[k] = vertex(uint32_t(grid.pointIndex(i + size_t(k & 1), j + size_t(k >> 1 & 1))),
+                           (k & 4) != 0);
+      }
+      for (int t = 0; t < 6; ++t) {
+        for (int v = 0; v < 4; ++v) tets.push_back(corner[detail::kCubeTets[t][v]]);
+      }
+    }
+  }
+  uint32_t vertex(uint32_t g, bool on_top) const {
+    const size_t k = size_t(std::lower_bound(points.begin(), points.end(), g) - points.begin());
+    return vertex_of[2 * k + (on_top ? 1 : 0)];
+  }
+  bool has(uint32_t g) const { return std::binary_search(points.begin(), points.end(), g); }
+};
+
+// One wall loop as the sweep takes it: per arris its bottom and top vertex, and per wall quad
+// (arris r -> r + 1) whether its Kuhn diagonal joins the bottom of r to the top of r + 1.
+struct WallArrises {
+  std::vector<uint32_t> bottom, top;
+  std::vector<uint8_t> top_first;
+};
+
+WallArrises wallArrises(const PieceCore& core, const WallLoop& loop) {
+  WallArrises w;
+  for (size_t r = 0; r < loop.points.size(); ++r) {
+    w.bottom.push_back(core.vertex(loop.points[r], false));
+    w.top.push_back(core.vertex(loop.points[r], true));
+    // Kuhn split: a wall square's diagonal joins the bottom of its lower grid point to the top
+    // of its higher one, so walking toward higher indices the top end goes first.
+    w.top_first.push_back(loop.points[(r + 1) % loop.points.size()] > loop.points[r] ? 1 : 0);
+  }
+  return w;
+}
+
 // ---- one ring ------------------------------------------------------------------------------
 
 struct RingOutcome {
@@ -562,6 +633,22 @@ struct RingOutcome {
   bool relaxed = false;
   bool moved_start = false;
 };
+
+// A ring's counts added to a component's.
+void addRing(HoleFillingStats& part, const RingOutcome& ring) {
+  ++part.rings;
+  part.units += ring.units;
+  part.pentahedra += ring.quads;
+  part.exception_t1 += ring.rest_t1 ? 1 : 0;
+  part.exception_t0 += ring.rest_t0 ? 1 : 0;
+  part.relaxed_rings += ring.relaxed ? 1 : 0;
+  part.moved_start_rings += ring.moved_start ? 1 : 0;
+  part.ring_tets += ring.tets.size() / 4;
+  part.flips += ring.flips;
+  part.split_advances += ring.splits;
+  part.pockets += ring.pockets;
+  part.pocket_tets += ring.pocket_tets;
+}
 
 // Eq. 4 distance, then the xy distance from the arris to the unit's centroid (ties of eq. 4 are
 // common: every arris of a wall parallel to the unit's planes is as near), in that order.
@@ -958,6 +1045,198 @@ bool fillSingleArris(Workspace& ws, const LateralBand& band, int samples, RingOu
   return true;
 }
 
+// A core of several pieces (a component whose cells fall apart in lobes joined by a neck the
+// largest piece's ring cannot see through): the pieces are joined into one wall by corridors,
+// each a straight row of arrises (at most the grid spacing apart) from a wall point of the
+// wall so far to one of the next piece, walked there and back like section 3.5's path of
+// arrises (each corridor quad keeps one diagonal, so its two triangles are faces shared by
+// ring tets on its two sides). A corridor meets no contour edge of either plane and no wall
+// edge but at its ends, and leaves both walls outward. The pieces are taken largest first and
+// each joined by the shortest clear corridor; a piece that none reaches, or with a hole in
+// its wall, or touching another piece at a grid point, is left to the ring. The result is
+// validated with the component like any other.
+bool fillBridgedRing(Workspace& ws, const CoreGrid& grid, const LateralBand& band,
+                     const std::vector<const std::vector<uint32_t>*>& pieces, bool notches,
+                     const std::vector<LateralTriangle>& lateral, std::vector<uint32_t>* tets,
+                     HoleFillingStats* part, RingOutcome* ring, std::string* why) {
+  const size_t px = grid.nx + 1;
+  struct Kept {
+    const std::vector<uint32_t>* cells;
+    std::vector<uint32_t> points;  // the piece's cell corners, sorted
+    WallLoop loop;
+  };
+  std::vector<Kept> kept;
+  for (const std::vector<uint32_t>* cells : pieces) {
+    std::vector<WallLoop> loops = wallLoops(grid, *cells);
+    if (loops.size() != 1 || loops[0].hole) continue;
+    Kept k{cells, cellCorners(grid, *cells), std::move(loops[0])};
+    bool touches = false;
+    for (const Kept& other : kept) {
+      for (uint32_t g : k.points)
+        touches = touches || std::binary_search(other.points.begin(), other.points.end(), g);
+    }
+    if (!touches) kept.push_back(std::move(k));
+  }
+  if (kept.size() < 2) return false;
+  // Per piece: its core tets, its wall (notches filled) and the wall's xy points.
+  std::vector<std::vector<uint32_t>> piece_tets(kept.size());
+  std::vector<WallArrises> walls;
+  std::vector<size_t> piece_notches(kept.size(), 0);
+  std::vector<std::array<double, 2>> obstacles;
+  for (const Kept& k : kept) {
+    for (uint32_t g : k.loop.points)
+      obstacles.push_back({double(grid.xs[g % px]), double(grid.ys[g / px])});
+  }
+  for (size_t p = 0; p < kept.size(); ++p) {
+    const PieceCore core(ws, grid, *kept[p].cells, piece_tets[p]);
+    walls.push_back(wallArrises(core, kept[p].loop));
+    if (notches) {
+      piece_notches[p] = fillWallNotches(ws, obstacles, lateral, walls[p].bottom, walls[p].top,
+                                         walls[p].top_first, piece_tets[p]);
+    }
+  }
+  auto cellHolds = [&](const Kept& k, const double* q) {
+    const auto locate = [](const std::vector<float>& xs, double x) -> int64_t {
+      const auto it = std::upper_bound(xs.begin(), xs.end(), x);
+      return int64_t(it - xs.begin()) - 1;
+    };
+    const int64_t i = locate(grid.xs, q[0]), j = locate(grid.ys, q[1]);
+    if (i < 0 || j < 0 || i >= int64_t(grid.nx) || j >= int64_t(grid.ny)) return false;
+    return std::binary_search(k.cells->begin(), k.cells->end(),
+                              uint32_t(grid.cellIndex(size_t(i), size_t(j))));
+  };
+  // Contour edges of both planes, and every wall edge, as xy segments of vertex ids.
+  std::vector<std::pair<uint32_t, uint32_t>> contour;
+  for (const std::vector<uint32_t>* loop : {&band.bottom_loop, &band.top_loop}) {
+    for (size_t k = 0; k < loop->size(); ++k)
+      contour.push_back({(*loop)[k], (*loop)[(k + 1) % loop->size()]});
+  }
+  // The wall so far (piece 0, then the joined pieces and corridors), with a flag per arris:
+  // 1 for a corridor arris (not a corridor end), 0 for a piece's wall point.
+  WallArrises joined = walls[0];
+  std::vector<uint8_t> corridor(joined.bottom.size(), 0);
+  std::vector<uint32_t> all_tets = piece_tets[0];
+  size_t cells_used = kept[0].cells->size(), notches_used = piece_notches[0], joined_pieces = 1;
+  std::vector<uint8_t> attached(kept.size(), 0);
+  attached[0] = 1;
+  const double h = grid.h;
+  for (size_t p = 1; p < kept.size(); ++p) {
+    const WallArrises& w = walls[p];
+    // Candidate pairs, shortest first.
+    std::vector<std::tuple<double, size_t, size_t>> pairs;
+    for (size_t i = 0; i < joined.bottom.size(); ++i) {
+      if (corridor[i]) continue;
+      const double* a = ws.at(joined.bottom[i]);
+      for (size_t j = 0; j < w.bottom.size(); ++j) {
+        const double* b = ws.at(w.bottom[j]);
+        pairs.emplace_back((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]), i, j);
+      }
+    }
+    constexpr size_t kTried = 64;
+    const size_t tried = std::min(kTried, pairs.size());
+    std::partial_sort(pairs.begin(), pairs.begin() + std::ptrdiff_t(tried), pairs.end());
+    size_t best_i = SIZE_MAX, best_j = SIZE_MAX;
+    for (size_t t = 0; t < tried && best_i == SIZE_MAX; ++t) {
+      const size_t i = std::get<1>(pairs[t]), j = std::get<2>(pairs[t]);
+      const double* a = ws.at(joined.bottom[i]);
+      const double* b = ws.at(w.bottom[j]);
+      bool clear = true;
+      for (const auto& e : contour) {
+        if (segmentsMeet(a, b, ws.at(e.first), ws.at(e.second))) {
+          clear = false;
+          break;
+        }
+      }
+      // Wall edges: of the joined wall, of this piece and of the pieces not joined yet.
+      auto clearOf = [&](const WallArrises& wall, uint32_t end) {
+        const size_t n = wall.bottom.size();
+        for (size_t r = 0; r < n && clear; ++r) {
+          const uint32_t u = wall.bottom[r], v = wall.bottom[(r + 1) % n];
+          const double* pu = ws.at(u);
+          const double* pv = ws.at(v);
+          const bool at_u = pu[0] == ws.at(end)[0] && pu[1] == ws.at(end)[1];
+          const bool at_v = pv[0] == ws.at(end)[0] && pv[1] == ws.at(end)[1];
+          if (at_u || at_v) {
+            // An edge at the corridor's end: only a collinear overlap is a meeting.
+            const double* other = at_u ? pv : pu;
+            if (orient2d(a, b, other) == 0 && segmentsMeet(a, b, other, other)) clear = false;
+          } else if (segmentsMeet(a, b, pu, pv)) {
+            clear = false;
+          }
+        }
+      };
+      if (clear) clearOf(joined, joined.bottom[i]);
+      if (clear) clearOf(w, w.bottom[j]);
+      for (size_t q = 1; q < kept.size() && clear; ++q) {
+        if (q != p && !attached[q]) clearOf(walls[q], w.bottom[j]);
+      }
+      if (!clear) continue;
+      // Both ends leave their walls outward: the corridor's first and last bit are in no cell.
+      const double len = std::sqrt(std::get<0>(pairs[t]));
+      if (!(len > 0)) continue;
+      const double eps = std::min(0.25 * h, 0.5 * len) / len;
+      const double qa[2] = {a[0] + eps * (b[0] - a[0]), a[1] + eps * (b[1] - a[1])};
+      const double qb[2] = {b[0] + eps * (a[0] - b[0]), b[1] + eps * (a[1] - b[1])};
+      bool inside = false;
+      for (const Kept& k : kept) inside = inside || cellHolds(k, qa) || cellHolds(k, qb);
+      if (inside) continue;
+      best_i = i;
+      best_j = j;
+    }
+    if (best_i == SIZE_MAX) continue;
+    // The corridor's inner arrises, then the splice after arris best_i.
+    const double* a = ws.at(joined.bottom[best_i]);
+    const double* b = ws.at(w.bottom[best_j]);
+    const double len = std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]));
+    const size_t inner = size_t(std::max(0.0, std::ceil(len / h) - 1.0));
+    std::vector<uint32_t> cb, ct;
+    for (size_t m = 1; m <= inner; ++m) {
+      const double t = double(m) / double(inner + 1);
+      const float x = float(a[0] + t * (b[0] - a[0])), y = float(a[1] + t * (b[1] - a[1]));
+      cb.push_back(ws.addCoreVertex(x, y, false));
+      ct.push_back(ws.addCoreVertex(x, y, true));
+    }
+    WallArrises ins;
+    std::vector<uint8_t> ins_corridor;
+    auto push = [&](uint32_t bottom, uint32_t top, uint8_t first, uint8_t is_corridor) {
+      ins.bottom.push_back(bottom);
+      ins.top.push_back(top);
+      ins.top_first.push_back(first);
+      ins_corridor.push_back(is_corridor);
+    };
+    for (size_t m = 0; m < inner; ++m) push(cb[m], ct[m], 1, 1);
+    const size_t n = w.bottom.size();
+    for (size_t r = 0; r < n; ++r) {
+      const size_t k = (best_j + r) % n;
+      push(w.bottom[k], w.top[k], w.top_first[k], 0);
+    }
+    push(w.bottom[best_j], w.top[best_j], 0, 0);
+    for (size_t m = inner; m-- > 0;) push(cb[m], ct[m], 0, 1);
+    push(joined.bottom[best_i], joined.top[best_i], joined.top_first[best_i], 0);
+    joined.top_first[best_i] = 1;
+    const auto at = std::ptrdiff_t(best_i + 1);
+    joined.bottom.insert(joined.bottom.begin() + at, ins.bottom.begin(), ins.bottom.end());
+    joined.top.insert(joined.top.begin() + at, ins.top.begin(), ins.top.end());
+    joined.top_first.insert(joined.top_first.begin() + at, ins.top_first.begin(),
+                            ins.top_first.end());
+    corridor.insert(corridor.begin() + at, ins_corridor.begin(), ins_corridor.end());
+    all_tets.insert(all_tets.end(), piece_tets[p].begin(), piece_tets[p].end());
+    cells_used += kept[p].cells->size();
+    notches_used += piece_notches[p];
+    attached[p] = 1;
+    ++joined_pieces;
+  }
+  if (joined_pieces < 2) return false;
+  if (!fillRing(ws, band, joined.bottom, joined.top, joined.top_first, true, ring, why))
+    return false;
+  tets->assign(all_tets.begin(), all_tets.end());
+  part->core_cells = cells_used;
+  part->core_tets = 6 * cells_used + 3 * notches_used;
+  part->wall_notches = notches_used;
+  part->bridged_pieces = joined_pieces - 1;
+  return true;
+}
+
 // ---- validation ----------------------------------------------------------------------------
 
 // A triangle by its sorted vertices and whether its orientation is that of the sorted order.
@@ -1334,6 +1613,7 @@ StatusOr<SlabMesh> fillSlab(const SlabMesh& slab, const CoreGrid& grid,
   }
   std::vector<uint32_t> core_piece(component_count, kNone);
   std::vector<size_t> pieces_in(component_count, 0);
+  std::vector<std::vector<uint32_t>> pieces_of(component_count);
   for (size_t pc = 0; pc < piece_cells.size(); ++pc) {
     // Every cell of a piece lies in one component (neighbouring cells share a face inside it).
     uint32_t owner = kNone;
@@ -1346,6 +1626,7 @@ StatusOr<SlabMesh> fillSlab(const SlabMesh& slab, const CoreGrid& grid,
     }
     if (mixed || owner == kNone) continue;  // cannot happen: C-boxes lie inside one component
     ++pieces_in[owner];
+    pieces_of[owner].push_back(uint32_t(pc));
     const uint32_t best = core_piece[owner];
     if (best == kNone || piece_cells[pc].size() > piece_cells[best].size()) core_piece[owner] = uint32_t(pc);
   }
@@ -1399,37 +1680,7 @@ StatusOr<SlabMesh> fillSlab(const SlabMesh& slab, const CoreGrid& grid,
       const std::vector<uint32_t>& piece_list = piece_cells[core_piece[c]];
       part.core_pieces_dropped = pieces_in[c] - 1;
       std::vector<WallLoop> loops = wallLoops(grid, piece_list);
-      // Core vertices: every corner of the piece's cells, bottom then top, in grid point order.
-      std::vector<uint32_t> points;
-      for (uint32_t cell : piece_list) {
-        const size_t i = cell % grid.nx, j = cell / grid.nx;
-        for (size_t dj = 0; dj < 2; ++dj) {
-          for (size_t di = 0; di < 2; ++di) points.push_back(uint32_t(grid.pointIndex(i + di, j + dj)));
-        }
-      }
-      std::sort(points.begin(), points.end());
-      points.erase(std::unique(points.begin(), points.end()), points.end());
-      std::vector<uint32_t> vertex_of(2 * points.size());
-      for (size_t k = 0; k < points.size(); ++k) {
-        const float x = grid.xs[points[k] % px], y = grid.ys[points[k] / px];
-        vertex_of[2 * k] = ws.addCoreVertex(x, y, false);
-        vertex_of[2 * k + 1] = ws.addCoreVertex(x, y, true);
-      }
-      auto coreVertex = [&](uint32_t g, bool on_top) {
-        const size_t k = size_t(std::lower_bound(points.begin(), points.end(), g) - points.begin());
-        return vertex_of[2 * k + (on_top ? 1 : 0)];
-      };
-      for (uint32_t cell : piece_list) {
-        const size_t i = cell % grid.nx, j = cell / grid.nx;
-        uint32_t corner[8];
-        for (int k = 0; k < 8; ++k) {
-          corner[k] = coreVertex(uint32_t(grid.pointIndex(i + size_t(k & 1), j + size_t(k >> 1 & 1))),
-                                 (k & 4) != 0);
-        }
-        for (int t = 0; t < 6; ++t) {
-          for (int v = 0; v < 4; ++v) tets.push_back(corner[detail::kCubeTets[t][v]]);
-        }
-      }
+      const PieceCore core(ws, grid, piece_list, tets);
       part.core_cells = piece_list.size();
       part.core_tets = 6 * piece_list.size();
       // Pairing of bands and wall loops.
@@ -1465,16 +1716,10 @@ StatusOr<SlabMesh> fillSlab(const SlabMesh& slab, const CoreGrid& grid,
       }
       for (const auto& ring_pair : rings) {
         if (!reason.empty()) break;
-        const WallLoop& loop = loops[ring_pair.second];
-        std::vector<uint32_t> bottom, top;
-        std::vector<uint8_t> top_first;
-        for (size_t r = 0; r < loop.points.size(); ++r) {
-          bottom.push_back(coreVertex(loop.points[r], false));
-          top.push_back(coreVertex(loop.points[r], true));
-          // Kuhn split: a wall square's diagonal joins the bottom of its lower grid point to the
-          // top of its higher one, so walking toward higher indices the top end goes first.
-          top_first.push_back(loop.points[(r + 1) % loop.points.size()] > loop.points[r] ? 1 : 0);
-        }
+        WallArrises wall = wallArrises(core, loops[ring_pair.second]);
+        std::vector<uint32_t>& bottom = wall.bottom;
+        std::vector<uint32_t>& top = wall.top;
+        std::vector<uint8_t>& top_first = wall.top_first;
         if (options.fill_wall_notches) {
           std::vector<std::array<double, 2>> obstacles;
           for (const WallLoop& other : loops) {
@@ -1497,18 +1742,37 @@ StatusOr<SlabMesh> fillSlab(const SlabMesh& slab, const CoreGrid& grid,
           break;
         }
         tets.insert(tets.end(), ring.tets.begin(), ring.tets.end());
-        ++part.rings;
-        part.units += ring.units;
-        part.pentahedra += ring.quads;
-        part.exception_t1 += ring.rest_t1 ? 1 : 0;
-        part.exception_t0 += ring.rest_t0 ? 1 : 0;
-        part.relaxed_rings += ring.relaxed ? 1 : 0;
-        part.moved_start_rings += ring.moved_start ? 1 : 0;
-        part.ring_tets += ring.tets.size() / 4;
-        part.flips += ring.flips;
-        part.split_advances += ring.splits;
-        part.pockets += ring.pockets;
-        part.pocket_tets += ring.pocket_tets;
+        addRing(part, ring);
+      }
+    }
+    if (ring_failed && holes.empty() && pieces_in[c] > 1) {
+      // A lobe of the component whose cells the largest piece's ring cannot reach: the pieces
+      // joined by corridors into one wall.
+      std::vector<uint32_t> order = pieces_of[c];
+      std::stable_sort(order.begin(), order.end(), [&](uint32_t x, uint32_t y) {
+        return piece_cells[x].size() > piece_cells[y].size();
+      });
+      std::vector<const std::vector<uint32_t>*> list;
+      for (uint32_t pc : order) list.push_back(&piece_cells[pc]);
+      std::vector<LateralTriangle> lateral;
+      for (size_t b : bands_of[c]) {
+        lateral.insert(lateral.end(), bands[b].band.triangles.begin(),
+                       bands[b].band.triangles.end());
+      }
+      std::vector<uint32_t> bridged;
+      HoleFillingStats bridged_part;
+      RingOutcome ring;
+      std::string bridge_reason;
+      if (fillBridgedRing(ws, grid, bands[outer[0]].band, list, options.fill_wall_notches, lateral,
+                          &bridged, &bridged_part, &ring, &bridge_reason)) {
+        bridged.insert(bridged.end(), ring.tets.begin(), ring.tets.end());
+        addRing(bridged_part, ring);
+        bridged_part.core_pieces_dropped = pieces_in[c] - 1 - bridged_part.bridged_pieces;
+        bridged_part.bridged_cores = 1;
+        tets = std::move(bridged);
+        part = bridged_part;
+        reason.clear();
+        ring_failed = false;
       }
     }
     if (ring_failed && holes.empty()) {
@@ -1538,6 +1802,8 @@ StatusOr<SlabMesh> fillSlab(const SlabMesh& slab, const CoreGrid& grid,
     local.core_tets += part.core_tets;
     local.wall_notches += part.wall_notches;
     local.core_pieces_dropped += part.core_pieces_dropped;
+    local.bridged_cores += part.bridged_cores;
+    local.bridged_pieces += part.bridged_pieces;
     local.degenerate_cores += part.degenerate_cores;
     local.arris_paths += part.arris_paths;
     local.rings += part.rings;
@@ -1601,6 +1867,8 @@ StatusOr<SlabMesh> fillSlab(const SlabMesh& slab, const CoreGrid& grid,
     stats->core_cells_cleared += local.core_cells_cleared;
     stats->core_cells_pinched += local.core_cells_pinched;
     stats->core_pieces_dropped += local.core_pieces_dropped;
+    stats->bridged_cores += local.bridged_cores;
+    stats->bridged_pieces += local.bridged_pieces;
     stats->relaxed_rings += local.relaxed_rings;
     stats->moved_start_rings += local.moved_start_rings;
     stats->flips += local.flips;

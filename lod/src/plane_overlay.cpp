@@ -621,14 +621,22 @@ StatusOr<PlaneOverlay> overlayPlaneTriangulations(const PlaneOverlayInput& input
         // the nearest float around it that does not (the later rounds repair the rest).
         const auto candidates = roundingCandidates(exact);
         std::array<float, 2> x = candidates[0];
+        bool valid = false;
         for (const auto& candidate : candidates) {
           const std::array<double, 2> q{double(candidate[0]), double(candidate[1])};
           if (splitIsValid(s, piece_s[0], piece_s[1], q, true) &&
               splitIsValid(t, piece_t[0], piece_t[1], q, true)) {
             if (candidate != candidates[0]) ++out.rounding_choices;
             x = candidate;
+            valid = true;
             break;
           }
+        }
+        // No float point fits between this round's points next to it: the crossing waits for
+        // the next round, where those points are on the segments and may be snapped to.
+        if (!valid && (slot[s] >= 0 || slot[t] >= 0)) {
+          deferred = true;
+          continue;
         }
         if (!std::isfinite(x[0]) || !std::isfinite(x[1]))
           return Status(StatusCode::kInternal,

@@ -119,6 +119,8 @@ void addStats(HoleFillingStats& sum, const HoleFillingStats& s) {
   sum.core_cells_cleared += s.core_cells_cleared;
   sum.core_cells_pinched += s.core_cells_pinched;
   sum.core_pieces_dropped += s.core_pieces_dropped;
+  sum.bridged_cores += s.bridged_cores;
+  sum.bridged_pieces += s.bridged_pieces;
   sum.relaxed_rings += s.relaxed_rings;
   sum.moved_start_rings += s.moved_start_rings;
   sum.flips += s.flips;
@@ -1793,6 +1795,11 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
       "ring swept from another start along its band: no order of moves worked from its "
       "first unit",
       report.fill.moved_start_rings);
+  fallback(
+      "core pieces joined by corridors of arrises: the largest piece's ring could not reach "
+      "the component's other lobes (" +
+          std::to_string(report.fill.bridged_pieces) + " pieces joined)",
+      report.fill.bridged_cores);
   for (const auto& [reason, n] : report.fill.fallbacks)
     fallback("component kept for the fallback coarsening: " + reason, n);
   level.mesh = std::move(chosen.mesh);

@@ -738,3 +738,35 @@ TEST_CASE("hole_filling: a liver ring no sweep from its first unit fills is swep
   CHECK(fallbackCount(stats) == 0);
   requireFilledSlab(*slab, *out, *grid, stats);
 }
+TEST_CASE(
+    "hole_filling: a liver layer whose core falls apart in two pieces gets one wall "
+    "through a corridor",
+    "[hole_filling][data]") {
+  // The liver at 12 x 12 x 5, its seventh layer as a one-layer slab, cells of 5 mm: the core
+  // has two 4-connected pieces and the ring around the larger one cannot be swept (the other
+  // lobe is out of its sight). Before the corridors the component got a degenerate core.
+  const VoxelMeshResult* voxels = test::liverVoxelMesh({12, 12, 5});
+  if (!voxels) return;
+  auto model = analyzeLayeredModel(voxels->mesh);
+  REQUIRE(model.isOk());
+  auto grid = makeCoreGrid(voxels->mesh, 5.0);
+  REQUIRE(grid.isOk());
+  LayerSlab one;
+  one.first_layer = 6;
+  one.layer_count = 1;
+  auto slab = extractSlab(voxels->mesh, *model, one);
+  REQUIRE(slab.isOk());
+  HoleFillingStats stats;
+  auto out = fillSlab(*slab, *grid, {}, &stats);
+  REQUIRE(out.isOk());
+  INFO("fallbacks: " << fallbackText(stats));
+  CHECK(stats.components == 1);
+  CHECK(stats.components_filled == 1);
+  CHECK(stats.bridged_cores == 1);
+  CHECK(stats.bridged_pieces >= 1);
+  CHECK(stats.degenerate_cores == 0);
+  CHECK(stats.rings == 1);
+  CHECK(stats.core_tets >= 6 * stats.core_cells);
+  CHECK(fallbackCount(stats) == 0);
+  requireFilledSlab(*slab, *out, *grid, stats);
+}

@@ -135,6 +135,10 @@ struct HoleFillingStats {
   size_t core_cells_cleared = 0;   ///< C-cells unused: their grown box meets the lateral surface
   size_t core_cells_pinched = 0;   ///< C-cells dropped so that every core wall is a simple loop
   size_t core_pieces_dropped = 0;  ///< smaller core pieces of a component, left to its ring
+  /// Components whose largest core piece's ring could not be swept, filled with their pieces
+  /// joined by corridors of arrises into one wall (fillSlab), and the pieces so joined.
+  size_t bridged_cores = 0;
+  size_t bridged_pieces = 0;
   /// Rings whose sweep needed more room than the matched arrises (windows widened: see
   /// fillSlab).
   size_t relaxed_rings = 0;
@@ -157,8 +161,8 @@ struct HoleFillingStats {
 /// flagged kSlabVertexCore, input_vertex kNoInputVertex) and its ring tets; the others keep
 /// their tets. Unused vertices are dropped. The plane vertices of a filled component are then
 /// only contour and core vertices, so the fallback (coarsenSlabInterior, which moves neither)
-/// leaves it alone. The result satisfies the SlabMesh invariants. Errors: kInvalidArgument when `slab` breaks
-/// them (a bug in the caller).
+/// leaves it alone. The result satisfies the SlabMesh invariants. Errors: kInvalidArgument when
+/// `slab` breaks them (a bug in the caller).
 ///
 /// Per component (see hole_filling.cpp for the whole argument): core cells (options.cell_rule,
 /// clearance, pinch rule, the largest 4-connected piece only); one ring per band, the outer
@@ -167,9 +171,12 @@ struct HoleFillingStats {
 /// nearer arris in xy), unit 0 over the whole wall, unit k over a window after unit k - 1's
 /// arris; with more units than arrises consecutive units may share one. The sweep first makes
 /// each unit's moves at its arris (the paper's Fig. 8 / pentahedra when those tets are
-/// positive), then widens the windows and shifts the start arris (relaxed_rings). Tets are
-/// emitted per component in order: core cells (cell index order, voxel mesher's Kuhn order),
-/// wall notch prisms, rings (outer first); stats are added to `stats`.
+/// positive), then widens the windows and shifts the start arris (relaxed_rings), then starts
+/// the front at other units along the band (moved_start_rings). When the ring around the
+/// largest core piece cannot be swept and the component has other pieces, they are joined to
+/// it by corridors of arrises into one wall (bridged_cores); only then the degenerate core.
+/// Tets are emitted per component in order: core cells (cell index order, voxel mesher's Kuhn
+/// order), wall notch prisms, rings (outer first); stats are added to `stats`.
 StatusOr<SlabMesh> fillSlab(const SlabMesh& slab, const CoreGrid& grid,
                             const HoleFillingOptions& options = {},
                             HoleFillingStats* stats = nullptr);
