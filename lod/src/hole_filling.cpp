@@ -386,6 +386,20 @@ std::vector<WallLoop> wallLoops(const CoreGrid& grid, const std::vector<uint32_t
   return loops;
 }
 
+// The grid points at the corners of `cells`, sorted.
+std::vector<uint32_t> cellCorners(const CoreGrid& grid, const std::vector<uint32_t>& cells) {
+  std::vector<uint32_t> points;
+  for (uint32_t cell : cells) {
+    const size_t i = cell % grid.nx, j = cell / grid.nx;
+    for (size_t dj = 0; dj < 2; ++dj) {
+      for (size_t di = 0; di < 2; ++di) points.push_back(uint32_t(grid.pointIndex(i + di, j + dj)));
+    }
+  }
+  std::sort(points.begin(), points.end());
+  points.erase(std::unique(points.begin(), points.end()), points.end());
+  return points;
+}
+
 // Drops kept cells at grid points where two kept cells meet only at the point (hex_core's rule
 // in one slab: the kept cell with the fewest kept side neighbours, ties: the higher index),
 // until none is left. Returns the cells dropped.
@@ -402,15 +416,7 @@ size_t dropPinchingCells(const CoreGrid& grid, std::vector<uint8_t>& kept,
   bool changed = true;
   while (changed) {
     changed = false;
-    std::vector<uint32_t> points;
-    for (uint32_t c : cells) {
-      const size_t i = c % grid.nx, j = c / grid.nx;
-      for (size_t dj = 0; dj < 2; ++dj) {
-        for (size_t di = 0; di < 2; ++di) points.push_back(uint32_t(grid.pointIndex(i + di, j + dj)));
-      }
-    }
-    std::sort(points.begin(), points.end());
-    points.erase(std::unique(points.begin(), points.end()), points.end());
+    const std::vector<uint32_t> points = cellCorners(grid, cells);
     for (uint32_t g : points) {
       const int64_t i = int64_t(g % (grid.nx + 1)), j = int64_t(g / (grid.nx + 1));
       while (true) {
@@ -548,20 +554,6 @@ size_t fillWallNotches(const Workspace& ws, const std::vector<std::array<double,
     }
   }
   return filled;
-}
-
-// The grid points at the corners of `cells`, sorted.
-std::vector<uint32_t> cellCorners(const CoreGrid& grid, const std::vector<uint32_t>& cells) {
-  std::vector<uint32_t> points;
-  for (uint32_t cell : cells) {
-    const size_t i = cell % grid.nx, j = cell / grid.nx;
-    for (size_t dj = 0; dj < 2; ++dj) {
-      for (size_t di = 0; di < 2; ++di) points.push_back(uint32_t(grid.pointIndex(i + di, j + dj)));
-    }
-  }
-  std::sort(points.begin(), points.end());
-  points.erase(std::unique(points.begin(), points.end()), points.end());
-  return points;
 }
 
 // The core of one piece of cells: a bottom and a top vertex at every corner of its cells (in

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdio>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -710,33 +711,49 @@ TEST_CASE("measure: hole filling of every liver layer", "[.][hole_filling_measur
   }
   std::printf("all: %zu/%zu filled\n", all_filled, all_components);
 }
-TEST_CASE("hole_filling: a liver ring no sweep from its first unit fills is swept from another "
-          "start",
-          "[hole_filling][data]") {
-  // The liver at 4 x 4 x 5, its third layer as a one-layer slab: from the band's first unit no
-  // order of moves keeps every tet positive (every window, every start arris), so before the
-  // other starts were tried the whole component fell back.
-  const VoxelMeshResult* voxels = test::liverVoxelMesh({4, 4, 5});
-  if (!voxels) return;
+// One layer of the liver (downsampled by `d` x `d` x 5) as a one-layer slab, filled with cells
+// of `h` mm: the slab, the grid, the result and its stats.
+struct LiverLayerFill {
+  SlabMesh slab;
+  CoreGrid grid;
+  SlabMesh out;
+  HoleFillingStats stats;
+};
+std::optional<LiverLayerFill> fillLiverLayer(int d, size_t layer, double h) {
+  const VoxelMeshResult* voxels = test::liverVoxelMesh({d, d, 5});
+  if (!voxels) return std::nullopt;
   auto model = analyzeLayeredModel(voxels->mesh);
   REQUIRE(model.isOk());
-  auto grid = makeCoreGrid(voxels->mesh, 3.0);
+  auto grid = makeCoreGrid(voxels->mesh, h);
   REQUIRE(grid.isOk());
   LayerSlab one;
-  one.first_layer = 2;
+  one.first_layer = layer;
   one.layer_count = 1;
   auto slab = extractSlab(voxels->mesh, *model, one);
   REQUIRE(slab.isOk());
-  HoleFillingStats stats;
-  auto out = fillSlab(*slab, *grid, {}, &stats);
+  LiverLayerFill f{*slab, *grid, {}, {}};
+  auto out = fillSlab(f.slab, f.grid, {}, &f.stats);
   REQUIRE(out.isOk());
-  INFO("fallbacks: " << fallbackText(stats));
-  CHECK(stats.components == 1);
-  CHECK(stats.components_filled == 1);
-  CHECK(stats.moved_start_rings == 1);
-  CHECK(stats.relaxed_rings >= 1);
-  CHECK(fallbackCount(stats) == 0);
-  requireFilledSlab(*slab, *out, *grid, stats);
+  f.out = std::move(out).value();
+  return f;
+}
+
+TEST_CASE(
+    "hole_filling: a liver ring no sweep from its first unit fills is swept from another "
+    "start",
+    "[hole_filling][data]") {
+  // The liver at 4 x 4 x 5, its third layer as a one-layer slab: from the band's first unit no
+  // order of moves keeps every tet positive (every window, every start arris), so before the
+  // other starts were tried the whole component fell back.
+  const auto f = fillLiverLayer(4, 2, 3.0);
+  if (!f) return;
+  INFO("fallbacks: " << fallbackText(f->stats));
+  CHECK(f->stats.components == 1);
+  CHECK(f->stats.components_filled == 1);
+  CHECK(f->stats.moved_start_rings == 1);
+  CHECK(f->stats.relaxed_rings >= 1);
+  CHECK(fallbackCount(f->stats) == 0);
+  requireFilledSlab(f->slab, f->out, f->grid, f->stats);
 }
 TEST_CASE(
     "hole_filling: a liver layer whose core falls apart in two pieces gets one wall "
@@ -745,28 +762,16 @@ TEST_CASE(
   // The liver at 12 x 12 x 5, its seventh layer as a one-layer slab, cells of 5 mm: the core
   // has two 4-connected pieces and the ring around the larger one cannot be swept (the other
   // lobe is out of its sight). Before the corridors the component got a degenerate core.
-  const VoxelMeshResult* voxels = test::liverVoxelMesh({12, 12, 5});
-  if (!voxels) return;
-  auto model = analyzeLayeredModel(voxels->mesh);
-  REQUIRE(model.isOk());
-  auto grid = makeCoreGrid(voxels->mesh, 5.0);
-  REQUIRE(grid.isOk());
-  LayerSlab one;
-  one.first_layer = 6;
-  one.layer_count = 1;
-  auto slab = extractSlab(voxels->mesh, *model, one);
-  REQUIRE(slab.isOk());
-  HoleFillingStats stats;
-  auto out = fillSlab(*slab, *grid, {}, &stats);
-  REQUIRE(out.isOk());
-  INFO("fallbacks: " << fallbackText(stats));
-  CHECK(stats.components == 1);
-  CHECK(stats.components_filled == 1);
-  CHECK(stats.bridged_cores == 1);
-  CHECK(stats.bridged_pieces >= 1);
-  CHECK(stats.degenerate_cores == 0);
-  CHECK(stats.rings == 1);
-  CHECK(stats.core_tets >= 6 * stats.core_cells);
-  CHECK(fallbackCount(stats) == 0);
-  requireFilledSlab(*slab, *out, *grid, stats);
+  const auto f = fillLiverLayer(12, 6, 5.0);
+  if (!f) return;
+  INFO("fallbacks: " << fallbackText(f->stats));
+  CHECK(f->stats.components == 1);
+  CHECK(f->stats.components_filled == 1);
+  CHECK(f->stats.bridged_cores == 1);
+  CHECK(f->stats.bridged_pieces >= 1);
+  CHECK(f->stats.degenerate_cores == 0);
+  CHECK(f->stats.rings == 1);
+  CHECK(f->stats.core_tets >= 6 * f->stats.core_cells);
+  CHECK(fallbackCount(f->stats) == 0);
+  requireFilledSlab(f->slab, f->out, f->grid, f->stats);
 }
