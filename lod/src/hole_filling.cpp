@@ -1632,6 +1632,11 @@ StatusOr<SlabMesh> fillSlab(const SlabMesh& slab, const CoreGrid& grid,
     std::string reason = problem_of[c];
     std::vector<size_t> outer, holes;
     for (size_t b : bands_of[c]) (bands[b].band.hole ? holes : outer).push_back(b);
+    // The component's lateral triangles (clearance of wall notches and corridors, validation).
+    std::vector<LateralTriangle> lateral;
+    for (size_t b : bands_of[c]) {
+      lateral.insert(lateral.end(), bands[b].band.triangles.begin(), bands[b].band.triangles.end());
+    }
     if (reason.empty() && outer.size() != 1) {
       reason = outer.empty() ? "no outer lateral band" : "several outer bands in one component";
     }
@@ -1719,11 +1724,6 @@ StatusOr<SlabMesh> fillSlab(const SlabMesh& slab, const CoreGrid& grid,
               obstacles.push_back({double(grid.xs[g % px]), double(grid.ys[g / px])});
             }
           }
-          std::vector<LateralTriangle> lateral;
-          for (size_t b : bands_of[c]) {
-            lateral.insert(lateral.end(), bands[b].band.triangles.begin(),
-                           bands[b].band.triangles.end());
-          }
           const size_t before = tets.size();
           part.wall_notches += fillWallNotches(ws, obstacles, lateral, bottom, top, top_first, tets);
           part.core_tets += (tets.size() - before) / 4;
@@ -1746,11 +1746,6 @@ StatusOr<SlabMesh> fillSlab(const SlabMesh& slab, const CoreGrid& grid,
       });
       std::vector<const std::vector<uint32_t>*> list;
       for (uint32_t pc : order) list.push_back(&piece_cells[pc]);
-      std::vector<LateralTriangle> lateral;
-      for (size_t b : bands_of[c]) {
-        lateral.insert(lateral.end(), bands[b].band.triangles.begin(),
-                       bands[b].band.triangles.end());
-      }
       std::vector<uint32_t> bridged;
       HoleFillingStats bridged_part;
       RingOutcome ring;
@@ -1776,10 +1771,6 @@ StatusOr<SlabMesh> fillSlab(const SlabMesh& slab, const CoreGrid& grid,
       if (!reason.empty()) reason = cell_reason;
     }
     if (reason.empty()) {
-      std::vector<LateralTriangle> lateral;
-      for (size_t b : bands_of[c]) {
-        lateral.insert(lateral.end(), bands[b].band.triangles.begin(), bands[b].band.triangles.end());
-      }
       reason = validateComponent(ws, tets, lateral);
     }
     if (!reason.empty()) {
