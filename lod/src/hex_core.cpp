@@ -62,10 +62,11 @@ bool pointInTet(const double q[3], const double p[4][3]) {
 }
 
 // The tets of each layer range [first, first + count), listed once by scanning the model.
-std::vector<uint32_t> slabTets(const LayeredModel& model, size_t first, size_t count) {
+std::vector<uint32_t> slabTets(const TetMesh& mesh, const LayeredModel& model, size_t first,
+                               size_t count) {
   std::vector<uint32_t> tets;
-  for (size_t t = 0; t < model.tet_layer.size(); ++t) {
-    const size_t layer = model.tet_layer[t];
+  for (size_t t = 0; t < mesh.tetCount(); ++t) {
+    const size_t layer = model.tetLayer(mesh, t);
     if (layer >= first && layer < first + count) tets.push_back(uint32_t(t));
   }
   return tets;
@@ -73,12 +74,12 @@ std::vector<uint32_t> slabTets(const LayeredModel& model, size_t first, size_t c
 
 Status checkInputs(const TetMesh& mesh, const LayeredModel& model, const CoreGrid& grid) {
   const size_t tets = mesh.tetCount();
-  if (model.tet_layer.size() != tets || model.border_faces.size() != tets ||
-      model.tet_type.size() != tets || model.vertex_plane.size() != mesh.vertexCount() ||
+  if (model.input_tets != tets || model.border_faces.size() != tets ||
+      model.vertex_plane.size() != mesh.vertexCount() ||
       model.planes.size() != model.layerCount() + 1) {
     return Status(StatusCode::kInvalidArgument,
                   "the layered model does not match the mesh (" + std::to_string(tets) +
-                      " tets, model of " + std::to_string(model.tet_layer.size()) +
+                      " tets, model of " + std::to_string(model.input_tets) +
                       "): analyse this mesh with analyzeLayeredModel");
   }
   if (grid.nx == 0 || grid.ny == 0 || grid.xs.size() != grid.nx + 1 ||
@@ -464,7 +465,7 @@ void chooseArris(const TetMesh& mesh, const LayeredModel& model, const std::vect
   // Boundary faces of the slab that are not caps on its bottom or top plane.
   std::vector<std::array<double, 6>> faces;
   for (const BoundaryFace& f : model.boundary) {
-    const size_t layer = model.tet_layer[f.tet];
+    const size_t layer = model.tetLayer(mesh, f.tet);
     if (layer < core.first_layer || layer >= core.first_layer + core.layer_count) continue;
     const uint32_t pl0 = model.vertex_plane[f.v[0]];
     if (pl0 == model.vertex_plane[f.v[1]] && pl0 == model.vertex_plane[f.v[2]] &&
@@ -676,8 +677,8 @@ StatusOr<HexCore> classifyCoreCells(const TetMesh& mesh, const LayeredModel& mod
   TETLOD_RETURN_IF_ERROR(checkInputs(mesh, model, grid));
   TETLOD_RETURN_IF_ERROR(checkSlab(model, slab));
   HexCore core = startCore(model, slab);
-  classifyInto(mesh, model, grid, slabTets(model, slab.first_layer, slab.layer_count), options,
-               core);
+  classifyInto(mesh, model, grid, slabTets(mesh, model, slab.first_layer, slab.layer_count),
+               options, core);
   return core;
 }
 
@@ -687,7 +688,7 @@ StatusOr<HexCore> buildHexCore(const TetMesh& mesh, const LayeredModel& model,
   TETLOD_RETURN_IF_ERROR(checkInputs(mesh, model, grid));
   TETLOD_RETURN_IF_ERROR(checkSlab(model, slab));
   HexCore core = startCore(model, slab);
-  const std::vector<uint32_t> tets = slabTets(model, slab.first_layer, slab.layer_count);
+  const std::vector<uint32_t> tets = slabTets(mesh, model, slab.first_layer, slab.layer_count);
   classifyInto(mesh, model, grid, tets, options, core);
   std::vector<std::vector<uint8_t>*> kept{&core.kept};
   core.dropped_cells = dropPinchingCells(grid, kept)[0];
@@ -714,8 +715,8 @@ StatusOr<std::vector<HexCore>> buildHexCores(const TetMesh& mesh, const LayeredM
     }
   }
   std::vector<std::vector<uint32_t>> tets(slabs);
-  for (size_t t = 0; t < model.tet_layer.size(); ++t) {
-    const size_t s = slab_of_layer[model.tet_layer[t]];
+  for (size_t t = 0; t < mesh.tetCount(); ++t) {
+    const size_t s = slab_of_layer[model.tetLayer(mesh, t)];
     if (s < slabs) tets[s].push_back(uint32_t(t));
   }
   std::vector<HexCore> cores;

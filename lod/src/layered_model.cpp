@@ -262,8 +262,6 @@ StatusOr<LayeredModel> analyzeLayeredModel(const TetMesh& mesh,
                                                " are supported");
   model.tets_per_layer.assign(layer_count, 0);
   model.border_tets_per_layer.assign(layer_count, 0);
-  model.tet_layer.resize(tet_count);
-  model.tet_type.resize(tet_count);
   for (size_t t = 0; t < tet_count; ++t) {
     const uint32_t* tv = &mesh.tets[4 * t];
     // Its span's low cluster (cluster_of is now vertex_plane).
@@ -271,18 +269,13 @@ StatusOr<LayeredModel> analyzeLayeredModel(const TetMesh& mesh,
                                     std::min(model.vertex_plane[tv[2]], model.vertex_plane[tv[3]]));
     int upper = 0;
     for (int k = 0; k < 4; ++k) upper += model.vertex_plane[tv[k]] == layer + 1;
-    model.tet_layer[t] = uint16_t(layer);
     ++model.tets_per_layer[layer];
-    if (upper == 3) {
-      model.tet_type[t] = LayeredTetType::kT0;
+    if (upper == 3)
       ++model.t0;
-    } else if (upper == 1) {
-      model.tet_type[t] = LayeredTetType::kT1;
+    else if (upper == 1)
       ++model.t1;
-    } else {
-      model.tet_type[t] = LayeredTetType::kT2;
+    else
       ++model.t2;
-    }
   }
   model.input_tets = tet_count;
 
@@ -293,7 +286,7 @@ StatusOr<LayeredModel> analyzeLayeredModel(const TetMesh& mesh,
   for (size_t t = 0; t < tet_count; ++t) {
     if (model.border_faces[t] == 0) continue;
     ++model.border_tets;
-    ++model.border_tets_per_layer[model.tet_layer[t]];
+    ++model.border_tets_per_layer[model.tetLayer(mesh, t)];
   }
   return model;
 }

@@ -541,12 +541,11 @@ StatusOr<std::vector<PlaneSection>> planeSections(const TetMesh& mesh, const Lay
   const size_t tet_count = mesh.tetCount();
   const size_t vertex_count = mesh.vertexCount();
   const size_t plane_count = model.planes.size();
-  if (model.tet_layer.size() != tet_count || model.tet_type.size() != tet_count ||
-      model.vertex_plane.size() != vertex_count || mesh.tets.size() != 4 * tet_count ||
-      mesh.positions.size() != 3 * vertex_count || vertex_count > size_t(UINT32_MAX) ||
-      tet_count >= size_t(UINT32_MAX))
+  if (model.input_tets != tet_count || model.vertex_plane.size() != vertex_count ||
+      mesh.tets.size() != 4 * tet_count || mesh.positions.size() != 3 * vertex_count ||
+      vertex_count > size_t(UINT32_MAX) || tet_count >= size_t(UINT32_MAX))
     return Status(StatusCode::kInvalidArgument,
-                  "the layered model (" + std::to_string(model.tet_layer.size()) + " tets, " +
+                  "the layered model (" + std::to_string(model.input_tets) + " tets, " +
                       std::to_string(model.vertex_plane.size()) +
                       " vertices) does not describe this mesh (" + std::to_string(tet_count) +
                       " tets, " + std::to_string(vertex_count) +
@@ -581,9 +580,9 @@ StatusOr<std::vector<PlaneSection>> planeSections(const TetMesh& mesh, const Lay
         return Status(StatusCode::kOutOfRange, "tet " + std::to_string(t) + " uses vertex " +
                                                    std::to_string(tv[k]) + " but the mesh has " +
                                                    std::to_string(vertex_count) + " vertices");
-    const LayeredTetType type = model.tet_type[t];
+    const LayeredTetType type = model.tetType(mesh, t);
     if (type == LayeredTetType::kT2) continue;
-    const size_t layer = model.tet_layer[t];
+    const size_t layer = model.tetLayer(mesh, t);
     if (layer + 1 >= plane_count)
       return Status(StatusCode::kInvalidArgument,
                     "the layered model puts tet " + std::to_string(t) + " in layer " +

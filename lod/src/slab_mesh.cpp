@@ -33,7 +33,7 @@ StatusOr<SlabMesh> extractSlab(const TetMesh& mesh, const LayeredModel& model,
   std::vector<uint8_t> used(n, 0);
   size_t tet_count = 0;
   for (size_t t = 0; t < mesh.tetCount(); ++t) {
-    const uint32_t layer = model.tet_layer[t];
+    const uint32_t layer = model.tetLayer(mesh, t);
     if (layer < slab.first_layer || layer >= slab.first_layer + slab.layer_count) continue;
     ++tet_count;
     for (int k = 0; k < 4; ++k) used[mesh.tets[4 * t + k]] = 1;
@@ -59,7 +59,7 @@ StatusOr<SlabMesh> extractSlab(const TetMesh& mesh, const LayeredModel& model,
   if (!have_top) out.z_top = static_cast<float>(model.planes[out.top_plane]);
   out.tets.reserve(4 * tet_count);
   for (size_t t = 0; t < mesh.tetCount(); ++t) {
-    const uint32_t layer = model.tet_layer[t];
+    const uint32_t layer = model.tetLayer(mesh, t);
     if (layer < slab.first_layer || layer >= slab.first_layer + slab.layer_count) continue;
     for (int k = 0; k < 4; ++k) out.tets.push_back(remap[mesh.tets[4 * t + k]]);
   }

@@ -166,7 +166,7 @@ void columnBox(const CoreGrid& grid, const HexCore& core, size_t i, size_t j, do
 void requireBruteForceClasses(const Model& m, const CoreGrid& grid, const HexCore& core) {
   std::vector<size_t> tets;
   for (size_t t = 0; t < m.mesh.tetCount(); ++t) {
-    const size_t layer = m.layered.tet_layer[t];
+    const size_t layer = m.layered.tetLayer(m.mesh, t);
     if (layer >= core.first_layer && layer < core.first_layer + core.layer_count) tets.push_back(t);
   }
   REQUIRE(tets.size() == core.slab_tets);
@@ -442,7 +442,8 @@ TEST_CASE("hex_core: a solid box with a two-cell margin has the hand-computed A/
   double p[4][3];
   size_t border_tets = 0;
   for (size_t t = 0; t < m.mesh.tetCount(); ++t) {
-    if (!m.layered.isBorder(t) || m.layered.tet_layer[t] < 2 || m.layered.tet_layer[t] >= 4) {
+    if (!m.layered.isBorder(t) || m.layered.tetLayer(m.mesh, t) < 2 ||
+        m.layered.tetLayer(m.mesh, t) >= 4) {
       continue;
     }
     ++border_tets;

@@ -68,12 +68,11 @@ void requireConsistentModel(const TetMesh& mesh, const LayeredModel& model) {
     REQUIRE(std::abs(mesh.positions[3 * v + 2] - model.planes[model.vertex_plane[v]]) <=
             model.plane_tolerance);
   }
-  REQUIRE(model.tet_layer.size() == mesh.tetCount());
-  REQUIRE(model.tet_type.size() == mesh.tetCount());
+  REQUIRE(model.input_tets == mesh.tetCount());
   std::vector<size_t> per_layer(lt, 0), border_per_layer(lt, 0);
   size_t types[3] = {0, 0, 0}, border = 0;
   for (size_t t = 0; t < mesh.tetCount(); ++t) {
-    const uint32_t layer = model.tet_layer[t];
+    const uint32_t layer = model.tetLayer(mesh, t);
     REQUIRE(layer < lt);
     int upper = 0, lower = 0;
     for (int k = 0; k < 4; ++k) {
@@ -87,7 +86,7 @@ void requireConsistentModel(const TetMesh& mesh, const LayeredModel& model) {
     const LayeredTetType expected = upper == 3   ? LayeredTetType::kT0
                                     : upper == 1 ? LayeredTetType::kT1
                                                  : LayeredTetType::kT2;
-    REQUIRE(model.tet_type[t] == expected);
+    REQUIRE(model.tetType(mesh, t) == expected);
     ++types[int(expected)];
     ++per_layer[layer];
     if (model.isBorder(t)) {
@@ -175,8 +174,8 @@ TEST_CASE("layered_model: a 3 x 3 x 3 cube block has 3 layers of 18 T0, 18 T1, 1
     for (int k = 0; k < 4; ++k) upper += mesh.positions[3 * mesh.tets[4 * t + k] + 2] > zmin;
     const int type = upper == 3 ? 0 : upper == 1 ? 1 : 2;
     ++counts[int(zmin)][type];
-    CHECK(model->tet_layer[t] == uint32_t(zmin));
-    CHECK(int(model->tet_type[t]) == type);
+    CHECK(model->tetLayer(mesh, t) == uint32_t(zmin));
+    CHECK(int(model->tetType(mesh, t)) == type);
   }
   for (int layer = 0; layer < 3; ++layer)
     for (int type = 0; type < 3; ++type) CHECK(counts[layer][type] == 18);
@@ -510,7 +509,7 @@ TEST_CASE("layered_model: a column of more than kMaxLayers layers is out of rang
     if (layers <= lod::kMaxLayers) {
       REQUIRE(model.isOk());
       CHECK(model->layerCount() == layers);
-      CHECK(model->tet_layer.back() == layers - 1);
+      CHECK(model->tetLayer(mesh, mesh.tetCount() - 1) == layers - 1);
     } else {
       REQUIRE_FALSE(model.isOk());
       CHECK(model.status().code() == StatusCode::kOutOfRange);

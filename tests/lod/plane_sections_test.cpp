@@ -447,9 +447,9 @@ void addPositiveTet(TetMesh& mesh, uint32_t a, uint32_t b, uint32_t c, uint32_t 
     mesh.tets.insert(mesh.tets.end(), {b, a, c, d});
 }
 
-size_t firstTetOfType(const LayeredModel& model, LayeredTetType type) {
-  for (size_t t = 0; t < model.tet_type.size(); ++t)
-    if (model.tet_type[t] == type) return t;
+size_t firstTetOfType(const TetMesh& mesh, const LayeredModel& model, LayeredTetType type) {
+  for (size_t t = 0; t < mesh.tetCount(); ++t)
+    if (model.tetType(mesh, t) == type) return t;
   FAIL("no tet of that type");
   return 0;
 }
@@ -562,7 +562,7 @@ TEST_CASE("plane_sections: a voxel pit gives a hole above and an upward cap", "[
   CHECK(both == 24);
   REQUIRE(s->caps.size() == 8);  // the bottom of the pit, facing up
   for (const BoundaryFace& cap : s->caps) {
-    CHECK(model->tet_layer[cap.tet] == 0);
+    CHECK(model->tetLayer(voxels->mesh, cap.tet) == 0);
     double p[3][2];
     for (int c = 0; c < 3; ++c) xy(voxels->mesh, cap.v[c], p[c]);
     CHECK(orient2d(p[0], p[1], p[2]) > 0);  // outward +z
@@ -712,9 +712,9 @@ TEST_CASE("plane_sections: the kept planes of a layer grouping", "[plane_section
     const SectionRegion& bottom = (*kept)[s].above;
     const SectionRegion& top = (*kept)[s + 1].below;
     for (const SectionTriangle& t : bottom.triangles)
-      CHECK(model->tet_layer[t.tet] == slab.first_layer);
+      CHECK(model->tetLayer(voxels->mesh, t.tet) == slab.first_layer);
     for (const SectionTriangle& t : top.triangles)
-      CHECK(model->tet_layer[t.tet] == slab.first_layer + slab.layer_count - 1);
+      CHECK(model->tetLayer(voxels->mesh, t.tet) == slab.first_layer + slab.layer_count - 1);
   }
 }
 
@@ -743,7 +743,7 @@ TEST_CASE("plane_sections: a face shared by two tets of one layer is not conform
   TetMesh mesh = test::unitCubeMesh(1);
   auto model0 = analyzeLayeredModel(mesh);
   REQUIRE(model0.isOk());
-  const size_t t0 = firstTetOfType(*model0, LayeredTetType::kT0);
+  const size_t t0 = firstTetOfType(mesh, *model0, LayeredTetType::kT0);
   for (int c = 0; c < 4; ++c) mesh.tets.push_back(mesh.tets[4 * t0 + size_t(c)]);
   auto model = analyzeLayeredModel(mesh);
   REQUIRE(model.isOk());
@@ -764,7 +764,7 @@ TEST_CASE("plane_sections: an inverted tet gives a clockwise face", "[plane_sect
     TetMesh mesh = test::unitCubeMesh(1);
     auto model0 = analyzeLayeredModel(mesh);
     REQUIRE(model0.isOk());
-    const size_t t = firstTetOfType(*model0, type);
+    const size_t t = firstTetOfType(mesh, *model0, type);
     std::swap(mesh.tets[4 * t], mesh.tets[4 * t + 1]);
     auto model = analyzeLayeredModel(mesh);
     REQUIRE(model.isOk());

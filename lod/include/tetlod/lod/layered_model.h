@@ -5,6 +5,7 @@
 // section 3.1.
 #pragma once
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -30,7 +31,7 @@ struct LayeredModelOptions {
   double plane_tolerance = -1.0;
 };
 
-/// Most layers (planes - 1) of a layered model: tet_layer is 16 bits per tet.
+/// Most layers (planes - 1) of a layered model.
 constexpr size_t kMaxLayers = 65535;
 
 /// The layer structure of a layered tet mesh. Indices refer to the analysed mesh, which must stay
@@ -43,8 +44,6 @@ struct LayeredModel {
   std::vector<uint32_t> vertex_plane;
   /// Per tet: its layer i, between planes i and i + 1 (the paper's Tetra(i+1) of a slab). 16
   /// bits: a model has at most kMaxLayers layers.
-  std::vector<uint16_t> tet_layer;
-  std::vector<LayeredTetType> tet_type;  ///< per tet
   std::vector<size_t> tets_per_layer;    ///< T_i, L_T entries (0 for a layer no tet spans)
   size_t input_tets = 0;                 ///< N0 = sum of T_i = tetCount()
   size_t t0 = 0;                         ///< tets of type T0
@@ -63,6 +62,23 @@ struct LayeredModel {
   size_t layerCount() const { return tets_per_layer.size(); }
   /// True when tet t has a face on the boundary. Precondition: t < tet count.
   bool isBorder(size_t t) const { return border_faces[t] != 0; }
+  /// The layer of tet t of the analysed mesh: the lower plane of its span. (Computed from
+  /// vertex_plane and the mesh's tets: nothing is stored per tet for it.)
+  uint32_t tetLayer(const TetMesh& mesh, size_t t) const {
+    const uint32_t* q = &mesh.tets[4 * t];
+    return std::min(std::min(vertex_plane[q[0]], vertex_plane[q[1]]),
+                    std::min(vertex_plane[q[2]], vertex_plane[q[3]]));
+  }
+  /// T0 / T1 / T2 of tet t of the analysed mesh (by its vertices on its layer's upper plane).
+  LayeredTetType tetType(const TetMesh& mesh, size_t t) const {
+    const uint32_t layer = tetLayer(mesh, t);
+    const uint32_t* q = &mesh.tets[4 * t];
+    int upper = 0;
+    for (int k = 0; k < 4; ++k) upper += vertex_plane[q[k]] == layer + 1;
+    return upper == 3   ? LayeredTetType::kT0
+           : upper == 1 ? LayeredTetType::kT1
+                        : LayeredTetType::kT2;
+  }
 };
 
 /// Analyses `mesh` as a layered model. The mesh may come from an untrusted file: nothing is read
