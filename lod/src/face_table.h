@@ -15,17 +15,19 @@ using FaceKey = std::array<uint32_t, 3>;
 
 /// The tets on each face (at most two; kNone for a free side), by the face's sorted vertices:
 /// open addressing with linear probing in a power-of-two table, kept at most half full, and
-/// backward-shift deletion (no tombstones). The slab quality pass looks faces up far more often
-/// than it changes them, and a node-based map spent most of that pass in its buckets. A key's
-/// first entry may not be kNone (that marks an empty slot).
+/// backward-shift deletion (no tombstones). A table may be let fill further (`max_load_eighths`:
+/// 6 is three quarters) where memory counts more than the probes. The slab quality pass looks faces
+/// up far more often than it changes them, and a node-based map spent most of that pass in its
+/// buckets. A key's first entry may not be kNone (that marks an empty slot).
 class FaceTable {
  public:
   static constexpr uint32_t kNone = UINT32_MAX;
   using Value = std::array<uint32_t, 2>;
+  explicit FaceTable(unsigned max_load_eighths = 4) : load_eighths_(max_load_eighths) {}
   size_t size() const { return size_; }
   void reserve(size_t faces) {
     size_t capacity = 16;
-    while (capacity < 2 * faces) capacity *= 2;
+    while (capacity * load_eighths_ < 8 * faces) capacity *= 2;
     if (capacity > slots_.size()) rehash(capacity);
   }
   Value* find(const FaceKey& key) {
@@ -40,7 +42,8 @@ class FaceTable {
   bool contains(const FaceKey& key) const { return find(key) != nullptr; }
   /// The value of `key`, inserted as `value` when absent; the flag says whether it was.
   std::pair<Value*, bool> tryEmplace(const FaceKey& key, const Value& value) {
-    if (2 * (size_ + 1) > slots_.size()) rehash(std::max<size_t>(16, 2 * slots_.size()));
+    if (8 * (size_ + 1) > load_eighths_ * slots_.size())
+      rehash(std::max<size_t>(16, 2 * slots_.size()));
     for (size_t i = home(key);; i = (i + 1) & mask_) {
       Slot& s = slots_[i];
       if (s.key[0] == kNone) {
@@ -93,6 +96,7 @@ class FaceTable {
       if (s.key[0] != kNone) *tryEmplace(s.key, s.value).first = s.value;
   }
   std::vector<Slot> slots_;
+  size_t load_eighths_ = 4;
   size_t mask_ = 0, size_ = 0;
   int shift_ = 64;
 };

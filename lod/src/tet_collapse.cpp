@@ -277,7 +277,7 @@ Status TetCollapser::build(const SlabMesh& slab) {
   stamp_ = 0;
   boundary_.assign(n, 0);
   quadric_.assign(quadrics_ ? n : 0, Quadric{});
-  sharp_.assign(n, {});
+  sharp_.clear();
   return Status::ok();
 }
 
@@ -349,9 +349,13 @@ Status TetCollapser::prepare(double sharp_angle_deg) {
   faces_.clear();
   face_alive_.clear();
   face_stamp_.clear();
-  face_index_ = FaceTable();
+  face_index_ = FaceTable(6);  // filled up to three quarters: 40 % of an engine's memory at half
   face_index_.reserve(bfaces.size());
-  faces_.reserve(bfaces.size() * 2);
+  // Collapses add faces as they remove others (the ids are not reused): a quarter more room.
+  const size_t room = bfaces.size() + bfaces.size() / 4;
+  faces_.reserve(room);
+  face_alive_.reserve(room);
+  face_stamp_.reserve(room);
   for (const Tri& f : bfaces) gridAdd(f);
   // Boundary edges: each must be shared by exactly two boundary faces; sharp ones recorded.
   struct HalfEdge {
@@ -819,8 +823,8 @@ CollapseRefusal TetCollapser::tryCollapse(uint32_t v, uint32_t u, PlaneFaceRule 
   const uint64_t key = uint64_t(v) << 32 | u;
   OrientationRefusal* slot = nullptr;
   if (orientation_refusals_.empty()) {
-    size_t slots = 256;  // about two per vertex, a power of two, at most 32 768
-    while (slots < 2 * changed_at_.size() && slots < (size_t(1) << 15)) slots *= 2;
+    size_t slots = 256;  // about one per vertex, a power of two, at most 32 768
+    while (slots < changed_at_.size() && slots < (size_t(1) << 15)) slots *= 2;
     orientation_refusals_.assign(slots, OrientationRefusal{});
   }
   if (v < changed_at_.size()) {
@@ -1105,8 +1109,9 @@ CollapseRefusal TetCollapser::collapseOnce(uint32_t v, uint32_t u, PlaneFaceRule
     if (quadrics_) quadric_[u].add(quadric_[v]);
   }
   boundary_[v] = 0;
-  if (!sharp_[v].empty()) {
-    for (uint32_t x : sharp_[v]) {
+  if (std::vector<uint32_t>* sharp_v = sharpOf(v); sharp_v != nullptr && !sharp_v->empty()) {
+    // (The map's other entries may be made below; its nodes, and so sharp_v, stay put.)
+    for (uint32_t x : *sharp_v) {
       std::vector<uint32_t>& sx = sharp_[x];
       sx.erase(std::remove(sx.begin(), sx.end(), v), sx.end());
       if (x == u) continue;
@@ -1114,7 +1119,7 @@ CollapseRefusal TetCollapser::collapseOnce(uint32_t v, uint32_t u, PlaneFaceRule
       std::vector<uint32_t>& su_sharp = sharp_[u];
       if (std::find(su_sharp.begin(), su_sharp.end(), x) == su_sharp.end()) su_sharp.push_back(x);
     }
-    sharp_[v].clear();
+    sharp_v->clear();
   }
   return CollapseRefusal::kNone;
 }
@@ -1388,11 +1393,13 @@ CarveRefusal TetCollapser::carveTets(const std::vector<uint32_t>& tets, bool all
   for (uint32_t w : vanished) {
     vertex_tets_[w].clear();
     boundary_[w] = 0;
-    for (uint32_t x : sharp_[w]) {
-      std::vector<uint32_t>& sx = sharp_[x];
-      sx.erase(std::remove(sx.begin(), sx.end(), w), sx.end());
+    if (std::vector<uint32_t>* sharp_w = sharpOf(w)) {
+      for (uint32_t x : *sharp_w) {
+        std::vector<uint32_t>& sx = sharp_[x];
+        sx.erase(std::remove(sx.begin(), sx.end(), w), sx.end());
+      }
+      sharp_w->clear();
     }
-    sharp_[w].clear();
   }
   if (result) {
     result->tets = carve_star_.size();

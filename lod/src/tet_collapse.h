@@ -23,6 +23,7 @@
 #include <cassert>
 #include <cstddef>
 #include <cstdint>
+#include <unordered_map>
 #include <vector>
 
 #include "face_table.h"
@@ -136,7 +137,11 @@ class TetCollapser {
   /// v has boundary faces and all of them lie on v's plane (a vertex inside a kept-plane region).
   bool insidePlaneRegion(uint32_t v);
   /// The vertices joined to v by a sharp edge.
-  const std::vector<uint32_t>& sharpNeighbours(uint32_t v) const { return sharp_[v]; }
+  const std::vector<uint32_t>& sharpNeighbours(uint32_t v) const {
+    static const std::vector<uint32_t> kNone;
+    auto it = sharp_.find(v);
+    return it == sharp_.end() ? kNone : it->second;
+  }
   /// The accumulated boundary quadric of v evaluated at u's position.
   double quadricError(uint32_t v, uint32_t u) const {
     assert(quadrics_);
@@ -242,7 +247,12 @@ class TetCollapser {
   std::vector<uint8_t> boundary_;
   bool quadrics_ = true;
   std::vector<Quadric> quadric_;  ///< per vertex, or empty without quadrics_
-  std::vector<std::vector<uint32_t>> sharp_;
+  /// Per vertex with sharp edges: the other ends (most engines have none, so a map).
+  std::unordered_map<uint32_t, std::vector<uint32_t>> sharp_;
+  std::vector<uint32_t>* sharpOf(uint32_t v) {
+    auto it = sharp_.find(v);
+    return it == sharp_.end() ? nullptr : &it->second;
+  }
   size_t sharp_edge_count_ = 0;
   size_t flips_ = 0;
   uint64_t change_stamp_ = 0;
