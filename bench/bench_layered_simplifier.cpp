@@ -6,7 +6,10 @@
 // Ours: each case runs in a fresh child process (fork; --in-process runs it in the bench's own
 // process, for a heap profiler that does not follow forks). The input is meshed, then for each rate
 // the peak resident set is reset (/proc/self/clear_refs) and simplifyLayeredInPlace runs; "peak" is
-// the high-water mark above the RSS before the call, compared with the input mesh and the level.
+// the high-water mark above the RSS before the call, compared with the input mesh and the level;
+// "heap peak" is the most bytes held through operator new during the call above those held before
+// it (counted by this binary's replacement of the global operator new and delete: exact and the
+// same from run to run, where the resident set also holds memory freed but not returned).
 // "build" is the final level's construction (thinning, core, hole filling, conformity) and
 // "total" includes the budget search and the level's checks and Hausdorff distance; input tets/s
 // are N0 / total and N0 / (surface simplification + build) (target >= 1 M per core, one thread).
@@ -32,12 +35,14 @@
 #include <unistd.h>
 
 #include <array>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <new>
 #include <optional>
 #include <string>
 #include <vector>
@@ -48,6 +53,70 @@
 #include "tetlod/lod/simplify_layered.h"
 #include "tetlod/lod/surface_distance.h"
 #include "tetlod/lod/voxel_mesher.h"
+
+namespace {
+
+// Bytes held through the global operator new (malloc_usable_size of each block), and their most
+// since the last resetHeapPeak.
+std::atomic<size_t> g_heap_live{0}, g_heap_peak{0};
+
+void noteAllocation(void* p) {
+  if (p == nullptr) return;
+  const size_t n = malloc_usable_size(p);
+  const size_t live = g_heap_live.fetch_add(n, std::memory_order_relaxed) + n;
+  size_t peak = g_heap_peak.load(std::memory_order_relaxed);
+  while (live > peak && !g_heap_peak.compare_exchange_weak(peak, live, std::memory_order_relaxed)) {
+  }
+}
+
+void noteRelease(void* p) {
+  if (p != nullptr) g_heap_live.fetch_sub(malloc_usable_size(p), std::memory_order_relaxed);
+}
+
+size_t resetHeapPeak() {
+  const size_t live = g_heap_live.load();
+  g_heap_peak.store(live);
+  return live;
+}
+
+}  // namespace
+
+void* operator new(size_t n) {
+  void* p = std::malloc(n == 0 ? 1 : n);
+  if (p == nullptr) throw std::bad_alloc();
+  noteAllocation(p);
+  return p;
+}
+void* operator new[](size_t n) {
+  return operator new(n);
+}
+void* operator new(size_t n, const std::nothrow_t&) noexcept {
+  void* p = std::malloc(n == 0 ? 1 : n);
+  noteAllocation(p);
+  return p;
+}
+void* operator new[](size_t n, const std::nothrow_t& tag) noexcept {
+  return operator new(n, tag);
+}
+void operator delete(void* p) noexcept {
+  noteRelease(p);
+  std::free(p);
+}
+void operator delete[](void* p) noexcept {
+  operator delete(p);
+}
+void operator delete(void* p, size_t) noexcept {
+  operator delete(p);
+}
+void operator delete[](void* p, size_t) noexcept {
+  operator delete(p);
+}
+void operator delete(void* p, const std::nothrow_t&) noexcept {
+  operator delete(p);
+}
+void operator delete[](void* p, const std::nothrow_t&) noexcept {
+  operator delete(p);
+}
 
 namespace {
 
@@ -84,7 +153,7 @@ struct RateResult {
   double target = 0, volume_error = 0, hausdorff_pct = 0, dihedral_min = 0;
   double total_s = 0, build_s = 0, surface_s = 0, unlayered_s = 0, conform_s = 0, fit_s = 0,
          smooth_s = 0;
-  double peak_over_baseline_mib = 0, level_mib = 0;
+  double peak_over_baseline_mib = 0, heap_peak_mib = 0, level_mib = 0;
   size_t fallbacks = 0, splits = 0, steiner = 0;
   size_t layered = 0, unlayered = 0;  // slabs layered over the search, and those that failed
   size_t levels_built = 0;
@@ -155,6 +224,7 @@ CaseResult runCase(const std::string& path, std::array<int, 3> f) {
     resetPeak();
     const double baseline = procStatusMiB("VmRSS");
     r.baseline_mib = baseline;
+    const size_t heap_before = resetHeapPeak();
     lod::LayeredSimplifyOptions options;
     options.rate = g_rates[size_t(i)];
     options.threads = 1;  // the per-core throughput
@@ -165,6 +235,7 @@ CaseResult runCase(const std::string& path, std::array<int, 3> f) {
     options.layering = g_layering;
     auto level = lod::simplifyLayeredInPlace(*mesh, options);
     const double peak = procStatusMiB("VmHWM");
+    const double heap_peak = double(g_heap_peak.load() - heap_before) / (1024.0 * 1024.0);
     if (!level) {
       std::snprintf(rr.error, sizeof rr.error, "%s", level.status().toString().c_str());
       continue;
@@ -192,6 +263,7 @@ CaseResult runCase(const std::string& path, std::array<int, 3> f) {
     rr.levels_built = rep.levels_built;
     rr.search_reduced = rep.search_reduced;
     rr.peak_over_baseline_mib = peak - baseline;
+    rr.heap_peak_mib = heap_peak;
     rr.level_mib = meshMiB(level->mesh);
     for (const auto& fb : rep.fallbacks) rr.fallbacks += fb.count;
     rr.splits = rep.slab_splits;
@@ -459,11 +531,12 @@ int main(int argc, char** argv) {
       "Hausdorff | volume | min dihedral | tets < 5° | total (s) | layering (s) | "
       "slabs not layerable / layered | of the layering, theirs (s) | build (s) | "
       "of it conformity + coarsening (s) | levels built | fitting (s) | smoothing (s) | "
-      "N0/total (M/s) | N0/(layering+build) (M/s) | peak - base (MiB) | input (MiB) | "
+      "N0/total (M/s) | N0/(layering+build) (M/s) | peak - base (MiB) | heap peak (MiB) | "
+      "input (MiB) | "
       "level (MiB) | fallbacks | splits | level slabs from sections | Steiner | search |\n");
   std::printf(
       "|---|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---"
-      ":|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|\n");
+      ":|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|\n");
   int failures = 0;
   for (const auto& f : cases) {
     const CaseResult r = inChild<CaseResult>([&] { return runCase(path, f); });
@@ -487,7 +560,7 @@ int main(int argc, char** argv) {
       std::printf(
           "| %s | %zu | %zu | %g %% | %.0f | %zu | %.1f %% | %zu | yes | %.2f %% | %+.2f %% | "
           "%.1f | %zu | %.2f | %.2f | %zu / %zu | %.2f | %.2f | %.2f | %zu | %.2f | %.2f | "
-          "%.4f | %.4f | %.1f | "
+          "%.4f | %.4f | %.1f | %.1f | "
           "%.1f | "
           "%.2f | %zu | %zu | %zu | %zu | %s |\n",
           label, r.input_tets, r.input_layers, 100 * g_rates[size_t(i)], rr.target, rr.tets,
@@ -495,8 +568,8 @@ int main(int argc, char** argv) {
           rr.dihedral_min, rr.below5, rr.total_s, rr.surface_s, rr.unlayered, rr.layered,
           rr.unlayered_s, rr.build_s, rr.conform_s, rr.levels_built, rr.fit_s, rr.smooth_s,
           n0 / rr.total_s / 1e6, n0 / (rr.surface_s + rr.build_s) / 1e6, rr.peak_over_baseline_mib,
-          r.input_mib, rr.level_mib, rr.fallbacks, rr.splits, rr.from_sections, rr.steiner,
-          rr.search_reduced ? "reduced" : "full");
+          rr.heap_peak_mib, r.input_mib, rr.level_mib, rr.fallbacks, rr.splits, rr.from_sections,
+          rr.steiner, rr.search_reduced ? "reduced" : "full");
       std::fflush(stdout);
     }
   }
@@ -520,9 +593,11 @@ int main(int argc, char** argv) {
       runPeer(*mesh, vtu, label);
     }
   }
-  std::printf("\nHausdorff: two-sided boundary distance to the input, %% of its bounding-box "
-              "diagonal. peak - base: VmHWM during simplifyLayered above the RSS before it "
-              "(input mesh alive). Targets: >= 1 M input tets/s per core; peak bounded by the "
-              "slab in work plus the output.\n");
+  std::printf(
+      "\nHausdorff: two-sided boundary distance to the input, %% of its bounding-box "
+      "diagonal. peak - base: VmHWM during simplifyLayered above the RSS before it "
+      "(input mesh alive); heap peak: the most bytes held through operator new during it above "
+      "those held before (exact). Targets: >= 1 M input tets/s per core; peak bounded by the "
+      "slab in work plus the output.\n");
   return failures == 0 ? 0 : 1;
 }

@@ -799,8 +799,14 @@ void visitSurfaceSamples(const TriangleMesh& surface, double spacing,
 std::vector<double> surfaceSamplePoints(const TriangleMesh& surface, double spacing) {
   const Surface s = makeSurface(surface);
   if (!(spacing > 0)) spacing = kInf;
-  std::vector<double> out;
+  // Counted first, so that the list is made at its size (grown by doubling, it peaked at three
+  // times its size while it was copied: the fitting's largest allocation on large inputs).
   const size_t elements = s.vertexCount() + s.edgeCount() + s.triangleCount();
+  size_t count = 0;
+  for (size_t i = 0; i < elements; ++i)
+    forEachSample(s, spacing, i, [&](const double*) { ++count; });
+  std::vector<double> out;
+  out.reserve(3 * count);
   for (size_t i = 0; i < elements; ++i)
     forEachSample(s, spacing, i, [&](const double* p) { out.insert(out.end(), p, p + 3); });
   return out;
