@@ -703,13 +703,15 @@ std::vector<uint64_t> intersectingBoundaryPairs(const TetMesh& mesh,
     const double c = std::floor((double(x) - double(lo_all[k])) / h);
     return c <= 0 ? int64_t(0) : (c >= double(n[k] - 1) ? n[k] - 1 : int64_t(c));
   };
+  double entry_count = 0;
   for (;;) {
     double cells = 1;
     for (int k = 0; k < 3; ++k) {
       n[k] = int64_t(std::max(1.0, std::ceil(extent[k] / h)));
       cells *= double(n[k]);
     }
-    double entries = 0;
+    double& entries = entry_count;
+    entries = 0;
     if (cells < 4e18) {
       for (uint32_t f : used) {
         double c = 1;
@@ -723,6 +725,7 @@ std::vector<uint64_t> intersectingBoundaryPairs(const TetMesh& mesh,
   }
   auto key = [&](int64_t x, int64_t y, int64_t z) { return uint64_t((z * n[1] + y) * n[0] + x); };
   std::vector<std::pair<uint64_t, uint32_t>> entries;
+  entries.reserve(size_t(entry_count));  // counted above: no doubling (a slab's largest buffer)
   std::vector<std::array<int64_t, 3>> low_cell(nf);
   for (uint32_t f : used) {
     int64_t lo[3], hi[3];

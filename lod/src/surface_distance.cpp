@@ -835,7 +835,6 @@ SurfaceDistance surfaceDistance(const TriangleMesh& a, const TriangleMesh& b,
   });
   r.spacing = spacing;
 
-  const TriangleGrid grid_a(sa), grid_b(sb);
   // A side of more samples than mean_samples: its maximum from the pruned evaluation, its mean
   // from a coarser sampling of at most that many.
   const double mean_limit = double(std::max<size_t>(options.mean_samples, 1));
@@ -848,8 +847,17 @@ SurfaceDistance surfaceDistance(const TriangleMesh& a, const TriangleMesh& b,
     r.mean = measureSide(from, to, coarse).mean;
     return r;
   };
-  const SideResult ab = side(sa, grid_b);
-  const SideResult ba = side(sb, grid_a);
+  // Each grid only while it is measured against (on a large input, its grid and the per-element
+  // results of its own side are the two largest parts of the measurement).
+  SideResult ab, ba;
+  {
+    const TriangleGrid grid_b(sb);
+    ab = side(sa, grid_b);
+  }
+  {
+    const TriangleGrid grid_a(sa);
+    ba = side(sb, grid_a);
+  }
   r.a_to_b = ab.max;
   r.b_to_a = ba.max;
   r.hausdorff = std::max(ab.max, ba.max);
@@ -869,6 +877,9 @@ TriangleMesh boundarySurface(const TetMesh& mesh) {
   for (const BoundaryFace& f : faces)
     for (uint32_t v : f.v) compact[v] = 0;
   TriangleMesh out;
+  size_t used = 0;
+  for (size_t v = 0; v < nv; ++v) used += compact[v] != UINT32_MAX;
+  out.positions.reserve(3 * used);
   uint32_t next = 0;
   for (size_t v = 0; v < nv; ++v) {
     if (compact[v] == UINT32_MAX) continue;
