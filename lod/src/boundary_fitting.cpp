@@ -39,7 +39,7 @@ class FaceGrid {
       lo_[k] = lo[k];
       n_[k] = std::max(1, int(std::ceil((hi[k] - lo[k]) / cell)));
     }
-    cells_.resize(size_t(n_[0]) * n_[1] * n_[2]);
+    slot_.assign(size_t(n_[0]) * n_[1] * n_[2], kEmpty);
   }
   void range(const double bmin[3], const double bmax[3], int a[3], int b[3]) const {
     for (int k = 0; k < 3; ++k) {
@@ -51,12 +51,18 @@ class FaceGrid {
   /// far fewer cells than its bounding box; the cells' boxes are grown a little, so that no
   /// cell it meets is missed by rounding).
   void insert(uint32_t f, const double tri[9]) {
-    forCellsMet(tri, [&](size_t cell) { cells_[cell].push_back(f); });
+    forCellsMet(tri, [&](size_t cell) {
+      if (slot_[cell] == kEmpty) {
+        slot_[cell] = uint32_t(lists_.size());
+        lists_.emplace_back();
+      }
+      lists_[slot_[cell]].push_back(f);
+    });
   }
   /// Takes triangle f out of the cells `insert` put it in (the same corners).
   void remove(uint32_t f, const double tri[9]) {
     forCellsMet(tri, [&](size_t cell) {
-      auto& c = cells_[cell];
+      auto& c = lists_[slot_[cell]];
       c.erase(std::find(c.begin(), c.end(), f));
     });
   }
@@ -68,7 +74,8 @@ class FaceGrid {
     for (int i = a[0]; i <= b[0]; ++i)
       for (int j = a[1]; j <= b[1]; ++j)
         for (int k = a[2]; k <= b[2]; ++k)
-          for (uint32_t f : cells_[at(i, j, k)]) visit(f);
+          if (const uint32_t s = slot_[at(i, j, k)]; s != kEmpty)
+            for (uint32_t f : lists_[s]) visit(f);
   }
   /// Visits the cells at Chebyshev distance exactly r from the cell of p; false when there are
   /// none left inside the grid. A cell farther from p than `*within` (read before each cell;
@@ -89,7 +96,8 @@ class FaceGrid {
           if (k < 0 || k >= n_[2]) continue;
           any = true;
           if (r > 0 && cellDistance2(p, i, j, k) > *within * *within) continue;
-          for (uint32_t f : cells_[at(i, j, k)]) visit(f);
+          if (const uint32_t s = slot_[at(i, j, k)]; s != kEmpty)
+            for (uint32_t f : lists_[s]) visit(f);
         }
       }
     }
@@ -179,7 +187,11 @@ class FaceGrid {
   double lo_[3];
   int n_[3];
   double cell_;
-  std::vector<std::vector<uint32_t>> cells_;
+  // Per cell the index of its list, or kEmpty: the surface meets few of the box's cells, and
+  // an empty list per cell was 24 bytes each (the fitting's largest part at 2 x 2 x 2).
+  static constexpr uint32_t kEmpty = UINT32_MAX;
+  std::vector<uint32_t> slot_;
+  std::vector<std::vector<uint32_t>> lists_;
 };
 
 struct Fitter {

@@ -693,8 +693,9 @@ std::vector<uint64_t> intersectingBoundaryPairs(const TetMesh& mesh,
   mean_extent /= double(used.size());
 
   // Sparse grid: (cell key, face) entries sorted by cell, one entry per cell a face's box
-  // meets. Cell size: the mean face extent, grown only while the entries would exceed ~8 per
-  // face (faces much larger than the mean) or the keys 62 bits.
+  // meets, each one 64-bit word (cell << 32 | face). Cell size: the mean face extent, grown only
+  // while the entries would exceed ~8 per face (faces much larger than the mean) or the cells
+  // 2^32. (The pairs found do not depend on the cell size: each pair is tested exactly, once.)
   double extent[3];
   for (int k = 0; k < 3; ++k) extent[k] = double(hi_all[k]) - double(lo_all[k]);
   double h = mean_extent > 0 ? mean_extent : std::max({extent[0], extent[1], extent[2], 1.0});
@@ -712,7 +713,7 @@ std::vector<uint64_t> intersectingBoundaryPairs(const TetMesh& mesh,
     }
     double& entries = entry_count;
     entries = 0;
-    if (cells < 4e18) {
+    if (cells < 4294967296.0) {
       for (uint32_t f : used) {
         double c = 1;
         for (int k = 0; k < 3; ++k)
@@ -724,19 +725,19 @@ std::vector<uint64_t> intersectingBoundaryPairs(const TetMesh& mesh,
     h *= 1.5;
   }
   auto key = [&](int64_t x, int64_t y, int64_t z) { return uint64_t((z * n[1] + y) * n[0] + x); };
-  std::vector<std::pair<uint64_t, uint32_t>> entries;
+  std::vector<uint64_t> entries;
   entries.reserve(size_t(entry_count));  // counted above: no doubling (a slab's largest buffer)
-  std::vector<std::array<int64_t, 3>> low_cell(nf);
+  std::vector<std::array<uint32_t, 3>> low_cell(nf);
   for (uint32_t f : used) {
     int64_t lo[3], hi[3];
     for (int k = 0; k < 3; ++k) {
       lo[k] = cellCoord(box[6 * size_t(f) + k], k);
       hi[k] = cellCoord(box[6 * size_t(f) + 3 + k], k);
-      low_cell[f][k] = lo[k];
+      low_cell[f][k] = uint32_t(lo[k]);
     }
     for (int64_t z = lo[2]; z <= hi[2]; ++z)
       for (int64_t y = lo[1]; y <= hi[1]; ++y)
-        for (int64_t x = lo[0]; x <= hi[0]; ++x) entries.emplace_back(key(x, y, z), f);
+        for (int64_t x = lo[0]; x <= hi[0]; ++x) entries.push_back(key(x, y, z) << 32 | f);
   }
   std::sort(entries.begin(), entries.end());
 
@@ -756,17 +757,17 @@ std::vector<uint64_t> intersectingBoundaryPairs(const TetMesh& mesh,
     double pi[3][3], pj[3][3];
     for (size_t run = begin; run < end;) {
       size_t run_end = run + 1;
-      while (run_end < end && entries[run_end].first == entries[run].first) ++run_end;
-      const uint64_t cell = entries[run].first;
+      while (run_end < end && entries[run_end] >> 32 == entries[run] >> 32) ++run_end;
+      const uint64_t cell = entries[run] >> 32;
       const int64_t cx = int64_t(cell % uint64_t(n[0])),
                     cy = int64_t((cell / uint64_t(n[0])) % uint64_t(n[1])),
                     cz = int64_t(cell / (uint64_t(n[0]) * uint64_t(n[1])));
       for (size_t i = run; i < run_end; ++i) {
-        const uint32_t fi = entries[i].second;
+        const uint32_t fi = uint32_t(entries[i]);
         const float* bi = &box[6 * size_t(fi)];
         bool loaded = false;
         for (size_t j = i + 1; j < run_end; ++j) {
-          const uint32_t fj = entries[j].second;
+          const uint32_t fj = uint32_t(entries[j]);
           const float* bj = &box[6 * size_t(fj)];
           if (bi[0] > bj[3] || bj[0] > bi[3] || bi[1] > bj[4] || bj[1] > bi[4] ||
               bi[2] > bj[5] || bj[2] > bi[5])
@@ -798,7 +799,7 @@ std::vector<uint64_t> intersectingBoundaryPairs(const TetMesh& mesh,
     std::vector<size_t> cuts{0};
     for (unsigned k = 1; k < threads; ++k) {
       size_t c = std::max(cuts.back(), entries.size() * k / threads);
-      while (c > 0 && c < entries.size() && entries[c].first == entries[c - 1].first) ++c;
+      while (c > 0 && c < entries.size() && entries[c] >> 32 == entries[c - 1] >> 32) ++c;
       cuts.push_back(c);
     }
     cuts.push_back(entries.size());

@@ -180,8 +180,11 @@ Surface makeSurface(const TriangleMesh& mesh) {
            std::isfinite(mesh.positions[3 * size_t(v) + 1]) &&
            std::isfinite(mesh.positions[3 * size_t(v) + 2]);
   };
+  // Every list is made at its size (counted first): grown by doubling, they held up to three
+  // times that while copied, and the input's surface is the largest a level's measurement holds.
   std::vector<uint32_t> compact(nv, UINT32_MAX);
   std::vector<uint32_t> valid;
+  valid.reserve(mesh.triangleCount());
   for (size_t t = 0; t < mesh.triangleCount(); ++t) {
     const uint32_t* tv = &mesh.triangles[3 * t];
     if (tv[0] >= nv || tv[1] >= nv || tv[2] >= nv) continue;
@@ -189,6 +192,9 @@ Surface makeSurface(const TriangleMesh& mesh) {
     valid.push_back(uint32_t(t));
     for (int k = 0; k < 3; ++k) compact[tv[k]] = 0;
   }
+  size_t used = 0;
+  for (size_t v = 0; v < nv; ++v) used += compact[v] != UINT32_MAX;
+  s.pos.reserve(3 * used);
   uint32_t next = 0;
   for (size_t v = 0; v < nv; ++v) {
     if (compact[v] == UINT32_MAX) continue;
@@ -215,6 +221,10 @@ Surface makeSurface(const TriangleMesh& mesh) {
     }
   }
   std::sort(keyed.begin(), keyed.end());
+  size_t unique = 0;
+  for (size_t i = 0; i < keyed.size(); ++i)
+    unique += i == 0 || keyed[i].first != keyed[i - 1].first;
+  s.edges.reserve(2 * unique);
   s.tri_edges.resize(s.tris.size());
   for (size_t i = 0; i < keyed.size(); ++i) {
     if (i == 0 || keyed[i].first != keyed[i - 1].first) {
