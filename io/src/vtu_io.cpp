@@ -17,6 +17,8 @@
 #include <cctype>
 #include <charconv>
 #include <cmath>
+#include <cstring>
+#include <functional>
 #include <limits>
 #include <map>
 #include <memory>
@@ -738,48 +740,123 @@ class VtuReader {
 
   /// Decodes an array. `expected` is the number of values it must hold, or -1 when unknown
   /// (the connectivity length comes from the last offset; binary headers give it otherwise).
+  /// The reader of a binary or appended array's payload (`chars`: its offsets count base64
+  /// characters).
+  Status payloadReader(const FileDesc& file, const ArrayDesc& a, PayloadReader* reader,
+                       bool* chars) {
+    if (a.format == "binary") {
+      std::string_view content = text_.substr(a.content_begin, a.content_end - a.content_begin);
+      *reader = PayloadReader::base64(content, a.content_begin);
+      *chars = true;
+      return Status::ok();
+    }
+    if (!file.has_appended) {
+      return Status(StatusCode::kParseError,
+                    arrayWhere(a) + " is appended but the file has no <AppendedData>");
+    }
+    size_t size = file.appended_end - file.appended_begin;
+    if (a.offset > size) {
+      return Status(StatusCode::kTruncated,
+                    arrayWhere(a) + ": offset " + std::to_string(a.offset) +
+                        " lies past the end of the appended data (" + std::to_string(size) +
+                        (file.appended_base64 ? " characters)" : " bytes)"));
+    }
+    size_t begin = file.appended_begin + size_t(a.offset);
+    *reader = file.appended_base64
+                  ? PayloadReader::base64(text_.substr(begin, file.appended_end - begin), begin)
+                  : PayloadReader::raw(bytes_.data() + begin, file.appended_end - begin, begin);
+    *chars = file.appended_base64;
+    return Status::ok();
+  }
+
+  /// The element count of a payload of `bytes` bytes, checked against `expected` (-1: any).
+  Status payloadCount(const ArrayDesc& a, uint64_t bytes, int64_t expected, size_t* count) {
+    size_t elem = vtkTypeSize(a.type);
+    if (bytes % elem != 0) {
+      return Status(StatusCode::kParseError, arrayWhere(a) + ": " + std::to_string(bytes) +
+                                                 " data bytes is not a multiple of the " +
+                                                 std::to_string(elem) + "-byte element size");
+    }
+    *count = size_t(bytes / elem);
+    if (expected >= 0 && uint64_t(*count) != uint64_t(expected)) {
+      return Status(StatusCode::kParseError, arrayWhere(a) + " holds " + std::to_string(*count) +
+                                                 " values, expected " + std::to_string(expected));
+    }
+    return Status::ok();
+  }
+
   Status decode(const FileDesc& file, const ArrayDesc& a, int64_t expected, NumArray* out) {
     out->is_float = vtkTypeIsFloat(a.type);
     if (a.format == "ascii") return decodeAscii(a, expected, out);
     std::vector<uint8_t> raw;
-    if (a.format == "binary") {
-      std::string_view content = text_.substr(a.content_begin, a.content_end - a.content_begin);
-      PayloadReader reader = PayloadReader::base64(content, a.content_begin);
-      TETLOD_RETURN_IF_ERROR(readPayload(file, a, reader, /*chars=*/true, &raw));
-    } else {
-      if (!file.has_appended) {
-        return Status(StatusCode::kParseError,
-                      arrayWhere(a) + " is appended but the file has no <AppendedData>");
-      }
-      size_t size = file.appended_end - file.appended_begin;
-      if (a.offset > size) {
-        return Status(StatusCode::kTruncated,
-                      arrayWhere(a) + ": offset " + std::to_string(a.offset) +
-                          " lies past the end of the appended data (" + std::to_string(size) +
-                          (file.appended_base64 ? " characters)" : " bytes)"));
-      }
-      size_t begin = file.appended_begin + size_t(a.offset);
-      PayloadReader reader =
-          file.appended_base64
-              ? PayloadReader::base64(text_.substr(begin, file.appended_end - begin), begin)
-              : PayloadReader::raw(bytes_.data() + begin, file.appended_end - begin, begin);
-      TETLOD_RETURN_IF_ERROR(readPayload(file, a, reader, file.appended_base64, &raw));
-    }
+    PayloadReader reader;
+    bool chars = false;
+    TETLOD_RETURN_IF_ERROR(payloadReader(file, a, &reader, &chars));
+    TETLOD_RETURN_IF_ERROR(readPayload(file, a, reader, chars, &raw));
     size_t elem = vtkTypeSize(a.type);
-    if (raw.size() % elem != 0) {
-      return Status(StatusCode::kParseError, arrayWhere(a) + ": " + std::to_string(raw.size()) +
-                                                 " data bytes is not a multiple of the " +
-                                                 std::to_string(elem) + "-byte element size");
-    }
-    size_t count = raw.size() / elem;
-    if (expected >= 0 && uint64_t(count) != uint64_t(expected)) {
-      return Status(StatusCode::kParseError, arrayWhere(a) + " holds " + std::to_string(count) +
-                                                 " values, expected " + std::to_string(expected));
-    }
+    size_t count = 0;
+    TETLOD_RETURN_IF_ERROR(payloadCount(a, raw.size(), expected, &count));
     if (file.big_endian && elem > 1) {
       for (size_t i = 0; i < count; ++i) std::reverse(raw.begin() + i * elem, raw.begin() + (i + 1) * elem);
     }
     return widen(a, std::move(raw), count, out);
+  }
+
+  /// The values of an integer array handed to `sink` one at a time, in order, after the same
+  /// checks as decode (count, then each UInt64 value's range): the memory of one compressed
+  /// block, where decode holds the whole array (a 2.3 M-tet mesh's connectivity as Int64 is
+  /// 75 MB).
+  Status decodeIntsStreaming(const FileDesc& file, const ArrayDesc& a, int64_t expected,
+                             const std::function<Status(int64_t)>& sink) {
+    if (a.format == "ascii") {
+      NumArray values;
+      TETLOD_RETURN_IF_ERROR(decode(file, a, expected, &values));
+      for (size_t i = 0; i < values.size(); ++i) TETLOD_RETURN_IF_ERROR(sink(values.intAt(i)));
+      return Status::ok();
+    }
+    PayloadReader reader;
+    bool chars = false;
+    TETLOD_RETURN_IF_ERROR(payloadReader(file, a, &reader, &chars));
+    const size_t elem = vtkTypeSize(a.type);
+    uint8_t carry[8];
+    size_t carried = 0, index = 0;
+    NumArray one;  // one value at a time, read as decode would
+    one.type = a.type;
+    one.raw_count = 1;
+    one.raw.resize(elem);
+    auto value = [&](const uint8_t* q) -> Status {
+      std::memcpy(one.raw.data(), q, elem);
+      if (file.big_endian && elem > 1) std::reverse(one.raw.begin(), one.raw.end());
+      if (a.type == VtkType::kUInt64) {
+        uint64_t x;
+        std::memcpy(&x, one.raw.data(), 8);
+        if (x > uint64_t(std::numeric_limits<int64_t>::max())) {
+          return Status(StatusCode::kOutOfRange, arrayWhere(a) + ": value " +
+                                                     std::to_string(index) + " (" +
+                                                     std::to_string(x) + ") is out of range");
+        }
+      }
+      ++index;
+      return sink(one.intAt(0));
+    };
+    auto onTotal = [&](uint64_t bytes) {
+      size_t count = 0;
+      return payloadCount(a, bytes, expected, &count);
+    };
+    auto onBytes = [&](const uint8_t* data, size_t n) -> Status {
+      size_t i = 0;
+      while (carried > 0 && i < n) {
+        carry[carried++] = data[i++];
+        if (carried == elem) {
+          carried = 0;
+          TETLOD_RETURN_IF_ERROR(value(carry));
+        }
+      }
+      for (; i + elem <= n; i += elem) TETLOD_RETURN_IF_ERROR(value(data + i));
+      for (; i < n; ++i) carry[carried++] = data[i];
+      return Status::ok();
+    };
+    return readPayloadBlocks(file, a, reader, chars, onTotal, onBytes);
   }
 
   Status widen(const ArrayDesc& a, std::vector<uint8_t>&& raw, size_t count, NumArray* out) {
@@ -903,6 +980,25 @@ class VtuReader {
 
   Status readPayload(const FileDesc& file, const ArrayDesc& a, PayloadReader& r, bool chars,
                      std::vector<uint8_t>* out) {
+    size_t written = 0;
+    return readPayloadBlocks(
+        file, a, r, chars,
+        [&](uint64_t total) {
+          out->resize(size_t(total));
+          return Status::ok();
+        },
+        [&](const uint8_t* data, size_t n) {
+          if (n) std::memcpy(out->data() + written, data, n);
+          written += n;
+          return Status::ok();
+        });
+  }
+
+  /// The payload's size (`on_total`, once, after the header's checks and before any data), then
+  /// its bytes in order (`on_bytes`, a block at a time).
+  Status readPayloadBlocks(const FileDesc& file, const ArrayDesc& a, PayloadReader& r, bool chars,
+                           const std::function<Status(uint64_t)>& on_total,
+                           const std::function<Status(const uint8_t*, size_t)>& on_bytes) {
     if (!file.zlib) {
       uint64_t nbytes = 0;
       TETLOD_RETURN_IF_ERROR(readWord(file, a, r, chars, "the byte-count header", &nbytes));
@@ -913,9 +1009,17 @@ class VtuReader {
                           " remain (at " + (chars ? "character " : "byte ") +
                           std::to_string(r.offset()) + ")");
       }
-      out->resize(size_t(nbytes));
-      int code = r.read(out->data(), out->size());
-      if (code) return payloadError(a, r, code, chars, std::to_string(nbytes) + " data bytes");
+      TETLOD_RETURN_IF_ERROR(on_total(nbytes));
+      // In pieces of at most 1 MiB (the error names the whole span, as one read did).
+      std::vector<uint8_t> piece;
+      for (uint64_t done = 0; done < nbytes;) {
+        const size_t take = size_t(std::min<uint64_t>(nbytes - done, uint64_t(1) << 20));
+        piece.resize(take);
+        int code = r.read(piece.data(), take);
+        if (code) return payloadError(a, r, code, chars, std::to_string(nbytes) + " data bytes");
+        TETLOD_RETURN_IF_ERROR(on_bytes(piece.data(), take));
+        done += take;
+      }
       return Status::ok();
     }
     uint64_t nblocks = 0, block_size = 0, last_size = 0;
@@ -967,9 +1071,8 @@ class VtuReader {
         }
       }
     }
-    out->resize(size_t(total));
-    std::vector<uint8_t> block;
-    uint64_t written = 0;
+    TETLOD_RETURN_IF_ERROR(on_total(total));
+    std::vector<uint8_t> block, plain;
     for (uint64_t i = 0; i < nblocks; ++i) {
       uint64_t raw = i + 1 == nblocks ? (last_size ? last_size : block_size) : block_size;
       block.resize(size_t(comp[i]));
@@ -980,11 +1083,12 @@ class VtuReader {
                             "compressed block " + std::to_string(i) + " of " +
                                 std::to_string(comp[i]) + " bytes");
       }
-      TETLOD_RETURN_IF_ERROR(zlibUncompress(
-          block.data(), block.size(), out->data() + written, size_t(raw),
-          arrayWhere(a) + ": " + (chars ? "character " : "byte ") + std::to_string(at) +
-              ": block " + std::to_string(i)));
-      written += raw;
+      plain.resize(size_t(raw));
+      TETLOD_RETURN_IF_ERROR(
+          zlibUncompress(block.data(), block.size(), plain.data(), size_t(raw),
+                         arrayWhere(a) + ": " + (chars ? "character " : "byte ") +
+                             std::to_string(at) + ": block " + std::to_string(i)));
+      TETLOD_RETURN_IF_ERROR(on_bytes(plain.data(), plain.size()));
     }
     return Status::ok();
   }
@@ -1065,7 +1169,7 @@ class VtuReader {
         return Status(StatusCode::kUnsupported, arrayWhere(*a) + " must have an integer type");
       }
     }
-    NumArray offsets, types, conn;
+    NumArray offsets, types;
     TETLOD_RETURN_IF_ERROR(decode(file, *offs_a, piece.num_cells, &offsets));
     TETLOD_RETURN_IF_ERROR(decode(file, *types_a, piece.num_cells, &types));
     int64_t prev = 0;
@@ -1077,8 +1181,6 @@ class VtuReader {
       }
       prev = offsets.intAt(i);
     }
-    TETLOD_RETURN_IF_ERROR(decode(file, *conn_a, prev, &conn));
-
     const ArrayDesc* label_a = labelArray(piece);
     NumArray labels;
     if (label_a) TETLOD_RETURN_IF_ERROR(decode(file, *label_a, piece.num_cells, &labels));
@@ -1090,42 +1192,60 @@ class VtuReader {
     }
     mesh->tets.reserve(mesh->tets.size() + 4 * tet_cells);
     if (any_labels) mesh->tet_labels.reserve(mesh->tet_labels.size() + tet_cells);
-    int64_t start = 0;
-    for (size_t c = 0; c < size_t(piece.num_cells); ++c) {
-      int64_t end = offsets.intAt(c);
-      int64_t type = types.intAt(c);
-      int64_t n = end - start;
-      if (type == kVtkTetra || type == kVtkQuadraticTetra) {
-        int64_t need = type == kVtkTetra ? 4 : 10;
-        if (n != need) {
-          return Status(StatusCode::kParseError,
-                        arrayWhere(*conn_a) + ": cell " + std::to_string(c) + " of type " +
-                            std::to_string(type) + " has " + std::to_string(n) +
-                            " nodes, expected " + std::to_string(need));
-        }
-        for (int k = 0; k < 4; ++k) {
-          int64_t v = conn.intAt(size_t(start + k));
-          if (v < 0 || v >= piece.num_points) {
-            return Status(StatusCode::kOutOfRange,
-                          arrayWhere(*conn_a) + ": node " + std::to_string(k) + " of cell " +
-                              std::to_string(c) + " is " + std::to_string(v) +
-                              ", expected 0 to " + std::to_string(piece.num_points - 1));
+    // The connectivity streamed into the cells in order (it is the largest array: decoded whole
+    // as Int64 it was most of the reader's memory). Cell c takes the values [start, end).
+    const size_t cells = size_t(piece.num_cells);
+    size_t c = 0;
+    int64_t start = 0, end = 0, type = 0, at = 0;  // `at`: index of the next value
+    // Moves to the next cell that takes values, checking each tet cell's node count on the way.
+    auto nextCell = [&]() -> Status {
+      for (; c < cells; ++c) {
+        end = offsets.intAt(c);
+        type = types.intAt(c);
+        const int64_t n = end - start;
+        if (type == kVtkTetra || type == kVtkQuadraticTetra) {
+          const int64_t need = type == kVtkTetra ? 4 : 10;
+          if (n != need) {
+            return Status(StatusCode::kParseError,
+                          arrayWhere(*conn_a) + ": cell " + std::to_string(c) + " of type " +
+                              std::to_string(type) + " has " + std::to_string(n) +
+                              " nodes, expected " + std::to_string(need));
           }
-          mesh->tets.push_back(uint32_t(base + size_t(v)));
         }
-        if (any_labels) {
-          int64_t label = label_a ? labels.intAt(c) : 0;
-          if (label < std::numeric_limits<int32_t>::min() ||
-              label > std::numeric_limits<int32_t>::max()) {
-            return Status(StatusCode::kOutOfRange,
-                          arrayWhere(*label_a) + ": label of cell " + std::to_string(c) + " (" +
-                              std::to_string(label) + ") does not fit 32 bits");
-          }
-          mesh->tet_labels.push_back(int32_t(label));
+        if (n > 0) return Status::ok();
+        start = end;
+      }
+      return Status::ok();
+    };
+    auto take = [&](int64_t v) -> Status {
+      const bool tet = type == kVtkTetra || type == kVtkQuadraticTetra;
+      const int64_t k = at - start;
+      if (tet && k < 4) {
+        if (v < 0 || v >= piece.num_points) {
+          return Status(StatusCode::kOutOfRange,
+                        arrayWhere(*conn_a) + ": node " + std::to_string(k) + " of cell " +
+                            std::to_string(c) + " is " + std::to_string(v) + ", expected 0 to " +
+                            std::to_string(piece.num_points - 1));
         }
+        mesh->tets.push_back(uint32_t(base + size_t(v)));
+      }
+      if (++at < end) return Status::ok();
+      if (tet && any_labels) {
+        int64_t label = label_a ? labels.intAt(c) : 0;
+        if (label < std::numeric_limits<int32_t>::min() ||
+            label > std::numeric_limits<int32_t>::max()) {
+          return Status(StatusCode::kOutOfRange,
+                        arrayWhere(*label_a) + ": label of cell " + std::to_string(c) + " (" +
+                            std::to_string(label) + ") does not fit 32 bits");
+        }
+        mesh->tet_labels.push_back(int32_t(label));
       }
       start = end;
-    }
+      ++c;
+      return nextCell();
+    };
+    TETLOD_RETURN_IF_ERROR(nextCell());
+    TETLOD_RETURN_IF_ERROR(decodeIntsStreaming(file, *conn_a, prev, take));
     return Status::ok();
   }
 

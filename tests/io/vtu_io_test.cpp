@@ -502,3 +502,99 @@ TEST_CASE("vtu_io: binary UInt64 connectivity above the int64 range is an error 
   REQUIRE(back.isOk());
   CHECK(back->tets == mesh.tets);
 }
+
+namespace {
+
+/// A zlib stream of stored (uncompressed) deflate blocks holding `data`.
+std::vector<uint8_t> storedZlib(const std::vector<uint8_t>& data) {
+  std::vector<uint8_t> out = {0x78, 0x01};
+  size_t at = 0;
+  do {
+    const size_t n = std::min<size_t>(data.size() - at, 65535);
+    const bool last = at + n == data.size();
+    out.push_back(last ? 1 : 0);
+    out.push_back(uint8_t(n & 0xff));
+    out.push_back(uint8_t(n >> 8));
+    out.push_back(uint8_t(~n & 0xff));
+    out.push_back(uint8_t((~n >> 8) & 0xff));
+    out.insert(out.end(), data.begin() + std::ptrdiff_t(at), data.begin() + std::ptrdiff_t(at + n));
+    at += n;
+  } while (at < data.size());
+  uint32_t a = 1, b = 0;
+  for (uint8_t byte : data) {
+    a = (a + byte) % 65521;
+    b = (b + a) % 65521;
+  }
+  const uint32_t adler = b << 16 | a;
+  for (int shift = 24; shift >= 0; shift -= 8) out.push_back(uint8_t(adler >> shift));
+  return out;
+}
+
+/// An appended zlib payload of `data` cut into blocks of `block` bytes (UInt64 header).
+std::string zlibPayload(const std::vector<uint8_t>& data, size_t block) {
+  std::vector<std::vector<uint8_t>> blocks;
+  for (size_t at = 0; at < data.size(); at += block)
+    blocks.push_back(storedZlib(
+        std::vector<uint8_t>(data.begin() + std::ptrdiff_t(at),
+                             data.begin() + std::ptrdiff_t(std::min(data.size(), at + block)))));
+  std::vector<uint64_t> header = {blocks.size(), block,
+                                  data.size() % block ? data.size() % block : block};
+  for (const auto& b : blocks) header.push_back(b.size());
+  std::string out(reinterpret_cast<const char*>(header.data()), 8 * header.size());
+  for (const auto& b : blocks) out.append(b.begin(), b.end());
+  return out;
+}
+
+template <typename T>
+std::vector<uint8_t> bytesOf(const std::vector<T>& values) {
+  std::vector<uint8_t> out(sizeof(T) * values.size());
+  std::memcpy(out.data(), values.data(), out.size());
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("vtu_io: connectivity in zlib blocks that cut its values in two reads as written") {
+  // Blocks of 13 bytes: every 8-byte connectivity value but a few straddles two blocks, and a
+  // triangle's nodes (skipped) sit between the two tets' nodes.
+  const std::vector<float> points = {0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, 1, 1, 1};
+  const std::vector<int64_t> conn = {0, 1, 2, 3, 0, 1, 2, 1, 2, 3, 4};
+  const std::vector<int64_t> offsets = {4, 7, 11};
+  const std::vector<uint8_t> types = {10, 5, 10};
+  for (size_t block : {size_t(13), size_t(8), size_t(5), size_t(1000)}) {
+    INFO("block " << block);
+    const std::string p = zlibPayload(bytesOf(points), block);
+    const std::string c = zlibPayload(bytesOf(conn), block);
+    const std::string o = zlibPayload(bytesOf(offsets), block);
+    const std::string t = zlibPayload(types, block);
+    std::string text =
+        "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" "
+        "byte_order=\"LittleEndian\" header_type=\"UInt64\" compressor=\"vtkZLibDataCompressor\">\n"
+        "<UnstructuredGrid><Piece NumberOfPoints=\"5\" NumberOfCells=\"3\">\n"
+        "<Points><DataArray type=\"Float32\" NumberOfComponents=\"3\" format=\"appended\" "
+        "offset=\"0\"/></Points>\n<Cells>\n"
+        "<DataArray type=\"Int64\" Name=\"connectivity\" format=\"appended\" offset=\"" +
+        std::to_string(p.size()) +
+        "\"/>\n<DataArray type=\"Int64\" Name=\"offsets\" format=\"appended\" offset=\"" +
+        std::to_string(p.size() + c.size()) +
+        "\"/>\n<DataArray type=\"UInt8\" Name=\"types\" format=\"appended\" offset=\"" +
+        std::to_string(p.size() + c.size() + o.size()) +
+        "\"/>\n</Cells></Piece></UnstructuredGrid>\n<AppendedData encoding=\"raw\">_" + p + c + o +
+        t + "\n</AppendedData></VTKFile>\n";
+    auto mesh = readText(text, "blocks.vtu");
+    REQUIRE(mesh.isOk());
+    CHECK(mesh->positions == points);
+    CHECK(mesh->tets == std::vector<uint32_t>{0, 1, 2, 3, 1, 2, 3, 4});
+    // One node index out of range, in a value that straddles two blocks of 13 bytes.
+    std::vector<int64_t> bad = conn;
+    bad[9] = 5;
+    const std::string cb = zlibPayload(bytesOf(bad), block);
+    REQUIRE(cb.size() == c.size());
+    std::string damaged = text;
+    damaged.replace(damaged.find(c), c.size(), cb);
+    auto refused = readText(damaged, "blocks.vtu");
+    REQUIRE_FALSE(refused.isOk());
+    CHECK(refused.status().code() == StatusCode::kOutOfRange);
+    CHECK(refused.status().message().find("node 2 of cell 2 is 5") != std::string::npos);
+  }
+}
