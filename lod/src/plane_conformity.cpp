@@ -22,6 +22,7 @@
 #include <cstdio>
 #include <cstring>
 #include <map>
+#include <memory>
 #include <set>
 #include <string>
 #include <unordered_map>
@@ -379,62 +380,72 @@ Status refineSlab(SlabMesh& slab, size_t index, const SharedPlane* below,
 }  // namespace
 
 // The exact overlay and refinement of every shared plane (see the file comment), on `slabs`.
-// On error `*failed` is the plane.
+// On error `*failed` is the plane. The outcome is that of overlaying every plane in order and
+// then refining every slab in order (the first overlay that fails is the error, else the first
+// refinement that fails), but a plane's overlay is made when its lower slab is refined and
+// dropped after its upper one: two planes' overlays are held at a time, not every plane's.
 Status overlayAndRefine(std::vector<SlabMesh>& slabs, PlaneConformityStats& local,
                         size_t* failed) {
-  std::vector<SharedPlane> shared;
-  for (size_t i = 0; i + 1 < slabs.size(); ++i) {
-    if (slabs[i].top_plane != slabs[i + 1].bottom_plane) continue;
-    SharedPlane plane;
-    plane.lower = i;
-    Status overlaid = overlayShared(slabs, plane);
+  const size_t n = slabs.size();
+  local.steiner_vertices = 0;
+  // The overlay of the plane between slabs i and i + 1, with its statistics taken.
+  auto overlayAbove = [&](size_t i, std::unique_ptr<SharedPlane>* out) -> Status {
+    out->reset();
+    if (i + 1 >= n || slabs[i].top_plane != slabs[i + 1].bottom_plane) return Status::ok();
+    auto plane = std::make_unique<SharedPlane>();
+    plane->lower = i;
+    Status overlaid = overlayShared(slabs, *plane);
     if (!overlaid.isOk()) {
       *failed = slabs[i].top_plane;
       return overlaid;
     }
     ++local.planes;
-    if (plane.overlay.changed) ++local.planes_changed;
-    local.crossings += plane.overlay.crossings;
-    local.points_on_edges += plane.overlay.points_on_edges;
-    local.rounding_repairs += plane.overlay.rounding_repairs + plane.overlay.rounding_choices;
-    shared.push_back(std::move(plane));
-  }
-  // Steiner points: overlay points beyond the identified input points of both sides.
-  local.steiner_vertices = 0;
-  for (const SharedPlane& plane : shared) {
+    if (plane->overlay.changed) ++local.planes_changed;
+    local.crossings += plane->overlay.crossings;
+    local.points_on_edges += plane->overlay.points_on_edges;
+    local.rounding_repairs += plane->overlay.rounding_repairs + plane->overlay.rounding_choices;
+    // Steiner points: overlay points beyond the identified input points of both sides.
     size_t input_points = 0;
-    std::vector<uint8_t> seen(plane.overlay.points.size(), 0);
+    std::vector<uint8_t> seen(plane->overlay.points.size(), 0);
     for (int s = 0; s < 2; ++s)
-      for (uint32_t p : plane.sides[s].vertex_point)
+      for (uint32_t p : plane->sides[s].vertex_point)
         if (p != kNoPoint && !seen[p]) {
           seen[p] = 1;
           ++input_points;
         }
-    local.steiner_vertices += plane.overlay.points.size() - input_points;
-  }
-  // Refine every slab once, with its bottom and top overlays (the slabs are independent now).
-  std::vector<const SharedPlane*> below(slabs.size(), nullptr), above(slabs.size(), nullptr);
-  for (const SharedPlane& plane : shared) {
-    above[plane.lower] = &plane;
-    below[plane.lower + 1] = &plane;
-  }
-  // Into copies, so that an error leaves every slab as it was.
-  std::vector<SlabMesh> refined(slabs.size());
-  std::vector<uint8_t> touched(slabs.size(), 0);
-  for (size_t i = 0; i < slabs.size(); ++i) {
-    const bool changes = (below[i] != nullptr && below[i]->overlay.changed) ||
-                         (above[i] != nullptr && above[i]->overlay.changed);
+    local.steiner_vertices += plane->overlay.points.size() - input_points;
+    *out = std::move(plane);
+    return Status::ok();
+  };
+  // Refined into copies, so that an error leaves every slab as it was (and the later overlays
+  // read the slabs as given).
+  std::vector<SlabMesh> refined(n);
+  std::vector<uint8_t> touched(n, 0);
+  Status refine_error;
+  size_t refine_failed = SIZE_MAX;
+  std::unique_ptr<SharedPlane> below, above;
+  for (size_t i = 0; i < n; ++i) {
+    below = std::move(above);
+    TETLOD_RETURN_IF_ERROR(overlayAbove(i, &above));
+    if (!refine_error.isOk()) continue;  // only the overlays' outcome is still open
+    const bool changes = (below != nullptr && below->overlay.changed) ||
+                         (above != nullptr && above->overlay.changed);
     if (!changes) continue;
     refined[i] = slabs[i];
     touched[i] = 1;
     size_t failed_plane = SIZE_MAX;
-    Status done = refineSlab(refined[i], i, below[i], above[i], &failed_plane);
+    Status done = refineSlab(refined[i], i, below.get(), above.get(), &failed_plane);
     if (!done.isOk()) {
-      *failed = failed_plane;
-      return done;
+      refine_error = done;
+      refine_failed = failed_plane;
+      refined.clear();
     }
   }
-  for (size_t i = 0; i < slabs.size(); ++i)
+  if (!refine_error.isOk()) {
+    *failed = refine_failed;
+    return refine_error;
+  }
+  for (size_t i = 0; i < n; ++i)
     if (touched[i]) slabs[i] = std::move(refined[i]);
   for (const SlabMesh& slab : slabs) local.tets_after += slab.tetCount();
   return Status::ok();
