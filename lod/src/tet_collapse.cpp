@@ -349,7 +349,7 @@ Status TetCollapser::prepare(double sharp_angle_deg) {
   faces_.clear();
   face_alive_.clear();
   face_stamp_.clear();
-  face_index_ = FaceTable(6);  // filled up to three quarters: 40 % of an engine's memory at half
+  face_index_ = FaceTable(6);  // up to three quarters full: at half, a quarter of an engine
   face_index_.reserve(bfaces.size());
   // Collapses add faces as they remove others (the ids are not reused): a quarter more room.
   const size_t room = bfaces.size() + bfaces.size() / 4;
