@@ -734,6 +734,7 @@ bool fillRingFrom(const Workspace& ws, const LateralBand& band,
   const std::pair<uint32_t, uint32_t> start = behindEdge(band.triangles[s]);
   problem.p0 = start.first;
   problem.p1 = start.second;
+  problem.contour_offset = s;
   problem.contour.resize(n);
   for (size_t i = 0; i < n; ++i) {
     const LateralTriangle& t = band.triangles[(s + i) % n];
@@ -832,6 +833,9 @@ bool fillRing(const Workspace& ws, const LateralBand& band, const std::vector<ui
   }
   // `why` is set on failure only (callers test it afterwards).
   const std::string entry_why = *why;
+  // One cache for every start along the band: a pocket depends on its run's vertices only.
+  detail::RingPocketCache own_cache;
+  if (shared_cache == nullptr) shared_cache = &own_cache;
   if (fillRingFrom(ws, band, units, rest, bottom, top, top_first, wall_loop, out, why,
                    shared_cache))
     return true;
@@ -847,9 +851,8 @@ bool fillRing(const Workspace& ws, const LateralBand& band, const std::vector<ui
     const std::vector<TriangleSetUnit> from =
         triangleSetUnitsFrom(band, units[k].first, &rest_from);
     if (from.empty()) continue;
-    detail::RingPocketCache cache;  // the pockets depend on the start
     if (fillRingFrom(ws, band, from, rest_from, bottom, top, top_first, wall_loop, out, why,
-                     &cache)) {
+                     shared_cache)) {
       *why = entry_why;
       out->relaxed = true;
       out->moved_start = true;

@@ -178,14 +178,31 @@ struct SweepSpec {
   const std::vector<Pocket>* pockets = nullptr;
 };
 
+// The dynamic program's arrays, kept from one sweep to the next (the pocket search runs
+// millions of small sweeps, most of them failing at once: their allocations were most of
+// their time).
+struct SweepBuffers {
+  std::vector<size_t> lo, hi, offset;
+  std::vector<uint16_t> table;
+  std::vector<int32_t> cost;
+  std::vector<uint32_t> pred;
+};
+
 // The dynamic program shared by rings and pockets. False with `why` set when no path exists.
 bool runSweep(const Geometry& geo, const SweepSpec& spec, size_t max_states, RingSweep* out,
-              std::string* why) {
+              std::string* why, SweepBuffers* buffers = nullptr) {
   const Chains& ch = *spec.chains;
   const size_t n = ch.n(), m = ch.m();
+  SweepBuffers own;
+  SweepBuffers& buf = buffers != nullptr ? *buffers : own;
   // Column i (contour moves done) holds wall positions [lo[i], hi[i]]: after move i - 1 was made
   // inside its window and before move i leaves its own.
-  std::vector<size_t> lo(n + 1), hi(n + 1), offset(n + 2, 0);
+  std::vector<size_t>& lo = buf.lo;
+  std::vector<size_t>& hi = buf.hi;
+  std::vector<size_t>& offset = buf.offset;
+  lo.resize(n + 1);
+  hi.resize(n + 1);
+  offset.assign(n + 2, 0);
   for (size_t i = 0; i <= n; ++i) {
     lo[i] = i == 0 ? 0 : spec.window_lo[i - 1];
     hi[i] = i == n ? m : spec.window_hi[i];
@@ -208,7 +225,8 @@ bool runSweep(const Geometry& geo, const SweepSpec& spec, size_t max_states, Rin
   // advance (2 bits at 4 + 2d), flip out of d valid and its tets + 1 (2 bits at 8 + 2d),
   // computed (bit 15). 0 in a field: invalid.
   constexpr uint16_t kComputed = 1u << 15;
-  std::vector<uint16_t> table(states, 0);
+  std::vector<uint16_t>& table = buf.table;
+  table.assign(states, 0);
   auto moves = [&](size_t i, size_t j) -> uint16_t {
     uint16_t& t = table[offset[i] + (j - lo[i])];
     if (!(t & kComputed)) {
@@ -229,8 +247,10 @@ bool runSweep(const Geometry& geo, const SweepSpec& spec, size_t max_states, Rin
 
   // Layers per state: start diagonal s and current diagonal d, layer 2 s + d; both starts are
   // searched at once so that the move table is computed once.
-  std::vector<int32_t> cost(4 * states, kInf);
-  std::vector<uint32_t> pred(4 * states, kNone);
+  std::vector<int32_t>& cost = buf.cost;
+  std::vector<uint32_t>& pred = buf.pred;
+  cost.assign(4 * states, kInf);
+  pred.assign(4 * states, kNone);
   auto at = [&](size_t i, size_t j) { return 4 * (offset[i] + (j - lo[i])); };
   struct PocketCandidate {
     uint32_t pocket;
@@ -443,8 +463,18 @@ bool sweepVolumeNotPositive(const Geometry& geo, const Chains& ch) {
 
 // Fills the pocket between contour moves first .. first + count - 1 and `virtual_moves` by a
 // sweep from the degenerate front at the run's start to the one at its end.
-bool fillPocket(const Geometry& geo, const Chains& ring, Pocket* pocket) {
+struct PocketScratch {
   Chains ch;
+  SweepSpec spec;
+  SweepBuffers buffers;
+};
+
+bool fillPocket(const Geometry& geo, const Chains& ring, Pocket* pocket, PocketScratch* scratch) {
+  Chains& ch = scratch->ch;
+  ch.p0.clear();
+  ch.p1.clear();
+  ch.q0.clear();
+  ch.q1.clear();
   for (size_t i = pocket->first; i <= pocket->first + pocket->count; ++i) {
     ch.p0.push_back(ring.p0[i]);
     ch.p1.push_back(ring.p1[i]);
@@ -458,7 +488,7 @@ bool fillPocket(const Geometry& geo, const Chains& ring, Pocket* pocket) {
     ch.q0.push_back(f[kP0]);
     ch.q1.push_back(f[kP1]);
   }
-  SweepSpec spec;
+  SweepSpec& spec = scratch->spec;
   spec.chains = &ch;
   spec.closed = false;
   spec.window_lo.assign(pocket->count, 0);
@@ -466,56 +496,98 @@ bool fillPocket(const Geometry& geo, const Chains& ring, Pocket* pocket) {
   // A pocket enclosing no positive volume (a bulge, not a notch) has no sweep.
   if (sweepVolumeNotPositive(geo, ch)) return false;
   RingSweep sweep;
-  if (!runSweep(geo, spec, 4096, &sweep, nullptr)) return false;
+  if (!runSweep(geo, spec, 4096, &sweep, nullptr, &scratch->buffers)) return false;
   if (sweep.tets.empty()) return false;  // nothing to cut: not a pocket
   pocket->tets = std::move(sweep.tets);
   pocket->cost = kTetCost * int32_t(pocket->tets.size() / 4);
   return true;
 }
 
-// Every pocket move of the ring's contour of at most `max_moves` moves (see ring_fill.h): runs
-// starting and ending with a move of a chain that is cut, each cut chain of >= 2 moves, the
-// chord placed at each position among the other chain's moves (or, both chains cut, in either
-// order). Kept when its own sweep finds positive tets.
-std::vector<Pocket> findPockets(const Geometry& geo, const Chains& ch, size_t max_moves) {
+// The pocket moves of the run of contour moves first .. first + count - 1 (see ring_fill.h),
+// appended to `out`: the run starts and ends with a move of a chain that is cut, each cut
+// chain of >= 2 moves, the chord placed at each position among the other chain's moves (or,
+// both chains cut, in either order). Kept when its own sweep finds positive tets.
+void pocketsOfRun(const Geometry& geo, const Chains& ch, size_t first, size_t count,
+                  PocketScratch* scratch, std::vector<Pocket>* out) {
+  std::vector<SlotMove> bottom, top;
+  for (size_t i = first; i < first + count; ++i) {
+    const SlotMove move = ch.contourMove(i);
+    (move.slot == kP0 ? bottom : top).push_back(move);
+  }
+  const int first_slot = ch.contourMove(first).slot;
+  const int last_slot = ch.contourMove(first + count - 1).slot;
+  for (int cut = 0; cut < 3; ++cut) {  // 0: bottom chord, 1: top chord, 2: both
+    const bool cut_bottom = cut != 1, cut_top = cut != 0;
+    if ((cut_bottom && bottom.size() < 2) || (cut_top && top.size() < 2)) continue;
+    const bool first_cut = first_slot == kP0 ? cut_bottom : cut_top;
+    const bool last_cut = last_slot == kP0 ? cut_bottom : cut_top;
+    if (!first_cut || !last_cut) continue;
+    std::vector<std::vector<SlotMove>> variants;
+    if (cut == 2) {
+      variants.push_back({bottom.back(), top.back()});
+      variants.push_back({top.back(), bottom.back()});
+    } else {
+      const std::vector<SlotMove>& kept = cut_bottom ? top : bottom;
+      const SlotMove chord = cut_bottom ? bottom.back() : top.back();
+      for (size_t s = 0; s <= kept.size(); ++s) {
+        std::vector<SlotMove> v(kept.begin(), kept.begin() + std::ptrdiff_t(s));
+        v.push_back(chord);
+        v.insert(v.end(), kept.begin() + std::ptrdiff_t(s), kept.end());
+        variants.push_back(std::move(v));
+      }
+    }
+    for (std::vector<SlotMove>& v : variants) {
+      Pocket pocket;
+      pocket.first = first;
+      pocket.count = count;
+      pocket.virtual_moves = std::move(v);
+      if (fillPocket(geo, ch, &pocket, scratch)) out->push_back(std::move(pocket));
+    }
+  }
+}
+
+// Every pocket move of the ring's contour of at most `max_moves` moves, in the order of their
+// runs (first move, then count): each run's from `cache` when a sweep of the same band searched
+// it before (from this start or another; `offset` is where this contour starts along the band).
+std::vector<Pocket> findPockets(const Geometry& geo, const Chains& ch, size_t max_moves,
+                                size_t offset, RingPocketCache* cache) {
   std::vector<Pocket> pockets;
   const size_t n = ch.n();
+  if (cache->band_size != n || cache->max_moves != max_moves) {
+    cache->band_size = n;
+    cache->max_moves = uint32_t(max_moves);
+    cache->runs.assign(n * (max_moves + 1), RingPocketCache::Run{});
+    cache->found.clear();
+  }
+  PocketScratch scratch;
+  std::vector<Pocket> run;
   for (size_t first = 0; first < n; ++first) {
     for (size_t count = 2; count <= max_moves && first + count <= n; ++count) {
-      std::vector<SlotMove> bottom, top;
-      for (size_t i = first; i < first + count; ++i) {
-        const SlotMove move = ch.contourMove(i);
-        (move.slot == kP0 ? bottom : top).push_back(move);
+      RingPocketCache::Run& entry = cache->runs[((offset + first) % n) * (max_moves + 1) + count];
+      if (entry.count == RingPocketCache::kNotSearched) {
+        run.clear();
+        pocketsOfRun(geo, ch, first, count, &scratch, &run);
+        entry.begin = uint32_t(cache->found.size());
+        entry.count = uint32_t(run.size());
+        for (const Pocket& pocket : run) {
+          RingPocket rp;
+          rp.count = count;
+          for (const SlotMove& move : pocket.virtual_moves)
+            rp.virtual_moves.push_back({move.slot, move.to});
+          rp.tets = pocket.tets;
+          cache->found.push_back(std::move(rp));
+        }
       }
-      const int first_slot = ch.contourMove(first).slot;
-      const int last_slot = ch.contourMove(first + count - 1).slot;
-      for (int cut = 0; cut < 3; ++cut) {  // 0: bottom chord, 1: top chord, 2: both
-        const bool cut_bottom = cut != 1, cut_top = cut != 0;
-        if ((cut_bottom && bottom.size() < 2) || (cut_top && top.size() < 2)) continue;
-        const bool first_cut = first_slot == kP0 ? cut_bottom : cut_top;
-        const bool last_cut = last_slot == kP0 ? cut_bottom : cut_top;
-        if (!first_cut || !last_cut) continue;
-        std::vector<std::vector<SlotMove>> variants;
-        if (cut == 2) {
-          variants.push_back({bottom.back(), top.back()});
-          variants.push_back({top.back(), bottom.back()});
-        } else {
-          const std::vector<SlotMove>& kept = cut_bottom ? top : bottom;
-          const SlotMove chord = cut_bottom ? bottom.back() : top.back();
-          for (size_t s = 0; s <= kept.size(); ++s) {
-            std::vector<SlotMove> v(kept.begin(), kept.begin() + std::ptrdiff_t(s));
-            v.push_back(chord);
-            v.insert(v.end(), kept.begin() + std::ptrdiff_t(s), kept.end());
-            variants.push_back(std::move(v));
-          }
-        }
-        for (std::vector<SlotMove>& v : variants) {
-          Pocket pocket;
-          pocket.first = first;
-          pocket.count = count;
-          pocket.virtual_moves = std::move(v);
-          if (fillPocket(geo, ch, &pocket)) pockets.push_back(std::move(pocket));
-        }
+      for (uint32_t k = 0; k < entry.count; ++k) {
+        const RingPocket& rp = cache->found[entry.begin + k];
+        Pocket pocket;
+        pocket.first = first;
+        pocket.count = count;
+        for (const auto& move : rp.virtual_moves)
+          pocket.virtual_moves.push_back({move.first, move.second});
+        pocket.tets = rp.tets;
+        pocket.cost = kTetCost * int32_t(pocket.tets.size() / 4);
+        pockets.push_back(std::move(pocket));
       }
     }
   }
@@ -629,31 +701,9 @@ bool sweepRing(const RingProblem& problem, size_t max_states, RingSweep* out, st
   std::vector<Pocket> pockets;
   std::vector<std::vector<uint32_t>> ending;
   if (problem.max_pocket_moves >= 2) {
-    if (cache != nullptr && cache->computed) {
-      for (const RingPocket& rp : cache->pockets) {
-        Pocket pocket;
-        pocket.first = rp.first;
-        pocket.count = rp.count;
-        for (const auto& move : rp.virtual_moves) pocket.virtual_moves.push_back({move.first, move.second});
-        pocket.tets = rp.tets;
-        pocket.cost = kTetCost * int32_t(pocket.tets.size() / 4);
-        pockets.push_back(std::move(pocket));
-      }
-    } else {
-      pockets = findPockets(geo, ch, problem.max_pocket_moves);
-      if (cache != nullptr) {
-        cache->computed = true;
-        cache->pockets.clear();
-        for (const Pocket& pocket : pockets) {
-          RingPocket rp;
-          rp.first = pocket.first;
-          rp.count = pocket.count;
-          for (const SlotMove& move : pocket.virtual_moves) rp.virtual_moves.push_back({move.slot, move.to});
-          rp.tets = pocket.tets;
-          cache->pockets.push_back(std::move(rp));
-        }
-      }
-    }
+    RingPocketCache own;
+    pockets = findPockets(geo, ch, problem.max_pocket_moves, problem.contour_offset,
+                          cache != nullptr ? cache : &own);
     ending.resize(n + 1);
     for (size_t k = 0; k < pockets.size(); ++k) {
       ending[pockets[k].first + pockets[k].count].push_back(uint32_t(k));

@@ -63,6 +63,9 @@ struct RingProblem {
   std::vector<uint32_t> window_hi;
   /// Pocket moves (see below) of at most this many lateral triangles; 0: none.
   uint32_t max_pocket_moves = 16;
+  /// Where contour[0] lies along its closed band (the contour is the band from there on): the
+  /// pocket cache is kept by band position, so that sweeps from other starts share it.
+  size_t contour_offset = 0;
 };
 
 // Pocket moves (ears): a run of consecutive contour moves i .. i + k - 1 whose bottom chain
@@ -104,17 +107,28 @@ struct RingPocket {
   std::vector<uint32_t> tets;
 };
 
-/// The pockets of one contour (problem.p0, p1, contour and max_pocket_moves), kept between
-/// sweeps of the same contour against other walls or windows.
+/// The pockets of one closed band's contour, kept between sweeps of that band from any start
+/// (contour_offset), against other walls or windows: per run of the band (the position of its
+/// first move and its count) the pockets found for it, searched the first time a sweep needs
+/// them. A pocket depends only on the run's vertices, the same from every start.
 struct RingPocketCache {
-  bool computed = false;
-  std::vector<RingPocket> pockets;
+  size_t band_size = 0;
+  uint32_t max_moves = 0;
+  /// Per run (position * (max_moves + 1) + count): its pockets in `found`, from `begin` on;
+  /// count kNotSearched when not searched yet.
+  struct Run {
+    uint32_t begin = 0;
+    uint32_t count = kNotSearched;
+  };
+  static constexpr uint32_t kNotSearched = UINT32_MAX;
+  std::vector<Run> runs;
+  std::vector<RingPocket> found;  ///< `first` 0: the run's first move
 };
 
 /// The cheapest valid sweep of `problem` within its windows. False, with the reason in `why`,
 /// when no order of moves keeps every tet positive, or when the search would visit more than
-/// `max_states` states. `cache`, when given, must only be shared by problems with the same
-/// contour.
+/// `max_states` states. `cache`, when given, must only be shared by problems whose contours
+/// are the same closed band (from any start).
 bool sweepRing(const RingProblem& problem, size_t max_states, RingSweep* out, std::string* why,
                RingPocketCache* cache = nullptr);
 
