@@ -215,6 +215,10 @@ struct Fitter {
   std::vector<uint32_t> stamp;
   uint32_t stamp_now = 0;
   std::vector<uint8_t> excluded;
+  // evaluate's scratch: per input sample its distance, triangle (UINT32_MAX: another than v's)
+  // and closest point.
+  std::vector<double> near_best, near_closest;
+  std::vector<uint32_t> near_face;
 
   Fitter(const BoundaryFittingOptions& o, BoundaryFittingStats& s, const TriangleMesh& input)
       : opt(o), st(s), input_surface(input) {}
@@ -357,9 +361,38 @@ struct Fitter {
   /// samples `near` (whose distance to the other triangles is `other`). It stops as soon as the
   /// maximum exceeds `abort_above` (such a position cannot be better): L.max is then above it
   /// and the rest of L is partial.
+  /// The input samples are measured first: they need no search of the input (a distance to
+  /// each of v's triangles), and most candidate positions that lose, lose there, so that the
+  /// sampling of v's triangles against the input is skipped for them. The objective is then
+  /// summed in the order triangles, then input samples, as if measured in that order.
   Local evaluate(uint32_t v, const std::vector<uint32_t>& near, const std::vector<double>& other,
                  double abort_above = kInf) {
     Local L;
+    near_best.resize(near.size());
+    near_face.resize(near.size());
+    near_closest.resize(3 * near.size());
+    for (size_t i = 0; i < near.size(); ++i) {
+      const double* p = &samples[3 * size_t(near[i])];
+      double best = other[i];
+      uint32_t best_f = UINT32_MAX;  // UINT32_MAX: one of the other triangles
+      double* best_c = &near_closest[3 * i];
+      double c[3];
+      for (const uint32_t* f = vertex_faces.begin(v); f != vertex_faces.end(v); ++f) {
+        if (lowerBound(*f, p) >= best) continue;
+        const double d = faceDistance(*f, p, c);
+        if (d < best) {
+          best = d;
+          best_f = *f;
+          std::copy(c, c + 3, best_c);
+        }
+      }
+      if (best > abort_above) {
+        L.max = best;
+        return L;
+      }
+      near_best[i] = best;
+      near_face[i] = best_f;
+    }
     double from[3], to[3];
     for (const uint32_t* f = vertex_faces.begin(v); f != vertex_faces.end(v); ++f) {
       // A face past abort_above ends the evaluation below, so its sampling may stop there.
@@ -372,30 +405,17 @@ struct Fitter {
         if (L.max > abort_above) return L;
       }
     }
-    double c[3];
     for (size_t i = 0; i < near.size(); ++i) {
-      const double* p = &samples[3 * size_t(near[i])];
-      double best = other[i];
-      uint32_t best_f = UINT32_MAX;  // UINT32_MAX: one of the other triangles
-      double best_c[3] = {0, 0, 0};
-      for (const uint32_t* f = vertex_faces.begin(v); f != vertex_faces.end(v); ++f) {
-        if (lowerBound(*f, p) >= best) continue;
-        const double d = faceDistance(*f, p, c);
-        if (d < best) {
-          best = d;
-          best_f = *f;
-          std::copy(c, c + 3, best_c);
-        }
-      }
+      const double best = near_best[i];
       L.power += best * best * best * best;
-      if (best > L.max && best_f != UINT32_MAX) {
+      if (best > L.max && near_face[i] != UINT32_MAX) {
         L.max = best;
-        std::copy(best_c, best_c + 3, L.worst_from);
+        std::copy(&near_closest[3 * i], &near_closest[3 * i] + 3, L.worst_from);
+        const double* p = &samples[3 * size_t(near[i])];
         std::copy(p, p + 3, L.worst_to);
       } else if (best > L.max) {
         L.max = best;  // served by another triangle: no direction from it
       }
-      if (L.max > abort_above) return L;
     }
     return L;
   }
