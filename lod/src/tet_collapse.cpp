@@ -483,17 +483,22 @@ bool TetCollapser::leavesRidgeAt(uint32_t w, const std::vector<Tri>& changed,
 }
 
 bool TetCollapser::insidePlaneRegion(uint32_t v) {
-  boundaryFaces(v, contour_faces_);
-  if (contour_faces_.empty()) return false;
+  // boundaryFaces' count of the star's faces, without its sorted list: the first boundary face
+  // off v's plane decides.
+  if (!boundary_[v]) return false;
+  countStarFaces(v);
   const uint32_t p = plane_[v];
-  for (const Tri& f : contour_faces_)
+  bool any = false;
+  for (size_t i = 0; i < face_scratch_.size(); ++i) {
+    if (face_counts_[i] != 1) continue;
+    const Tri& f = face_scratch_[i].second;
     if (plane_[f[0]] != p || plane_[f[1]] != p || plane_[f[2]] != p) return false;
-  return true;
+    any = true;
+  }
+  return any;
 }
 
-void TetCollapser::boundaryFaces(uint32_t v, std::vector<Tri>& out) {
-  out.clear();
-  if (!boundary_[v]) return;
+void TetCollapser::countStarFaces(uint32_t v) {
   face_scratch_.clear();
   for (uint32_t t : star(v)) {
     const uint32_t* q = &tets_[4 * size_t(t)];
@@ -508,7 +513,7 @@ void TetCollapser::boundaryFaces(uint32_t v, std::vector<Tri>& out) {
     }
   }
   // A face is on the boundary when its key (its two vertices other than v) occurs once: the
-  // keys counted in a small open-addressing table, the single ones then sorted by key.
+  // keys counted in a small open-addressing table (face_counts_ of a key's first face).
   const size_t n = face_scratch_.size();
   int bits = 4;
   while ((size_t(1) << bits) < 2 * n) ++bits;
@@ -524,6 +529,14 @@ void TetCollapser::boundaryFaces(uint32_t v, std::vector<Tri>& out) {
     if (face_slots_[h] == kEmpty) face_slots_[h] = i;
     ++face_counts_[face_slots_[h]];
   }
+}
+
+void TetCollapser::boundaryFaces(uint32_t v, std::vector<Tri>& out) {
+  out.clear();
+  if (!boundary_[v]) return;
+  countStarFaces(v);
+  // The single ones, sorted by key.
+  const size_t n = face_scratch_.size();
   face_single_.clear();
   for (uint32_t i = 0; i < n; ++i)
     if (face_counts_[i] == 1) face_single_.push_back(i);

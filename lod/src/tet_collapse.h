@@ -213,6 +213,9 @@ class TetCollapser {
 
  private:
   CollapseRefusal collapseOnce(uint32_t v, uint32_t u, PlaneFaceRule rule, int depth);
+  /// The faces of v's star that contain v (three per tet) in face_scratch_,
+  /// and in face_counts_[i] how many share face i's key, at the first of them (0 elsewhere).
+  void countStarFaces(uint32_t v);
   /// All three vertices of f on the same kept plane (the slab's bottom or top).
   bool onKeptPlane(const Tri& f) const {
     const uint32_t p = plane_[f[0]];
