@@ -101,4 +101,96 @@ class FaceTable {
   int shift_ = 64;
 };
 
+/// Ids of faces by their sorted vertices, for faces kept in a caller's list that never changes
+/// an entry once made (ids are not reused): open addressing with linear probing over the ids
+/// alone (4 bytes a slot; a slot's key is its face's sorted vertices, read from the list), at
+/// most three quarters full, backward-shift deletion. put() gives a key its newest id.
+class FaceIdTable {
+ public:
+  static constexpr uint32_t kNone = UINT32_MAX;
+  using Faces = std::vector<FaceKey>;
+  /// Empty, with room for `faces` entries before it grows.
+  void reset(size_t faces) {
+    size_t capacity = 16;
+    while (capacity * 6 < 8 * faces) capacity *= 2;
+    resize(capacity);
+    size_ = 0;
+  }
+  /// The id stored for `key` (sorted), or kNone.
+  uint32_t find(const FaceKey& key, const Faces& faces) const {
+    if (slots_.empty()) return kNone;
+    for (size_t i = home(key);; i = (i + 1) & mask_) {
+      const uint32_t id = slots_[i];
+      if (id == kNone) return kNone;
+      if (sorted(faces[id]) == key) return id;
+    }
+  }
+  /// Stores `id` (whose face in `faces` has the sorted vertices `key`), replacing the id of an
+  /// equal key.
+  void put(const FaceKey& key, uint32_t id, const Faces& faces) {
+    if (8 * (size_ + 1) > 6 * slots_.size()) grow(faces);
+    for (size_t i = home(key);; i = (i + 1) & mask_) {
+      uint32_t& slot = slots_[i];
+      if (slot == kNone) {
+        slot = id;
+        ++size_;
+        return;
+      }
+      if (sorted(faces[slot]) == key) {
+        slot = id;
+        return;
+      }
+    }
+  }
+  /// Removes `key`, which must be present.
+  void erase(const FaceKey& key, const Faces& faces) {
+    size_t i = home(key);
+    while (sorted(faces[slots_[i]]) != key) i = (i + 1) & mask_;
+    for (size_t j = (i + 1) & mask_;; j = (j + 1) & mask_) {
+      const uint32_t id = slots_[j];
+      if (id == kNone) break;
+      const size_t h = home(sorted(faces[id]));
+      if (((j - h) & mask_) >= ((j - i) & mask_)) {
+        slots_[i] = id;
+        i = j;
+      }
+    }
+    slots_[i] = kNone;
+    --size_;
+  }
+
+ private:
+  static FaceKey sorted(FaceKey f) {
+    if (f[0] > f[1]) std::swap(f[0], f[1]);
+    if (f[1] > f[2]) std::swap(f[1], f[2]);
+    if (f[0] > f[1]) std::swap(f[0], f[1]);
+    return f;
+  }
+  size_t home(const FaceKey& key) const {
+    uint64_t h = key[0];
+    h = h * 0x9E3779B97F4A7C15ull ^ key[1];
+    h = h * 0x9E3779B97F4A7C15ull ^ key[2];
+    return size_t(((h ^ (h >> 29)) * 0x9E3779B97F4A7C15ull) >> shift_);
+  }
+  void resize(size_t capacity) {
+    slots_.assign(capacity, kNone);
+    mask_ = capacity - 1;
+    shift_ = 64;
+    for (size_t c = capacity; c > 1; c >>= 1) --shift_;
+  }
+  void grow(const Faces& faces) {
+    std::vector<uint32_t> old = std::move(slots_);
+    resize(std::max<size_t>(16, 2 * old.size()));
+    for (uint32_t id : old) {
+      if (id == kNone) continue;
+      size_t i = home(sorted(faces[id]));
+      while (slots_[i] != kNone) i = (i + 1) & mask_;
+      slots_[i] = id;
+    }
+  }
+  std::vector<uint32_t> slots_;
+  size_t mask_ = 0, size_ = 0;
+  int shift_ = 64;
+};
+
 }  // namespace tetlod::lod::detail

@@ -349,8 +349,7 @@ Status TetCollapser::prepare(double sharp_angle_deg) {
   faces_.clear();
   face_alive_.clear();
   face_stamp_.clear();
-  face_index_ = FaceTable(6);  // up to three quarters full: at half, a quarter of an engine
-  face_index_.reserve(bfaces.size());
+  face_index_.reset(bfaces.size());
   // Collapses add faces as they remove others (the ids are not reused): a quarter more room.
   const size_t room = bfaces.size() + bfaces.size() / 4;
   faces_.reserve(room);
@@ -565,7 +564,7 @@ uint32_t TetCollapser::gridAdd(const Tri& face) {
   faces_.push_back(face);
   face_alive_.push_back(1);
   face_stamp_.push_back(0);
-  face_index_.tryEmplace(sortedTri(face), {id, FaceTable::kNone}).first->at(0) = id;
+  face_index_.put(sortedTri(face), id, faces_);
   int lo[3], hi[3];
   cellRange(face, lo, hi);
   for (int z = lo[2]; z <= hi[2]; ++z)
@@ -578,8 +577,7 @@ uint32_t TetCollapser::gridAdd(const Tri& face) {
 void TetCollapser::gridRemove(uint32_t id) {
   face_alive_[id] = 0;
   const Tri key = sortedTri(faces_[id]);
-  const FaceTable::Value* found = face_index_.find(key);
-  if (found != nullptr && (*found)[0] == id) face_index_.erase(key);
+  if (face_index_.find(key, faces_) == id) face_index_.erase(key, faces_);
   int lo[3], hi[3];
   cellRange(faces_[id], lo, hi);
   for (int z = lo[2]; z <= hi[2]; ++z)
@@ -596,8 +594,7 @@ void TetCollapser::gridRemove(uint32_t id) {
 }
 
 uint32_t TetCollapser::gridFind(const Tri& face) {
-  const FaceTable::Value* found = face_index_.find(sortedTri(face));
-  return found == nullptr ? UINT32_MAX : (*found)[0];
+  return face_index_.find(sortedTri(face), faces_);
 }
 
 bool TetCollapser::boundaryIntersects(const Tri& face, const std::vector<uint32_t>& skip_ids) {

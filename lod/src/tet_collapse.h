@@ -284,8 +284,10 @@ class TetCollapser {
   std::vector<uint32_t> face_stamp_;
   uint32_t face_stamp_value_ = 0;
   std::vector<std::vector<uint32_t>> cells_;
-  /// Alive boundary faces' ids by their sorted vertices (value[0]; gridFind in O(1)).
-  FaceTable face_index_;
+  /// Alive boundary faces' ids by their sorted vertices (gridFind in O(1)); a slot holds an id
+  /// only, its key read from faces_ (a slot of the face-to-tets table was 20 bytes, the
+  /// largest part of the engines' face index).
+  FaceIdTable face_index_;
   double grid_origin_[3] = {0, 0, 0};
   double inv_cell_ = 1;
   int grid_dims_[3] = {1, 1, 1};
