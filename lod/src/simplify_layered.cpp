@@ -750,9 +750,11 @@ Status sliverRounds(std::vector<SlabMesh>& slabs, double contour_tolerance_mm,
 // The budget's last step (buildLevel): from the conformed slabs, in-plane collapses down to
 // `goal` tets, then the quality pass, into `slabs`. The attempt's coarsening and quality
 // statistics are those of this call.
-Status coarsenAndImprove(std::vector<SlabMesh>& slabs, const std::vector<SlabMesh>& conformed,
-                         size_t goal, int32_t label, const LayeredSimplifyOptions& options,
-                         Attempt& attempt, Laps& laps) {
+// `conformed`: the slabs before, packed; `slabs` holds them already when `fresh`.
+Status coarsenAndImprove(std::vector<SlabMesh>& slabs,
+                         const std::vector<detail::PackedSlab>& conformed, bool fresh, size_t goal,
+                         int32_t label, const LayeredSimplifyOptions& options, Attempt& attempt,
+                         Laps& laps) {
   attempt.quality = detail::SlabQualityStats{};
   attempt.plane_quality = detail::PlaneQualityStats{};
   PlaneCoarseningOptions coarsen;
@@ -764,7 +766,14 @@ Status coarsenAndImprove(std::vector<SlabMesh>& slabs, const std::vector<SlabMes
   quick.quality = false;
   quick.self_intersections = false;
   for (int mode = 0; mode < 3; ++mode) {
-    slabs = conformed;
+    if (mode > 0 || !fresh) {
+      slabs.clear();
+      for (const detail::PackedSlab& packed : conformed) {
+        auto slab = packed.unpack();
+        if (!slab) return slab.status();
+        slabs.push_back(std::move(*slab));
+      }
+    }
     attempt.coarsening = PlaneCoarseningStats{};
     coarsen.keep_regions_apart = mode > 0;
     if (mode == 2) coarsen.contour_tolerance_mm = 0;
@@ -932,7 +941,14 @@ StatusOr<Attempt> buildLevel(const TetMesh& input, const LayeredSlabs& layered,
   // the quality pass took (so that the budget is met by this build, not by another scale).
   const size_t target = static_cast<size_t>(std::max(1.0, std::floor(target_tets)));
   const double lowest = target_tets * (1.0 - options.budget_tolerance);
-  const std::vector<SlabMesh> conformed = slabs;  // the slabs before (repaired)
+  // The slabs before (repaired), packed: a tenth of their size while the coarsening works.
+  std::vector<detail::PackedSlab> conformed;
+  conformed.reserve(slabs.size());
+  for (const SlabMesh& slab : slabs) {
+    auto packed = detail::PackedSlab::pack(slab);
+    if (!packed) return packed.status();
+    conformed.push_back(std::move(*packed));
+  }
   auto totalTets = [&] {
     size_t n = 0;
     for (const SlabMesh& slab : slabs) n += slab.tetCount();
@@ -940,7 +956,8 @@ StatusOr<Attempt> buildLevel(const TetMesh& input, const LayeredSlabs& layered,
   };
   size_t goal = target;
   for (int round = 0;; ++round) {
-    TETLOD_RETURN_IF_ERROR(coarsenAndImprove(slabs, conformed, goal, label, options, attempt, laps));
+    TETLOD_RETURN_IF_ERROR(
+        coarsenAndImprove(slabs, conformed, round == 0, goal, label, options, attempt, laps));
     const size_t count = totalTets();
     attempt.coarsening_goal = goal;
     attempt.coarsening_rounds = round + 1;
