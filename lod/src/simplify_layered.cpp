@@ -654,7 +654,9 @@ struct Attempt {
   PlaneCoarseningStats sliver_collapses;
   PlaneRefinementStats refinement;
   int sliver_rounds = 0;
-  std::vector<SlabMesh> slabs;    // the level's slabs (mesh is their assembly)
+  // The level's slabs (mesh is their assembly), packed: an attempt is held while others are
+  // built, and the sliver rounds on the chosen one are the only reader.
+  std::vector<detail::PackedSlab> slabs;
   bool contours_movable = false;  // the coarsening could move contours (no pinch made it stop)
   detail::SlabQualityStats quality;
   detail::PlaneQualityStats plane_quality;
@@ -750,6 +752,18 @@ Status sliverRounds(std::vector<SlabMesh>& slabs, double contour_tolerance_mm,
 // The budget's last step (buildLevel): from the conformed slabs, in-plane collapses down to
 // `goal` tets, then the quality pass, into `slabs`. The attempt's coarsening and quality
 // statistics are those of this call.
+// Every slab packed (packed_slab.h), in order, into `out`.
+Status packSlabs(const std::vector<SlabMesh>& slabs, std::vector<detail::PackedSlab>* out) {
+  out->clear();
+  out->reserve(slabs.size());
+  for (const SlabMesh& slab : slabs) {
+    auto packed = detail::PackedSlab::pack(slab);
+    if (!packed) return packed.status();
+    out->push_back(std::move(*packed));
+  }
+  return Status::ok();
+}
+
 // `conformed`: the slabs before, packed; `slabs` holds them already when `fresh`.
 Status coarsenAndImprove(std::vector<SlabMesh>& slabs,
                          const std::vector<detail::PackedSlab>& conformed, bool fresh, size_t goal,
@@ -943,12 +957,7 @@ StatusOr<Attempt> buildLevel(const TetMesh& input, const LayeredSlabs& layered,
   const double lowest = target_tets * (1.0 - options.budget_tolerance);
   // The slabs before (repaired), packed: a tenth of their size while the coarsening works.
   std::vector<detail::PackedSlab> conformed;
-  conformed.reserve(slabs.size());
-  for (const SlabMesh& slab : slabs) {
-    auto packed = detail::PackedSlab::pack(slab);
-    if (!packed) return packed.status();
-    conformed.push_back(std::move(*packed));
-  }
+  TETLOD_RETURN_IF_ERROR(packSlabs(slabs, &conformed));
   auto totalTets = [&] {
     size_t n = 0;
     for (const SlabMesh& slab : slabs) n += slab.tetCount();
@@ -970,7 +979,7 @@ StatusOr<Attempt> buildLevel(const TetMesh& input, const LayeredSlabs& layered,
     goal = static_cast<size_t>(std::ceil(double(goal) * target_tets / double(count)));
   }
   attempt.mesh = assembleLevel(slabs, label);
-  attempt.slabs = std::move(slabs);  // for the sliver rounds on the chosen level
+  TETLOD_RETURN_IF_ERROR(packSlabs(slabs, &attempt.slabs));  // for the sliver rounds
   laps.lap(attempt.times.quality);
   attempt.seconds = nowSeconds() - t0;
   return attempt;
@@ -1672,7 +1681,12 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
   // tets the collapses take, so the count the search found stays (within the flips' few); kept
   // when the level is still valid with the input's parts and within the budget.
   if (options.sliver_collapse_deg > 0 && !chosen.slabs.empty()) {
-    std::vector<SlabMesh> slabs = chosen.slabs;
+    std::vector<SlabMesh> slabs;
+    for (const detail::PackedSlab& packed : chosen.slabs) {
+      auto slab = packed.unpack();
+      if (!slab) return slab.status();
+      slabs.push_back(std::move(*slab));
+    }
     Attempt rounds;
     const double contour_tolerance =
         chosen.contours_movable ? options.sliver_contour_ratio * chosen.tolerance : 0.0;
@@ -1696,7 +1710,7 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
                         fmt("%.3g", best_report->dihedral_min) + " -> " +
                         fmt("%.3g", check.dihedral_min) + " deg");
         chosen.mesh = std::move(improved);
-        chosen.slabs = std::move(slabs);
+        TETLOD_RETURN_IF_ERROR(packSlabs(slabs, &chosen.slabs));
         chosen.sliver_collapses = rounds.sliver_collapses;
         chosen.refinement = rounds.refinement;
         chosen.sliver_rounds = rounds.sliver_rounds;
