@@ -13,6 +13,14 @@ namespace tetlod::lod::detail {
 
 using FaceKey = std::array<uint32_t, 3>;
 
+/// The home slot of a face key in a power-of-two table of 2^(64 - shift) slots.
+inline size_t faceSlot(const FaceKey& key, int shift) {
+  uint64_t h = key[0];
+  h = h * 0x9E3779B97F4A7C15ull ^ key[1];
+  h = h * 0x9E3779B97F4A7C15ull ^ key[2];
+  return size_t(((h ^ (h >> 29)) * 0x9E3779B97F4A7C15ull) >> shift);
+}
+
 /// The tets on each face (at most two; kNone for a free side), by the face's sorted vertices:
 /// open addressing with linear probing in a power-of-two table, kept at most half full, and
 /// backward-shift deletion (no tombstones). A table may be let fill further (`max_load_eighths`:
@@ -79,12 +87,7 @@ class FaceTable {
     FaceKey key{kNone, kNone, kNone};
     Value value{kNone, kNone};
   };
-  size_t home(const FaceKey& key) const {
-    uint64_t h = key[0];
-    h = h * 0x9E3779B97F4A7C15ull ^ key[1];
-    h = h * 0x9E3779B97F4A7C15ull ^ key[2];
-    return size_t(((h ^ (h >> 29)) * 0x9E3779B97F4A7C15ull) >> shift_);
-  }
+  size_t home(const FaceKey& key) const { return faceSlot(key, shift_); }
   void rehash(size_t capacity) {
     std::vector<Slot> old = std::move(slots_);
     slots_.assign(capacity, Slot{});
@@ -166,12 +169,7 @@ class FaceIdTable {
     if (f[0] > f[1]) std::swap(f[0], f[1]);
     return f;
   }
-  size_t home(const FaceKey& key) const {
-    uint64_t h = key[0];
-    h = h * 0x9E3779B97F4A7C15ull ^ key[1];
-    h = h * 0x9E3779B97F4A7C15ull ^ key[2];
-    return size_t(((h ^ (h >> 29)) * 0x9E3779B97F4A7C15ull) >> shift_);
-  }
+  size_t home(const FaceKey& key) const { return faceSlot(key, shift_); }
   void resize(size_t capacity) {
     slots_.assign(capacity, kNone);
     mask_ = capacity - 1;

@@ -83,3 +83,51 @@ TEST_CASE("face_table: an empty table finds nothing", "[face_table]") {
   CHECK(table.find(FaceKey{0, 1, 2}) == nullptr);
   CHECK_FALSE(table.contains(FaceKey{3, 4, 5}));
 }
+
+TEST_CASE("face_table: the id table agrees with std::map, keys read from the face list",
+          "[face_table]") {
+  using tetlod::lod::detail::FaceIdTable;
+  for (uint32_t seed : {1u, 2u, 3u}) {
+    std::mt19937 rng(seed);
+    const uint32_t range = seed == 1 ? 7 : 30;
+    std::uniform_int_distribution<uint32_t> vertex(0, range);
+    // As in the collapse engines: faces are appended in any orientation, ids never reused; the
+    // table maps a sorted key to its newest id.
+    FaceIdTable::Faces faces;
+    FaceIdTable table;
+    table.reset(seed == 3 ? 64 : 0);
+    std::map<FaceKey, uint32_t> reference;
+    auto sorted = [](FaceKey f) {
+      std::sort(f.begin(), f.end());
+      return f;
+    };
+    for (int step = 0; step < 20000; ++step) {
+      const FaceKey face{vertex(rng), vertex(rng), vertex(rng)};
+      if (face[0] == face[1] || face[1] == face[2] || face[0] == face[2]) continue;
+      const FaceKey key = sorted(face);
+      if (rng() % 3 < 2) {
+        const auto id = uint32_t(faces.size());
+        faces.push_back(face);
+        table.put(key, id, faces);
+        reference[key] = id;
+      } else if (reference.count(key)) {
+        table.erase(key, faces);
+        reference.erase(key);
+      }
+      CHECK(table.find(key, faces) == (reference.count(key) ? reference[key] : FaceIdTable::kNone));
+      if (step % 2000 == 0) {
+        for (const auto& [k, id] : reference) REQUIRE(table.find(k, faces) == id);
+        for (uint32_t a = 0; a < range; ++a)
+          for (uint32_t b = a + 1; b + 1 < range; ++b) {
+            const FaceKey probe{a, b, b + 1};
+            CHECK((table.find(probe, faces) != FaceIdTable::kNone) == (reference.count(probe) > 0));
+          }
+      }
+    }
+    while (!reference.empty()) {
+      table.erase(reference.begin()->first, faces);
+      reference.erase(reference.begin());
+    }
+    for (const FaceKey& f : faces) CHECK(table.find(sorted(f), faces) == FaceIdTable::kNone);
+  }
+}
