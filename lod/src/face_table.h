@@ -1,5 +1,7 @@
 // Internal: a hash table from a face (three vertex indices) to the tets on it, for the slab
-// quality pass (slab_quality.cpp) and the hole filling's tet components (hole_filling.cpp).
+// quality pass (slab_quality.cpp) and the hole filling's tet components (hole_filling.cpp); and
+// a table of face ids whose keys live in the caller's face list (the collapse engines' face
+// index, tet_collapse.h).
 #pragma once
 
 #include <algorithm>

@@ -717,12 +717,12 @@ void matchUnits(const Workspace& ws, const LateralBand& band,
 // Fills the ring between `band` and the wall whose arrises are (bottom[r], top[r]) in wall
 // order (or the single arris when !wall_loop).
 // The sweep of one ring with the front starting at the first unit of `units` (and `rest` the
-// triangles after the last unit).
+// triangles after the last unit); `pockets` is the band's pocket cache (every start shares it).
 bool fillRingFrom(const Workspace& ws, const LateralBand& band,
                   const std::vector<TriangleSetUnit>& units, const std::vector<size_t>& rest,
                   const std::vector<uint32_t>& bottom, const std::vector<uint32_t>& top,
                   const std::vector<uint8_t>& top_first, bool wall_loop, RingOutcome* out,
-                  std::string* why, detail::RingPocketCache* shared_cache) {
+                  std::string* why, detail::RingPocketCache* pockets) {
   const size_t n = band.triangles.size(), units_count = units.size(), arrises = bottom.size();
   size_t a0 = 0;
   std::vector<size_t> anchor(units_count, 0);
@@ -757,7 +757,6 @@ bool fillRingFrom(const Workspace& ws, const LateralBand& band,
   const int64_t slacks[] = {0, kFull};
   const int64_t shifts[] = {0, 1, -1, 2, -2};
   detail::RingSweep sweep;
-  detail::RingPocketCache pocket_cache;
   bool done = false;
   std::string reason;
   for (size_t level = 0; level < sizeof(slacks) / sizeof(slacks[0]) && !done; ++level) {
@@ -787,8 +786,7 @@ bool fillRingFrom(const Workspace& ws, const LateralBand& band,
           problem.window_hi[i] = k < units_count ? clamp(centre + slack) : uint32_t(m);
         }
       }
-      if (detail::sweepRing(problem, kMaxRingStates, &sweep, &reason,
-                            shared_cache != nullptr ? shared_cache : &pocket_cache)) {
+      if (detail::sweepRing(problem, kMaxRingStates, &sweep, &reason, pockets)) {
         done = true;
         out->relaxed = level > 0 || shift != 0;
         break;

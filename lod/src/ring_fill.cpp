@@ -461,13 +461,15 @@ bool sweepVolumeNotPositive(const Geometry& geo, const Chains& ch) {
   return sum < -1e-10 * magnitude;
 }
 
-// Fills the pocket between contour moves first .. first + count - 1 and `virtual_moves` by a
-// sweep from the degenerate front at the run's start to the one at its end.
+// The pocket search's buffers, kept from one pocket to the next.
 struct PocketScratch {
   Chains ch;
   SweepSpec spec;
   SweepBuffers buffers;
 };
+
+// Fills the pocket between contour moves first .. first + count - 1 and `virtual_moves` by a
+// sweep from the degenerate front at the run's start to the one at its end.
 
 bool fillPocket(const Geometry& geo, const Chains& ring, Pocket* pocket, PocketScratch* scratch) {
   Chains& ch = scratch->ch;

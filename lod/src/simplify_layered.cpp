@@ -764,6 +764,18 @@ Status packSlabs(const std::vector<SlabMesh>& slabs, std::vector<detail::PackedS
   return Status::ok();
 }
 
+// The slabs packSlabs packed, in order, into `out`.
+Status unpackSlabs(const std::vector<detail::PackedSlab>& packed, std::vector<SlabMesh>* out) {
+  out->clear();
+  out->reserve(packed.size());
+  for (const detail::PackedSlab& p : packed) {
+    auto slab = p.unpack();
+    if (!slab) return slab.status();
+    out->push_back(std::move(*slab));
+  }
+  return Status::ok();
+}
+
 // `conformed`: the slabs before, packed; `slabs` holds them already when `fresh`.
 Status coarsenAndImprove(std::vector<SlabMesh>& slabs,
                          const std::vector<detail::PackedSlab>& conformed, bool fresh, size_t goal,
@@ -780,14 +792,7 @@ Status coarsenAndImprove(std::vector<SlabMesh>& slabs,
   quick.quality = false;
   quick.self_intersections = false;
   for (int mode = 0; mode < 3; ++mode) {
-    if (mode > 0 || !fresh) {
-      slabs.clear();
-      for (const detail::PackedSlab& packed : conformed) {
-        auto slab = packed.unpack();
-        if (!slab) return slab.status();
-        slabs.push_back(std::move(*slab));
-      }
-    }
+    if (mode > 0 || !fresh) TETLOD_RETURN_IF_ERROR(unpackSlabs(conformed, &slabs));
     attempt.coarsening = PlaneCoarseningStats{};
     coarsen.keep_regions_apart = mode > 0;
     if (mode == 2) coarsen.contour_tolerance_mm = 0;
@@ -1682,11 +1687,7 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
   // when the level is still valid with the input's parts and within the budget.
   if (options.sliver_collapse_deg > 0 && !chosen.slabs.empty()) {
     std::vector<SlabMesh> slabs;
-    for (const detail::PackedSlab& packed : chosen.slabs) {
-      auto slab = packed.unpack();
-      if (!slab) return slab.status();
-      slabs.push_back(std::move(*slab));
-    }
+    TETLOD_RETURN_IF_ERROR(unpackSlabs(chosen.slabs, &slabs));
     Attempt rounds;
     const double contour_tolerance =
         chosen.contours_movable ? options.sliver_contour_ratio * chosen.tolerance : 0.0;
