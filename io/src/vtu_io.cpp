@@ -827,15 +827,8 @@ class VtuReader {
     auto value = [&](const uint8_t* q) -> Status {
       std::memcpy(one.raw.data(), q, elem);
       if (file.big_endian && elem > 1) std::reverse(one.raw.begin(), one.raw.end());
-      if (a.type == VtkType::kUInt64) {
-        uint64_t x;
-        std::memcpy(&x, one.raw.data(), 8);
-        if (x > uint64_t(std::numeric_limits<int64_t>::max())) {
-          return Status(StatusCode::kOutOfRange, arrayWhere(a) + ": value " +
-                                                     std::to_string(index) + " (" +
-                                                     std::to_string(x) + ") is out of range");
-        }
-      }
+      if (a.type == VtkType::kUInt64)
+        TETLOD_RETURN_IF_ERROR(uint64InRange(a, one.raw.data(), index));
       ++index;
       return sink(one.intAt(0));
     };
@@ -859,6 +852,15 @@ class VtuReader {
     return readPayloadBlocks(file, a, reader, chars, onTotal, onBytes);
   }
 
+  // A UInt64 value (8 bytes at p, host order) must fit the Int64 the cells are read as.
+  Status uint64InRange(const ArrayDesc& a, const uint8_t* p, size_t index) const {
+    uint64_t x;
+    std::memcpy(&x, p, 8);
+    if (x <= uint64_t(std::numeric_limits<int64_t>::max())) return Status::ok();
+    return Status(StatusCode::kOutOfRange, arrayWhere(a) + ": value " + std::to_string(index) +
+                                               " (" + std::to_string(x) + ") is out of range");
+  }
+
   Status widen(const ArrayDesc& a, std::vector<uint8_t>&& raw, size_t count, NumArray* out) {
     const uint8_t* p = raw.data();
     if (out->is_float) {
@@ -874,17 +876,8 @@ class VtuReader {
       }
       return Status::ok();
     }
-    if (a.type == VtkType::kUInt64) {
-      for (size_t i = 0; i < count; ++i) {
-        uint64_t x;
-        std::memcpy(&x, p + 8 * i, 8);
-        if (x > uint64_t(std::numeric_limits<int64_t>::max())) {
-          return Status(StatusCode::kOutOfRange, arrayWhere(a) + ": value " + std::to_string(i) +
-                                                     " (" + std::to_string(x) +
-                                                     ") is out of range");
-        }
-      }
-    }
+    if (a.type == VtkType::kUInt64)
+      for (size_t i = 0; i < count; ++i) TETLOD_RETURN_IF_ERROR(uint64InRange(a, p + 8 * i, i));
     out->type = a.type;
     out->raw_count = count;
     out->raw = std::move(raw);
