@@ -33,6 +33,7 @@ struct SimplifyArgs {
   std::string search = "auto";
   bool no_fitting = false;
   bool no_smoothing = false;
+  unsigned threads = 0;
   bool verbose = false;
   std::string dump_invalid;
 };
@@ -48,6 +49,7 @@ struct TableArgs {
   std::string search = "auto";
   bool no_fitting = false;
   bool no_smoothing = false;
+  unsigned threads = 0;
   MeshInputArgs mesh;
 };
 
@@ -79,6 +81,9 @@ constexpr const char* kNoFittingHelp =
     "the input's boundary)";
 constexpr const char* kNoSmoothingHelp =
     "leave the slivers as built (no in-plane moves of their vertices off the boundary)";
+constexpr const char* kThreadsHelp =
+    "threads for the per-slab steps (0, the default: one per hardware thread); the level does "
+    "not depend on it";
 constexpr const char* kExtraSlabsHelp =
     "also build the level on 1 .. N slabs more than the paper's (chosen planes only) and keep "
     "the closest within the budget (default 3; 0: the paper's count only)";
@@ -132,6 +137,7 @@ std::string applySharedOptions(const Args& args, lod::LayeredSimplifyOptions* op
     return "unknown --search '" + args.search + "' (auto, full or reduced)";
   if (args.no_fitting) options->fit_boundary = false;
   if (args.no_smoothing) options->smooth_slivers = false;
+  options->threads = args.threads;
   return std::string();
 }
 
@@ -146,6 +152,7 @@ void addSharedOptions(CLI::App* app, Args* args) {
   app->add_option("--search", args->search, kSearchHelp);
   app->add_flag("--no-fitting", args->no_fitting, kNoFittingHelp);
   app->add_flag("--no-smoothing", args->no_smoothing, kNoSmoothingHelp);
+  app->add_option("--threads", args->threads, kThreadsHelp)->check(CLI::Range(0u, 1024u));
 }
 
 int runSimplify(const SimplifyArgs& args) {

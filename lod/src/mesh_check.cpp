@@ -663,7 +663,8 @@ bool boundaryFacesIntersect(const std::array<uint32_t, 3>& ti, const double pi[3
 /// vertex are skipped.
 std::vector<uint64_t> intersectingBoundaryPairs(const TetMesh& mesh,
                                                 const std::vector<BoundaryFace>& faces,
-                                                const std::vector<uint8_t>& finite) {
+                                                const std::vector<uint8_t>& finite,
+                                                unsigned max_threads) {
   const size_t nf = faces.size();
   std::vector<uint64_t> pairs;
   if (nf < 2) return pairs;
@@ -791,7 +792,9 @@ std::vector<uint64_t> intersectingBoundaryPairs(const TetMesh& mesh,
     }
   };
   unsigned threads = 1;
-  if (used.size() > 200000) threads = std::clamp(std::thread::hardware_concurrency(), 1u, 8u);
+  if (used.size() > 200000)
+    threads =
+        std::clamp(max_threads == 0 ? std::thread::hardware_concurrency() : max_threads, 1u, 8u);
   if (threads == 1) {
     scanRuns(0, entries.size(), pairs);
   } else {
@@ -929,7 +932,7 @@ MeshReport checkTetMesh(const TetMesh& mesh, const CheckOptions& options) {
   analyseBoundary(boundary, vertex_count, listed, r);
   if (options.self_intersections) {
     r.self_intersections_checked = true;
-    for (uint64_t pair : intersectingBoundaryPairs(mesh, boundary, finite))
+    for (uint64_t pair : intersectingBoundaryPairs(mesh, boundary, finite, options.threads))
       r.intersecting_faces.add(pair, listed);
   }
 
@@ -942,7 +945,7 @@ MeshReport checkTetMesh(const TetMesh& mesh, const CheckOptions& options) {
   analyseLayers(mesh, referenced, finite, geom, all_geom, tolerance, listed, r.layers);
 
   // Metrics. The enclosed volume needs finite boundary vertices.
-  detail::computeTetMetrics(mesh, geom, options.quality, r);
+  detail::computeTetMetrics(mesh, geom, options.quality, options.threads, r);
   bool boundary_finite = true;
   for (const BoundaryFace& f : boundary)
     boundary_finite = boundary_finite && finite[f.v[0]] && finite[f.v[1]] && finite[f.v[2]];

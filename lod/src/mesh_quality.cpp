@@ -91,7 +91,6 @@ struct Selection {
 
 /// Per-thread partial results.
 struct Partial {
-  double volume = 0;
   double min_cos = 2, max_cos = -2;  // min cos = largest angle
   double min_ratio = 2;
   uint64_t measured = 0;
@@ -156,22 +155,27 @@ void countSliver(double max_cos, std::array<size_t, 3>& below) {
 }  // namespace
 
 void computeTetMetrics(const TetMesh& mesh, const std::vector<uint8_t>& usable, bool quality,
-                       MeshReport& report) {
+                       unsigned max_threads, MeshReport& report) {
   const size_t tet_count = mesh.tetCount();
   const float* pos = mesh.positions.data();
   const uint32_t* tets = mesh.tets.data();
 
   unsigned threads = 1;
-  if (tet_count > 200000) threads = std::clamp(std::thread::hardware_concurrency(), 1u, 8u);
+  if (tet_count > 200000)
+    threads =
+        std::clamp(max_threads == 0 ? std::thread::hardware_concurrency() : max_threads, 1u, 8u);
   std::vector<Partial> parts(threads);
+  // The threads take whole blocks of kBuckets tets: the volume is summed per block, then over
+  // the blocks in order, so that it does not depend on the thread count.
+  const size_t blocks = (tet_count + kBuckets - 1) / kBuckets;
   auto runParallel = [&](const auto& work) {
     if (threads == 1) {
-      work(size_t(0), tet_count, parts[0]);
+      work(size_t(0), blocks, parts[0]);
       return;
     }
     std::vector<std::thread> pool;
     for (unsigned k = 0; k < threads; ++k) {
-      const size_t begin = tet_count * k / threads, end = tet_count * (k + 1) / threads;
+      const size_t begin = blocks * k / threads, end = blocks * (k + 1) / threads;
       pool.emplace_back([&work, &parts, k, begin, end] { work(begin, end, parts[k]); });
     }
     for (auto& th : pool) th.join();
@@ -224,15 +228,17 @@ void computeTetMetrics(const TetMesh& mesh, const std::vector<uint8_t>& usable, 
   }
 
   // Pass 1: volume, extremes, high-bit histograms.
-  runParallel([&](size_t begin, size_t end, Partial& part) {
+  std::vector<double> block_volume(blocks, 0.0);
+  runParallel([&](size_t first_block, size_t end_block, Partial& part) {
     if (quality) {
       part.cos_hist.assign(kBuckets, 0);
       part.ratio_hist.assign(kBuckets, 0);
     }
     double cosines[6], ratio = 0;
+    const size_t begin = first_block * kBuckets, end = std::min(tet_count, end_block * kBuckets);
     for (size_t t = begin; t < end; ++t) {
       if (!usable[t]) continue;
-      part.volume += tetQuality(pos, tets + 4 * t, quality, cosines, ratio) / 6.0;
+      block_volume[t / kBuckets] += tetQuality(pos, tets + 4 * t, quality, cosines, ratio) / 6.0;
       if (!quality) continue;
       ++part.measured;
       double tet_max_cos = -2;
@@ -251,8 +257,9 @@ void computeTetMetrics(const TetMesh& mesh, const std::vector<uint8_t>& usable, 
   Partial total;
   total.cos_hist.assign(kBuckets, 0);
   total.ratio_hist.assign(kBuckets, 0);
+  double volume = 0;
+  for (double v : block_volume) volume += v;
   for (const Partial& part : parts) {
-    total.volume += part.volume;
     total.min_cos = std::min(total.min_cos, part.min_cos);
     total.max_cos = std::max(total.max_cos, part.max_cos);
     total.min_ratio = std::min(total.min_ratio, part.min_ratio);
@@ -261,7 +268,7 @@ void computeTetMetrics(const TetMesh& mesh, const std::vector<uint8_t>& usable, 
     for (size_t b = 0; b < part.cos_hist.size(); ++b) total.cos_hist[b] += part.cos_hist[b];
     for (size_t b = 0; b < part.ratio_hist.size(); ++b) total.ratio_hist[b] += part.ratio_hist[b];
   }
-  report.tet_volume = total.volume;
+  report.tet_volume = volume;
   if (!quality || total.measured == 0) return;
 
   // Angle percentile p (ascending angles, index floor(p (N - 1))) is the cosine at the mirrored
@@ -276,9 +283,10 @@ void computeTetMetrics(const TetMesh& mesh, const std::vector<uint8_t>& usable, 
   locate(total.ratio_hist, select[2].rank, select[2].high, select[2].rest);
 
   // Pass 2: low-bit histograms inside the selected buckets.
-  runParallel([&](size_t begin, size_t end, Partial& part) {
+  runParallel([&](size_t first_block, size_t end_block, Partial& part) {
     for (Histogram& h : part.low) h.assign(kBuckets, 0);
     double cosines[6], ratio = 0;
+    const size_t begin = first_block * kBuckets, end = std::min(tet_count, end_block * kBuckets);
     for (size_t t = begin; t < end; ++t) {
       if (!usable[t]) continue;
       tetQuality(pos, tets + 4 * t, true, cosines, ratio);

@@ -137,6 +137,13 @@ void addStats(HoleFillingStats& sum, const HoleFillingStats& s) {
   }
 }
 
+// The checker's options for a whole level: every check, on options.threads.
+CheckOptions levelCheck(const LayeredSimplifyOptions& options) {
+  CheckOptions check;
+  check.threads = options.threads;
+  return check;
+}
+
 // With options.check_steps: kInternal naming the step when `slab` is not a valid two-plane mesh.
 // `index`: the slab's position in its level (SlabMesh::slab_index unless given).
 Status checkSlab(const SlabMesh& slab, const LayeredSimplifyOptions& options, const char* step,
@@ -232,10 +239,11 @@ struct PreparedInput {
 };
 
 // `in_place`: the caller's mesh (the same as `original`) may be snapped in place.
-StatusOr<PreparedInput> prepareInput(const TetMesh& original, TetMesh* in_place) {
+StatusOr<PreparedInput> prepareInput(const TetMesh& original, TetMesh* in_place, unsigned threads) {
   PreparedInput prep;
   CheckOptions quick;
   quick.quality = false;
+  quick.threads = threads;
   prep.report = checkTetMesh(original, quick);
   if (!prep.report.valid()) {
     const auto problems = prep.report.problems();
@@ -354,7 +362,9 @@ class LayeringCache {
  public:
   /// `in_place`: the caller handed its input over; prepareInput may snap it in place, and it is
   /// restored when the cache goes.
-  explicit LayeringCache(TetMesh* in_place = nullptr) : in_place_(in_place) {}
+  /// `threads`: the option of that name, for the input's check.
+  explicit LayeringCache(TetMesh* in_place, unsigned threads)
+      : in_place_(in_place), threads_(threads) {}
   ~LayeringCache() {
     if (prepared_ && *prepared_ && (*prepared_)->in_place != nullptr)
       applyLatticeSnap((*prepared_)->in_place_snap, (*prepared_)->in_place->positions, true);
@@ -365,7 +375,7 @@ class LayeringCache {
   /// The input prepared (prepareInput), on the first call; its error on every call when it
   /// cannot be. `original` must be the same mesh on every call.
   StatusOr<const PreparedInput*> prepared(const TetMesh& original) {
-    if (!prepared_) prepared_.emplace(prepareInput(original, in_place_));
+    if (!prepared_) prepared_.emplace(prepareInput(original, in_place_, threads_));
     if (!*prepared_) return prepared_->status();
     return &**prepared_;
   }
@@ -511,6 +521,7 @@ class LayeringCache {
   std::map<LevelKey, StatusOr<LayeredLevel>> levels_;
   std::optional<StatusOr<PreparedInput>> prepared_;
   TetMesh* in_place_ = nullptr;
+  unsigned threads_ = 0;
   SlabFills fills_;
   std::map<size_t, PlaneSection> sections_;  // by input plane, without their faces
 };
@@ -791,6 +802,7 @@ Status coarsenAndImprove(std::vector<SlabMesh>& slabs,
   CheckOptions quick;
   quick.quality = false;
   quick.self_intersections = false;
+  quick.threads = options.threads;
   for (int mode = 0; mode < 3; ++mode) {
     if (mode > 0 || !fresh) TETLOD_RETURN_IF_ERROR(unpackSlabs(conformed, &slabs));
     attempt.coarsening = PlaneCoarseningStats{};
@@ -1385,7 +1397,7 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
         const double miss = std::abs(count - target) / target;
         const bool in_budget = count >= lo_ok && count <= hi_ok;
         if (in_budget || miss < best_miss || options.fixed_scale > 0) {
-          checked = checkTetMesh(attempt->mesh);
+          checked = checkTetMesh(attempt->mesh, levelCheck(options));
           if (checked->valid() && (checked->components != input_report.components ||
                                    checked->boundary_components != input_report.boundary_components)) {
             // Valid, but not the input's parts (one vanished or split): not a level of it.
@@ -1648,6 +1660,7 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
   // runs without: the fills move the count, and the count's jumps would steer the search.)
   SurfaceDistanceOptions distance;
   distance.sample_spacing = options.distance_spacing;
+  distance.threads = options.threads;
   std::optional<SurfaceDistance> measured;
   if (options.fill_plane_notches && options.fixed_scale <= 0 && !reduced) {
     // A short search with the fills, from the chosen scale and tolerance.
@@ -1695,7 +1708,7 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
     detail::releaseFreedMemory();
     if (rounds.sliver_rounds > 0) {
       TetMesh improved = assembleLevel(slabs, label);
-      MeshReport check = checkTetMesh(improved);
+      MeshReport check = checkTetMesh(improved, levelCheck(options));
       const double count = double(improved.tetCount());
       const bool same_parts = check.components == input_report.components &&
                               check.boundary_components == input_report.boundary_components;
@@ -2079,7 +2092,7 @@ void fitBoundary(const TetMesh& input, LayeredLevel& level, const LayeredSimplif
     return done(status.message());
   }
   if (stats.moves == 0) return done("no vertex moved");
-  const MeshReport check = checkTetMesh(fitted);
+  const MeshReport check = checkTetMesh(fitted, levelCheck(options));
   if (!check.valid()) {
     report.fallbacks.push_back(
         {"boundary fitting undone: the fitted level failed the checker (" + check.problems().front() + ")",
@@ -2088,6 +2101,7 @@ void fitBoundary(const TetMesh& input, LayeredLevel& level, const LayeredSimplif
   }
   SurfaceDistanceOptions distance;
   distance.sample_spacing = options.distance_spacing;
+  distance.threads = options.threads;
   const SurfaceDistance measured = boundaryDistance(input, fitted, distance);
   // Closer by more than rounding (a level whose worst spot the moves cannot reach measures the
   // same up to the last digits).
@@ -2122,7 +2136,7 @@ void smoothSlivers(LayeredLevel& level, const LayeredSimplifyOptions& options) {
     return;
   }
   if (stats.moves == 0) return;
-  const MeshReport check = checkTetMesh(smoothed);
+  const MeshReport check = checkTetMesh(smoothed, levelCheck(options));
   if (!check.valid()) {
     report.fallbacks.push_back(
         {"sliver smoothing undone: the smoothed level failed the checker (" +
@@ -2228,7 +2242,7 @@ StatusOr<LayeredLevel> simplifyLayeredImpl(const TetMesh& input, TetMesh* in_pla
   // The cache (the search's layered slabs, levels and prepared input) is gone before the
   // fitting; an input snapped in place has its positions back by then.
   StatusOr<LayeredLevel> level = [&] {
-    LayeringCache cache(in_place);
+    LayeringCache cache(in_place, options.threads);
     auto unfitted = simplifyUnfitted(input, options, cache);
     layering_seconds = cache.seconds();
     layered_slabs = cache.slabs();

@@ -534,7 +534,7 @@ struct SideResult {
 /// whose bound (see below) could raise the largest distance met so far by more than 1e-9 of
 /// the diagonal; the others are skipped.
 SideResult measureSide(const Surface& from, const TriangleGrid& to, double spacing,
-                       bool prune = false) {
+                       unsigned max_threads, bool prune = false) {
   const size_t nv = from.vertexCount(), ne = from.edgeCount(), nt = from.triangleCount();
   const size_t elements = nv + ne + nt;
   // Per element: its largest distance and sample count, and the sum of its distances for the
@@ -552,7 +552,8 @@ SideResult measureSide(const Surface& from, const TriangleGrid& to, double spaci
   const double total_samples = sampleCount(from, spacing);
   unsigned threads = 1;
   if (total_samples > 20000)
-    threads = std::clamp(std::thread::hardware_concurrency(), 1u, 8u);
+    threads =
+        std::clamp(max_threads == 0 ? std::thread::hardware_concurrency() : max_threads, 1u, 8u);
   constexpr size_t kChunk = 256;
   // eval(i, scratch) for the elements [begin, end), in chunks over the threads (deterministic:
   // each element alone, its results stored at its index).
@@ -850,11 +851,11 @@ SurfaceDistance surfaceDistance(const TriangleMesh& a, const TriangleMesh& b,
   const double mean_limit = double(std::max<size_t>(options.mean_samples, 1));
   auto side = [&](const Surface& from, const TriangleGrid& to) {
     if (!std::isfinite(spacing) || sampleCount(from, spacing) <= mean_limit)
-      return measureSide(from, to, spacing);
-    SideResult r = measureSide(from, to, spacing, true);
+      return measureSide(from, to, spacing, options.threads);
+    SideResult r = measureSide(from, to, spacing, options.threads, true);
     const double coarse =
         growSpacing(spacing, [&](double h) { return excessOver(from, h, mean_limit); });
-    r.mean = measureSide(from, to, coarse).mean;
+    r.mean = measureSide(from, to, coarse, options.threads).mean;
     return r;
   };
   // Each grid only while it is measured against (on a large input, its grid and the per-element

@@ -296,6 +296,31 @@ TEST_CASE("cli: simplify and table a layered volume") {
   CHECK(unfitted_doc.at("fidelity").at("hausdorff_mm").get<double>() >= every_mm);
   for (size_t p : doc.at("level").at("kept_planes").get<std::vector<size_t>>())
     CHECK((p % 2 == 0 || p == 6));
+  // --threads 1: the same file, byte for byte, and the same report numbers; a count out of
+  // range is a usage error.
+  {
+    const std::string one = test::scratchPath("block75_one_thread.vtu");
+    const std::string one_report = test::scratchPath("block75_one_thread.json");
+    const std::string all = test::scratchPath("block75_all_threads.vtu");
+    Run r1 = runCli("simplify " + q(vol) + " --label 3 --rate 0.75 --planes every-m --scale 2 " +
+                    "--no-fitting --no-smoothing --threads 1 -o " + q(one) + " --report " +
+                    q(one_report));
+    Run r0 = runCli("simplify " + q(vol) + " --label 3 --rate 0.75 --planes every-m --scale 2 " +
+                    "--no-fitting --no-smoothing -o " + q(all));
+    INFO(r1.out << r1.err);
+    REQUIRE(r1.exit_code == 0);
+    REQUIRE(r0.exit_code == 0);
+    CHECK(test::readBytes(one) == test::readBytes(all));
+    const auto one_doc = parseFile(one_report);
+    CHECK(one_doc.at("fidelity").at("hausdorff_mm") ==
+          unfitted_doc.at("fidelity").at("hausdorff_mm"));
+    CHECK(one_doc.at("quality") == unfitted_doc.at("quality"));
+    Run bad_threads = runCli("simplify " + q(vol) + " --label 3 --rate 0.75 --threads -2 -o " +
+                             q(test::scratchPath("block75_bad_threads.vtu")));
+    CHECK(bad_threads.exit_code == 2);
+    CHECK(bad_threads.err.find("--threads") != std::string::npos);
+    CHECK_FALSE(test::fileExists(test::scratchPath("block75_bad_threads.vtu")));
+  }
 
   const std::string none = test::scratchPath("block_none.vtu");
   Run bad = runCli("simplify " + q(vol) + " --label 3 --rate 0.75 --planes some -o " + q(none));

@@ -826,6 +826,19 @@ TEST_CASE("mesh_check: a mesh of several face-matching chunks gives the same exa
     CHECK(a[i].face == b[i].face);
     for (int k = 0; k < 3; ++k) CHECK(perm[a[i].v[k]] == b[i].v[k]);
   }
+  // One thread or two (a mesh this large uses several by default): the same report.
+  tetlod::lod::CheckOptions one, two;
+  one.threads = 1;
+  two.threads = 2;
+  const MeshReport r1 = checkTetMesh(shuffled, one), r2 = checkTetMesh(shuffled, two);
+  CHECK(r1.valid());
+  CHECK(r1.tet_volume == r2.tet_volume);
+  CHECK(r1.dihedral_min == r2.dihedral_min);
+  CHECK(r1.dihedral_median == r2.dihedral_median);
+  CHECK(r1.boundary_faces == r2.boundary_faces);
+  CHECK(r1.intersecting_faces.count == r2.intersecting_faces.count);
+  CHECK(r1.self_intersections_checked);
+  CHECK(tetlod::lod::formatMeshReport(r1) == tetlod::lod::formatMeshReport(r2));
   // Every tet twice (3 M faces, three chunks): each interior face is now in four tets, each
   // boundary face in two, so every face of every chunk is counted.
   TetMesh doubled = shuffled;

@@ -423,6 +423,15 @@ TEST_CASE("surface_distance: deterministic and symmetric in its reduction") {
   CHECK(d1.mean_b_to_a == d2.mean_b_to_a);
   CHECK(d1.samples_a == d2.samples_a);
   CHECK(d1.samples_a > 20000);
+  // On one thread: the same distances, bit for bit.
+  options.threads = 1;
+  const SurfaceDistance d3 = surfaceDistance(a, b, options);
+  CHECK(d3.a_to_b == d1.a_to_b);
+  CHECK(d3.b_to_a == d1.b_to_a);
+  CHECK(d3.mean_a_to_b == d1.mean_a_to_b);
+  CHECK(d3.mean_b_to_a == d1.mean_b_to_a);
+  CHECK(d3.a_to_b_at == d1.a_to_b_at);
+  CHECK(d3.b_to_a_at == d1.b_to_a_at);
 }
 
 TEST_CASE("surface_distance: 10^6 samples against 10^5 triangles", "[.perf]") {

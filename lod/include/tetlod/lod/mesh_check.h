@@ -38,6 +38,9 @@ struct CheckOptions {
   /// grid, O(boundary faces)). A mesh of positive tets can still overlap itself, or have two
   /// shells touching, when its boundary intersects itself.
   bool self_intersections = true;
+  /// Threads for a mesh of more than 200 000 tets or used vertices: 0, one per hardware thread
+  /// (at most 8). The report does not depend on it.
+  unsigned threads = 0;
 };
 
 /// A count of problems and the first few elements (tet, vertex or face indices) showing them.

@@ -33,6 +33,9 @@ struct SurfaceDistanceOptions {
   /// diagonal of evaluating all), and the mean comes from a coarser sampling of at most this
   /// many samples.
   size_t mean_samples = size_t(1) << 16;
+  /// Threads for a surface of more than 20 000 samples: 0, one per hardware thread (at most
+  /// 8). The distances do not depend on it.
+  unsigned threads = 0;
 };
 
 /// Distances between two surfaces (mm).
