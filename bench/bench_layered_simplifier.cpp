@@ -153,7 +153,8 @@ struct RateResult {
   double target = 0, volume_error = 0, hausdorff_pct = 0, dihedral_min = 0;
   double total_s = 0, build_s = 0, surface_s = 0, unlayered_s = 0, conform_s = 0, fit_s = 0,
          smooth_s = 0;
-  double peak_over_baseline_mib = 0, heap_peak_mib = 0, level_mib = 0;
+  double peak_over_baseline_mib = 0, heap_peak_mib = 0, level_mib = 0, slab_mib = 0;
+  size_t slab_tets = 0;  // the largest input slab the search extracted
   size_t fallbacks = 0, splits = 0, steiner = 0;
   size_t layered = 0, unlayered = 0;  // slabs layered over the search, and those that failed
   size_t levels_built = 0;
@@ -265,6 +266,8 @@ CaseResult runCase(const std::string& path, std::array<int, 3> f) {
     rr.peak_over_baseline_mib = peak - baseline;
     rr.heap_peak_mib = heap_peak;
     rr.level_mib = meshMiB(level->mesh);
+    rr.slab_tets = rep.largest_slab_tets;
+    rr.slab_mib = double(rep.largest_slab_bytes) / (1024.0 * 1024.0);
     for (const auto& fb : rep.fallbacks) rr.fallbacks += fb.count;
     rr.splits = rep.slab_splits;
     rr.steiner = rep.conformity.steiner_vertices;
@@ -533,10 +536,11 @@ int main(int argc, char** argv) {
       "of it conformity + coarsening (s) | levels built | fitting (s) | smoothing (s) | "
       "N0/total (M/s) | N0/(layering+build) (M/s) | peak - base (MiB) | heap peak (MiB) | "
       "input (MiB) | "
-      "level (MiB) | fallbacks | splits | level slabs from sections | Steiner | search |\n");
+      "level (MiB) | largest slab: tets | (MiB) | heap peak / (slab + level) | fallbacks | "
+      "splits | level slabs from sections | Steiner | search |\n");
   std::printf(
       "|---|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---"
-      ":|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|\n");
+      ":|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|\n");
   int failures = 0;
   for (const auto& f : cases) {
     const CaseResult r = inChild<CaseResult>([&] { return runCase(path, f); });
@@ -562,14 +566,15 @@ int main(int argc, char** argv) {
           "%.1f | %zu | %.2f | %.2f | %zu / %zu | %.2f | %.2f | %.2f | %zu | %.2f | %.2f | "
           "%.4f | %.4f | %.1f | %.1f | "
           "%.1f | "
-          "%.2f | %zu | %zu | %zu | %zu | %s |\n",
+          "%.2f | %zu | %.2f | %.1f | %zu | %zu | %zu | %zu | %s |\n",
           label, r.input_tets, r.input_layers, 100 * g_rates[size_t(i)], rr.target, rr.tets,
           100.0 * (1.0 - double(rr.tets) / n0), rr.layers, rr.hausdorff_pct, 100 * rr.volume_error,
           rr.dihedral_min, rr.below5, rr.total_s, rr.surface_s, rr.unlayered, rr.layered,
           rr.unlayered_s, rr.build_s, rr.conform_s, rr.levels_built, rr.fit_s, rr.smooth_s,
           n0 / rr.total_s / 1e6, n0 / (rr.surface_s + rr.build_s) / 1e6, rr.peak_over_baseline_mib,
-          rr.heap_peak_mib, r.input_mib, rr.level_mib, rr.fallbacks, rr.splits, rr.from_sections,
-          rr.steiner, rr.search_reduced ? "reduced" : "full");
+          rr.heap_peak_mib, r.input_mib, rr.level_mib, rr.slab_tets, rr.slab_mib,
+          rr.heap_peak_mib / (rr.slab_mib + rr.level_mib), rr.fallbacks, rr.splits,
+          rr.from_sections, rr.steiner, rr.search_reduced ? "reduced" : "full");
       std::fflush(stdout);
     }
   }
@@ -597,7 +602,8 @@ int main(int argc, char** argv) {
       "\nHausdorff: two-sided boundary distance to the input, %% of its bounding-box "
       "diagonal. peak - base: VmHWM during simplifyLayered above the RSS before it "
       "(input mesh alive); heap peak: the most bytes held through operator new during it above "
-      "those held before (exact). Targets: >= 1 M input tets/s per core; peak bounded by the "
-      "slab in work plus the output.\n");
+      "those held before (exact). largest slab: the input slab of the most tets that the "
+      "search extracted (between two kept planes; its SlabMesh arrays). Targets: >= 1 M input "
+      "tets/s per core; peak bounded by the slab in work plus the output.\n");
   return failures == 0 ? 0 : 1;
 }

@@ -186,6 +186,8 @@ std::string levelReportToJson(const lod::LevelReport& r, int indent) {
                    {"slab_splits", r.slab_splits},
                    {"layered_slabs", r.layered_slabs},
                    {"unlayered_slabs", r.unlayered_slabs},
+                   {"largest_slab_tets", r.largest_slab_tets},
+                   {"largest_slab_bytes", r.largest_slab_bytes},
                    {"section_slabs", r.surface.sections.slabs},
                    {"plane_shifts", r.plane_shifts}};
   doc["surface_simplification"] = {

@@ -137,6 +137,13 @@ void addStats(HoleFillingStats& sum, const HoleFillingStats& s) {
   }
 }
 
+// The bytes of a slab's arrays (their sizes, not their capacities).
+size_t slabBytes(const SlabMesh& slab) {
+  return slab.positions.size() * sizeof(float) + slab.tets.size() * sizeof(uint32_t) +
+         slab.input_vertex.size() * sizeof(uint32_t) + slab.vertex_plane.size() * sizeof(uint32_t) +
+         slab.vertex_flags.size();
+}
+
 // The checker's options for a whole level: every check, on options.threads.
 CheckOptions levelCheck(const LayeredSimplifyOptions& options) {
   CheckOptions check;
@@ -393,6 +400,10 @@ class LayeringCache {
     const double t0 = nowSeconds();
     auto extracted = extractSlab(input, model, slab, 0);
     if (!extracted) return extracted.status();
+    if (extracted->tetCount() > largest_tets_) {
+      largest_tets_ = extracted->tetCount();
+      largest_bytes_ = slabBytes(*extracted);
+    }
     LayeredOne one;
     // A slab of one layer has no intermediate vertex: its input tets are already layered.
     const bool sections = options.layering != SlabLayering::kCollapsesOnly && slab.layer_count > 1;
@@ -467,6 +478,9 @@ class LayeringCache {
   size_t slabs() const { return slabs_; }
   size_t failed() const { return failed_; }
   double failedSeconds() const { return failed_seconds_; }
+  /// The input slab of the most tets extracted, and the bytes of its arrays.
+  size_t largestSlabTets() const { return largest_tets_; }
+  size_t largestSlabBytes() const { return largest_bytes_; }
 
   /// The outcome of a level built on slabs with these kept planes, its budget search started
   /// at `start_scale` and `start_ratio` (PlaneHints); null when there is none. The level depends
@@ -522,6 +536,7 @@ class LayeringCache {
   std::optional<StatusOr<PreparedInput>> prepared_;
   TetMesh* in_place_ = nullptr;
   unsigned threads_ = 0;
+  size_t largest_tets_ = 0, largest_bytes_ = 0;
   SlabFills fills_;
   std::map<size_t, PlaneSection> sections_;  // by input plane, without their faces
 };
@@ -2239,6 +2254,7 @@ StatusOr<LayeredLevel> simplifyLayeredImpl(const TetMesh& input, TetMesh* in_pla
   }
   double layering_seconds = 0, unlayered_seconds = 0;
   size_t layered_slabs = 0, unlayered_slabs = 0, levels_built = 0;
+  size_t largest_slab_tets = 0, largest_slab_bytes = 0;
   // The cache (the search's layered slabs, levels and prepared input) is gone before the
   // fitting; an input snapped in place has its positions back by then.
   StatusOr<LayeredLevel> level = [&] {
@@ -2249,6 +2265,8 @@ StatusOr<LayeredLevel> simplifyLayeredImpl(const TetMesh& input, TetMesh* in_pla
     levels_built = cache.levelsBuilt();
     unlayered_slabs = cache.failed();
     unlayered_seconds = cache.failedSeconds();
+    largest_slab_tets = cache.largestSlabTets();
+    largest_slab_bytes = cache.largestSlabBytes();
     return unfitted;
   }();
   if (!level) return level;
@@ -2259,6 +2277,8 @@ StatusOr<LayeredLevel> simplifyLayeredImpl(const TetMesh& input, TetMesh* in_pla
   level->report.layering = options.layering;
   level->report.unlayered_slabs = unlayered_slabs;
   level->report.unlayered_seconds = unlayered_seconds;
+  level->report.largest_slab_tets = largest_slab_tets;
+  level->report.largest_slab_bytes = largest_slab_bytes;
   level->report.quality_min_after = level->report.dihedral_min;
   fitBoundary(input, *level, options);
   const double t_smooth = nowSeconds();

@@ -197,6 +197,11 @@ TEST_CASE("simplify_layered: the liver at 90 % is valid, on budget, layered on i
   // slab that could not be layered; the failures' time is part of the layering's.
   CHECK(a->report.layered_slabs >= a->report.layers);
   CHECK(a->report.unlayered_slabs < a->report.layered_slabs);
+  // The largest input slab extracted: the level's slabs split the input's tets between them,
+  // so one of them holds at least the mean; its arrays are 16 bytes a tet and more.
+  CHECK(a->report.largest_slab_tets <= liver->mesh.tetCount());
+  CHECK(a->report.largest_slab_tets * a->report.layers >= liver->mesh.tetCount());
+  CHECK(a->report.largest_slab_bytes >= 16 * a->report.largest_slab_tets);
   if (a->report.slab_splits + a->report.plane_shifts > 0) CHECK(a->report.unlayered_slabs > 0);
   CHECK((a->report.unlayered_slabs > 0) == (a->report.unlayered_seconds > 0));
   CHECK(a->report.unlayered_seconds <= a->report.layering_seconds);

@@ -284,6 +284,11 @@ struct LevelReport {
   size_t layered_slabs = 0;
   size_t unlayered_slabs = 0;
   double unlayered_seconds = 0;
+  /// The largest input slab the search extracted (its tets between two kept planes), in tets
+  /// and in the bytes of its SlabMesh arrays: the slab in work that the memory target compares
+  /// the peak with.
+  size_t largest_slab_tets = 0;
+  size_t largest_slab_bytes = 0;
   /// How the slabs lost their intermediate planes (options.layering); the slabs built from
   /// their sections are counted in surface.sections.
   SlabLayering layering = SlabLayering::kCollapses;
