@@ -198,7 +198,7 @@ struct Fitter {
   const BoundaryFittingOptions& opt;
   BoundaryFittingStats& st;
   std::vector<double> pos;  // the level's vertices (float values as doubles)
-  std::vector<uint32_t> tets;
+  const uint32_t* tets = nullptr;  // the level's (its connectivity does not change)
   std::vector<Tri> faces;  // the level's boundary triangles, outward
   detail::Csr vertex_tets, vertex_faces;
   std::vector<uint8_t> movable;
@@ -578,7 +578,7 @@ Status fitLevelBoundary(const TetMesh& input, TetMesh& level, const BoundaryFitt
     return Status(StatusCode::kInvalidArgument, "boundary fitting: the input has no boundary");
   Fitter fit(options, stats, input_boundary);
   fit.pos.assign(level.positions.begin(), level.positions.end());
-  fit.tets = level.tets;
+  fit.tets = level.tets.data();
   const size_t nv = level.vertexCount(), nt = level.tetCount();
   for (size_t t = 0; t < nt; ++t) {
     const uint32_t* c = &fit.tets[4 * t];
@@ -590,6 +590,7 @@ Status fitLevelBoundary(const TetMesh& input, TetMesh& level, const BoundaryFitt
   if (fit.faces.empty())
     return Status(StatusCode::kInvalidArgument, "boundary fitting: the level has no boundary");
   std::vector<std::pair<uint32_t, uint32_t>> pairs;
+  pairs.reserve(4 * nt);
   for (size_t t = 0; t < nt; ++t)
     for (int k = 0; k < 4; ++k) pairs.push_back({fit.tets[4 * t + k], uint32_t(t)});
   fit.vertex_tets.build(nv, pairs);
@@ -597,6 +598,7 @@ Status fitLevelBoundary(const TetMesh& input, TetMesh& level, const BoundaryFitt
   for (size_t f = 0; f < fit.faces.size(); ++f)
     for (uint32_t v : fit.faces[f]) pairs.push_back({v, uint32_t(f)});
   fit.vertex_faces.build(nv, pairs);
+  std::vector<std::pair<uint32_t, uint32_t>>().swap(pairs);  // 32 bytes a tet, not needed again
   fit.movable.assign(nv, 0);
   for (size_t v = 0; v < nv; ++v)
     for (const uint32_t* f = fit.vertex_faces.begin(v); f != fit.vertex_faces.end(v); ++f) {

@@ -56,6 +56,8 @@ class LevelCoarsener {
       e.setQuadrics(false);  // in-plane collapses are judged by angles and contours only
       TETLOD_RETURN_IF_ERROR(e.build(slabs_[i]));
       TETLOD_RETURN_IF_ERROR(e.prepare(0));
+      // The engine has the tets now; writeBack reads the slab's vertex arrays only.
+      std::vector<uint32_t>().swap(slabs_[i].tets);
       auto& keyed = vertex_of_[i];
       for (uint32_t v = 0; v < uint32_t(e.vertexCount()); ++v)
         if (e.used(v)) keyed.emplace_back(keyOf(i, v), v);

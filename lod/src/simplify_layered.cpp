@@ -2093,7 +2093,11 @@ void fitBoundary(const TetMesh& input, LayeredLevel& level, const LayeredSimplif
   // A level within 0.01 % of the diagonal (the boundary kept, up to rounding) has nothing to gain.
   if (!options.fit_boundary || !(report.hausdorff_percent > 0.01)) return;
   const double t0 = nowSeconds();
-  TetMesh fitted = level.mesh;
+  // Fitted in place: only the positions change (and only when the fitting succeeds), so they
+  // are what an undo needs (a copy of the level was a fifth of the fitting's peak).
+  TetMesh& fitted = level.mesh;
+  std::vector<float> before = fitted.positions;
+  auto undo = [&] { fitted.positions = std::move(before); };
   BoundaryFittingStats stats;
   const Status status = fitLevelBoundary(input, fitted, options.fitting, &stats);
   report.fitting = stats;
@@ -2109,6 +2113,7 @@ void fitBoundary(const TetMesh& input, LayeredLevel& level, const LayeredSimplif
   if (stats.moves == 0) return done("no vertex moved");
   const MeshReport check = checkTetMesh(fitted, levelCheck(options));
   if (!check.valid()) {
+    undo();
     report.fallbacks.push_back(
         {"boundary fitting undone: the fitted level failed the checker (" + check.problems().front() + ")",
          1});
@@ -2121,6 +2126,7 @@ void fitBoundary(const TetMesh& input, LayeredLevel& level, const LayeredSimplif
   // Closer by more than rounding (a level whose worst spot the moves cannot reach measures the
   // same up to the last digits).
   if (!(measured.hausdorff < report.hausdorff_mm * (1 - 1e-4))) {
+    undo();
     report.fallbacks.push_back({"boundary fitting undone: the fitted level was not closer (" +
                                     fmt("%.4g", measured.hausdorff) + " mm)",
                                 1});
@@ -2131,7 +2137,6 @@ void fitBoundary(const TetMesh& input, LayeredLevel& level, const LayeredSimplif
   report.distance = measured;
   report.hausdorff_mm = measured.hausdorff;
   takeMetrics(check, report);
-  level.mesh = std::move(fitted);
   done(std::to_string(stats.vertices_moved) + " vertices moved, Hausdorff " +
        fmt("%.4g", report.hausdorff_before_fit_mm) + " -> " + fmt("%.4g", report.hausdorff_mm) +
        " mm");
@@ -2142,7 +2147,9 @@ void fitBoundary(const TetMesh& input, LayeredLevel& level, const LayeredSimplif
 void smoothSlivers(LayeredLevel& level, const LayeredSimplifyOptions& options) {
   LevelReport& report = level.report;
   if (!options.smooth_slivers) return;
-  TetMesh smoothed = level.mesh;
+  // In place, as the fitting: the positions are kept for an undo.
+  TetMesh& smoothed = level.mesh;
+  std::vector<float> before = smoothed.positions;
   SliverSmoothingStats stats;
   const Status status = smoothLevelSlivers(smoothed, options.slivers, &stats);
   report.slivers = stats;
@@ -2153,6 +2160,7 @@ void smoothSlivers(LayeredLevel& level, const LayeredSimplifyOptions& options) {
   if (stats.moves == 0) return;
   const MeshReport check = checkTetMesh(smoothed, levelCheck(options));
   if (!check.valid()) {
+    smoothed.positions = std::move(before);
     report.fallbacks.push_back(
         {"sliver smoothing undone: the smoothed level failed the checker (" +
              check.problems().front() + ")",
@@ -2161,7 +2169,6 @@ void smoothSlivers(LayeredLevel& level, const LayeredSimplifyOptions& options) {
   }
   report.slivers_smoothed = true;
   takeMetrics(check, report);
-  level.mesh = std::move(smoothed);
   if (options.trace)
     options.trace("sliver smoothing: " + std::to_string(stats.slivers_before) + " -> " +
                   std::to_string(stats.slivers_after) + " tets below " +

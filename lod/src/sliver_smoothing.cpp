@@ -144,10 +144,13 @@ Status smoothLevelSlivers(TetMesh& level, const SliverSmoothingOptions& options,
     if (!s.positive(uint32_t(t)))
       return Status(StatusCode::kInvalidArgument,
                     "sliver smoothing: tet " + std::to_string(t) + " of the level is not positive");
-  std::vector<std::pair<uint32_t, uint32_t>> pairs;
-  for (size_t t = 0; t < nt; ++t)
-    for (int k = 0; k < 4; ++k) pairs.push_back({level.tets[4 * t + k], uint32_t(t)});
-  s.vertex_tets.build(nv, pairs);
+  {
+    std::vector<std::pair<uint32_t, uint32_t>> pairs;
+    pairs.reserve(4 * nt);
+    for (size_t t = 0; t < nt; ++t)
+      for (int k = 0; k < 4; ++k) pairs.push_back({level.tets[4 * t + k], uint32_t(t)});
+    s.vertex_tets.build(nv, pairs);
+  }
   // Vertices that shape the boundary stay: those with a boundary triangle off their plane.
   s.movable.assign(nv, 1);
   for (const BoundaryFace& f : extractBoundary(level)) {

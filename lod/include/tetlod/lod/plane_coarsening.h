@@ -55,7 +55,9 @@ struct PlaneCoarseningStats {
 /// plane is collapsed on both slabs along the same edge; where it is on a contour of a slab it
 /// must move along that contour. Vertices flagged in SlabMesh::vertex_flags never move.
 /// Deterministic. Preconditions: as conformSlabs' postconditions; kInvalidArgument from the
-/// collapse engine for a malformed slab, or for a negative or non-finite tolerance.
+/// collapse engine for a malformed slab, or for a negative or non-finite tolerance. After an
+/// error other than a refused option the slabs are unspecified (the collapse engines hold each
+/// slab's tets while they work).
 Status coarsenLevelPlanes(std::vector<SlabMesh>& slabs, const PlaneCoarseningOptions& options,
                           PlaneCoarseningStats* stats = nullptr);
 
@@ -71,7 +73,8 @@ Status coarsenLevelPlanes(std::vector<SlabMesh>& slabs, const PlaneCoarseningOpt
 /// (the contour moves by at most that much in its plane, the regions do not come to pinch). The
 /// stats count the collapses (removed_shared, removed_single, removed_contour of them along a
 /// contour, refused, tets_before, tets_after). Deterministic. kInvalidArgument for an angle
-/// outside [0, 180], a negative or non-finite tolerance or a malformed slab.
+/// outside [0, 180], a negative or non-finite tolerance or a malformed slab (the slabs are then
+/// unspecified, as with coarsenLevelPlanes).
 Status collapsePlaneSlivers(std::vector<SlabMesh>& slabs, double target_deg, size_t min_tets = 0,
                             PlaneCoarseningStats* stats = nullptr,
                             double contour_tolerance_mm = 0);
