@@ -27,6 +27,7 @@
 #include <string>
 #include <unordered_map>
 
+#include "packed_slab.h"
 #include "plane_flips.h"
 #include "plane_overlay.h"
 #include "tetlod/lod/predicates.h"
@@ -470,9 +471,37 @@ Status conformSlabs(std::vector<SlabMesh>& input_slabs, PlaneConformityStats* st
   // slab i as the pair below left it. So a round repeats the last one's flips up to the first
   // pair whose plane joined `overlay_only`: those pairs are kept (their slabs and counts), and
   // the round starts there, from that slab as it was before its pair's flips.
+  //
+  // The slabs as given and each slab before its pair's flips are kept packed (a tenth of their
+  // size; unpacking gives them back exactly): as SlabMesh copies they were two of the three
+  // copies of the level the conformity held, the largest part of a large build's peak.
   const size_t n = input_slabs.size();
-  std::vector<SlabMesh> slabs;
-  std::vector<SlabMesh> before_flips(n);  // slab i after pair i - 1's flips, before pair i's
+  std::vector<detail::PackedSlab> given(n), before_flips(n);
+  for (size_t i = 0; i < n; ++i) {
+    auto packed = detail::PackedSlab::pack(input_slabs[i]);
+    if (!packed) return packed.status();
+    given[i] = std::move(*packed);
+  }
+  std::vector<SlabMesh> slabs = std::move(input_slabs);
+  input_slabs.clear();
+  // Slab i as given (into `out`), and the slabs as given back into input_slabs (on an error).
+  auto givenSlab = [&](size_t i, SlabMesh& out) -> Status {
+    auto unpacked = given[i].unpack();
+    if (!unpacked) return unpacked.status();
+    out = std::move(*unpacked);
+    return Status::ok();
+  };
+  auto restoreGiven = [&]() -> Status {
+    input_slabs.assign(n, SlabMesh{});
+    for (size_t i = 0; i < n; ++i) TETLOD_RETURN_IF_ERROR(givenSlab(i, input_slabs[i]));
+    return Status::ok();
+  };
+  // An internal error (zlib) on the way: the slabs as given back, then the error.
+  auto fail = [&](const Status& error) -> Status {
+    slabs.clear();
+    (void)restoreGiven();
+    return error;
+  };
   std::vector<detail::PlaneFlipStats> pair_flips(n);
   std::set<size_t> overlay_only;  // planes (input plane index) not flipped
   PlaneConformityStats flipped_stats;
@@ -482,19 +511,27 @@ Status conformSlabs(std::vector<SlabMesh>& input_slabs, PlaneConformityStats* st
   size_t last_done = 0;   // pairs the last round flipped (or passed over)
   for (size_t round = 0; round <= n; ++round) {
     if (kept_pairs == 0) {
-      slabs = input_slabs;
+      for (size_t k = 0; k < n && round > 0; ++k)
+        if (Status s = givenSlab(k, slabs[k]); !s.isOk()) return fail(s);
     } else {
       // Slabs past the last round's pairs are as given; slab kept_pairs is then too when no
       // pair of the last round touched its top.
-      if (kept_pairs < last_done) slabs[kept_pairs] = before_flips[kept_pairs];
-      for (size_t k = kept_pairs + 1; k <= last_done; ++k) slabs[k] = input_slabs[k];
+      if (kept_pairs < last_done) {
+        auto unpacked = before_flips[kept_pairs].unpack();
+        if (!unpacked) return fail(unpacked.status());
+        slabs[kept_pairs] = std::move(*unpacked);
+      }
+      for (size_t k = kept_pairs + 1; k <= last_done; ++k)
+        if (Status s = givenSlab(k, slabs[k]); !s.isOk()) return fail(s);
     }
     status = Status::ok();
     failed = SIZE_MAX;
     size_t pairs_done = kept_pairs;
     for (size_t i = kept_pairs; i + 1 < n && status.isOk(); ++i) {
       pairs_done = i + 1;
-      before_flips[i] = slabs[i];
+      auto packed = detail::PackedSlab::pack(slabs[i]);
+      if (!packed) return fail(packed.status());
+      before_flips[i] = std::move(*packed);
       pair_flips[i] = detail::PlaneFlipStats{};
       if (slabs[i].top_plane != slabs[i + 1].bottom_plane) continue;
       if (overlay_only.count(slabs[i].top_plane)) continue;
@@ -520,16 +557,18 @@ Status conformSlabs(std::vector<SlabMesh>& input_slabs, PlaneConformityStats* st
     const std::set<size_t> was = overlay_only;
     if (!overlay_only.insert(failed).second) {
       bool more = false;
-      for (const SlabMesh& slab : input_slabs) {
-        if (slab.top_plane == failed) more = overlay_only.insert(slab.bottom_plane).second || more;
-        if (slab.bottom_plane == failed) more = overlay_only.insert(slab.top_plane).second || more;
+      for (const detail::PackedSlab& slab : given) {
+        if (slab.topPlane() == failed)
+          more = overlay_only.insert(slab.bottomPlane()).second || more;
+        if (slab.bottomPlane() == failed)
+          more = overlay_only.insert(slab.topPlane()).second || more;
       }
       if (!more) break;
     }
     last_done = pairs_done;
     kept_pairs = pairs_done;
     for (size_t i = 0; i < pairs_done; ++i) {
-      const size_t plane = input_slabs[i].top_plane;
+      const size_t plane = given[i].topPlane();
       if (overlay_only.count(plane) && !was.count(plane)) {
         kept_pairs = i;
         break;
@@ -539,11 +578,13 @@ Status conformSlabs(std::vector<SlabMesh>& input_slabs, PlaneConformityStats* st
   if (status.isOk()) {
     local = flipped_stats;
     // Shared planes only (a slab's other plane taken along may be a cap of the level).
-    for (size_t i = 0; i + 1 < input_slabs.size(); ++i)
-      if (input_slabs[i].top_plane == input_slabs[i + 1].bottom_plane &&
-          overlay_only.count(input_slabs[i].top_plane))
+    for (size_t i = 0; i + 1 < n; ++i)
+      if (given[i].topPlane() == given[i + 1].bottomPlane() &&
+          overlay_only.count(given[i].topPlane()))
         ++local.planes_overlay_only;
   } else {
+    slabs.clear();
+    TETLOD_RETURN_IF_ERROR(restoreGiven());
     std::vector<SlabMesh> plain = input_slabs;
     size_t plain_failed = SIZE_MAX;
     if (!overlayAndRefine(plain, local, &plain_failed).isOk()) {
