@@ -618,12 +618,58 @@ TEST_CASE("plane conformity: 100 km from the origin (cells of 90 float steps), v
       test::requireValidTetMesh(assembleLevel(slabs, 1));
       ++ok;
     } else {
-      for (size_t i = 0; i < slabs.size(); ++i) CHECK(slabs[i].tets == before[i].tets);
+      // Every slab as it was, every array of it.
+      REQUIRE(slabs.size() == before.size());
+      for (size_t i = 0; i < slabs.size(); ++i) {
+        CHECK(slabs[i].tets == before[i].tets);
+        CHECK(slabs[i].positions == before[i].positions);
+        CHECK(slabs[i].input_vertex == before[i].input_vertex);
+        CHECK(slabs[i].vertex_plane == before[i].vertex_plane);
+        CHECK(slabs[i].vertex_flags == before[i].vertex_flags);
+        CHECK(slabs[i].top_plane == before[i].top_plane);
+        CHECK(slabs[i].bottom_plane == before[i].bottom_plane);
+      }
       CHECK(status.code() == StatusCode::kInternal);
       CHECK(status.message().find("plane 1 (z = 1)") != std::string::npos);
     }
   }
   std::printf("plane conformity 100 km from the origin: %zu of 6 seeds conform\n", ok);
+}
+
+TEST_CASE("plane conformity: a failed conformity gives every slab back as it was") {
+  // 4 000 km from the origin a cell is a few float steps: the overlay's rounded crossings
+  // cannot all be split, and the error must leave the slabs as given (they are kept packed
+  // while the conformity works).
+  size_t failures = 0;
+  for (uint64_t seed = 1; seed <= 6; ++seed) {
+    INFO("seed " << seed);
+    const double far = 4e6;
+    LayerPlacement lower;
+    lower.corner = {far, far};
+    LayerPlacement upper;
+    upper.spacing = 0.7;
+    upper.corner = {far + 0.31, far + 0.17};
+    upper.rotation = 0.37 * double(seed);
+    upper.pivot = {far + 6, far + 6};
+    std::vector<SlabMesh> slabs = {
+        layerSlab(randomFootprint(seed + 50, {12, 12, 5}), lower, 0, 0.0f, 1.0f),
+        layerSlab(randomFootprint(seed + 60, {16, 16, 5}), upper, 1, 1.0f, 2.0f)};
+    const std::vector<SlabMesh> before = slabs;
+    PlaneConformityStats stats;
+    const Status status = conformSlabs(slabs, &stats);
+    if (status.isOk()) continue;
+    ++failures;
+    CHECK(stats.failed_plane == 1);
+    REQUIRE(slabs.size() == before.size());
+    for (size_t i = 0; i < slabs.size(); ++i) {
+      CHECK(slabs[i].tets == before[i].tets);
+      CHECK(slabs[i].positions == before[i].positions);
+      CHECK(slabs[i].input_vertex == before[i].input_vertex);
+      CHECK(slabs[i].vertex_plane == before[i].vertex_plane);
+      CHECK(slabs[i].vertex_flags == before[i].vertex_flags);
+    }
+  }
+  CHECK(failures > 0);
 }
 
 TEST_CASE("plane conformity: an edge crossing 200 edges of the other side is split at all of "
