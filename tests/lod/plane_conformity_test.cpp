@@ -570,23 +570,45 @@ TEST_CASE("plane conformity: invalid slabs are reported, not crashed on") {
   }
 }
 
+namespace {
+
+// Two random footprints `far` mm from the origin, the upper one on a finer grid rotated by an
+// angle that depends on the seed.
+std::vector<SlabMesh> farLayerSlabs(uint64_t seed, double far) {
+  LayerPlacement lower;
+  lower.corner = {far, far};
+  LayerPlacement upper;
+  upper.spacing = 0.7;
+  upper.corner = {far + 0.31, far + 0.17};
+  upper.rotation = 0.37 * double(seed);
+  upper.pivot = {far + 6, far + 6};
+  return {layerSlab(randomFootprint(seed + 50, {12, 12, 5}), lower, 0, 0.0f, 1.0f),
+          layerSlab(randomFootprint(seed + 60, {16, 16, 5}), upper, 1, 1.0f, 2.0f)};
+}
+
+// Every slab of `slabs` as in `before`, every array of it (a failed conformity's promise).
+void requireSameSlabs(const std::vector<SlabMesh>& slabs, const std::vector<SlabMesh>& before) {
+  REQUIRE(slabs.size() == before.size());
+  for (size_t i = 0; i < slabs.size(); ++i) {
+    CHECK(slabs[i].tets == before[i].tets);
+    CHECK(slabs[i].positions == before[i].positions);
+    CHECK(slabs[i].input_vertex == before[i].input_vertex);
+    CHECK(slabs[i].vertex_plane == before[i].vertex_plane);
+    CHECK(slabs[i].vertex_flags == before[i].vertex_flags);
+    CHECK(slabs[i].top_plane == before[i].top_plane);
+    CHECK(slabs[i].bottom_plane == before[i].bottom_plane);
+  }
+}
+
+}  // namespace
 
 TEST_CASE("plane conformity: 10 km from the origin, crossings are rounded to a float neighbour "
           "that keeps the faces simple") {
   size_t repairs = 0;
   for (uint64_t seed = 1; seed <= 6; ++seed) {
     INFO("seed " << seed);
-    const double far = 1e4;  // a float step is 1e-3 mm here, 1/700 of the upper grid's cell
-    LayerPlacement lower;
-    lower.corner = {far, far};
-    LayerPlacement upper;
-    upper.spacing = 0.7;
-    upper.corner = {far + 0.31, far + 0.17};
-    upper.rotation = 0.37 * double(seed);
-    upper.pivot = {far + 6, far + 6};
-    const std::vector<SlabMesh> slabs = {
-        layerSlab(randomFootprint(seed + 50, {12, 12, 5}), lower, 0, 0.0f, 1.0f),
-        layerSlab(randomFootprint(seed + 60, {16, 16, 5}), upper, 1, 1.0f, 2.0f)};
+    // A float step is 1e-3 mm here, 1/700 of the upper grid's cell.
+    const std::vector<SlabMesh> slabs = farLayerSlabs(seed, 1e4);
     Expectation expect;
     expect.planes = std::vector<double>{0.0, 1.0, 2.0};
     repairs += requireConformed(slabs, expect).rounding_repairs;
@@ -601,34 +623,14 @@ TEST_CASE("plane conformity: 100 km from the origin (cells of 90 float steps), v
   size_t ok = 0;
   for (uint64_t seed = 1; seed <= 6; ++seed) {
     INFO("seed " << seed);
-    const double far = 1e5;
-    LayerPlacement lower;
-    lower.corner = {far, far};
-    LayerPlacement upper;
-    upper.spacing = 0.7;
-    upper.corner = {far + 0.31, far + 0.17};
-    upper.rotation = 0.37 * double(seed);
-    upper.pivot = {far + 6, far + 6};
-    std::vector<SlabMesh> slabs = {
-        layerSlab(randomFootprint(seed + 50, {12, 12, 5}), lower, 0, 0.0f, 1.0f),
-        layerSlab(randomFootprint(seed + 60, {16, 16, 5}), upper, 1, 1.0f, 2.0f)};
+    std::vector<SlabMesh> slabs = farLayerSlabs(seed, 1e5);
     const std::vector<SlabMesh> before = slabs;
     const Status status = conformSlabs(slabs);
     if (status.isOk()) {
       test::requireValidTetMesh(assembleLevel(slabs, 1));
       ++ok;
     } else {
-      // Every slab as it was, every array of it.
-      REQUIRE(slabs.size() == before.size());
-      for (size_t i = 0; i < slabs.size(); ++i) {
-        CHECK(slabs[i].tets == before[i].tets);
-        CHECK(slabs[i].positions == before[i].positions);
-        CHECK(slabs[i].input_vertex == before[i].input_vertex);
-        CHECK(slabs[i].vertex_plane == before[i].vertex_plane);
-        CHECK(slabs[i].vertex_flags == before[i].vertex_flags);
-        CHECK(slabs[i].top_plane == before[i].top_plane);
-        CHECK(slabs[i].bottom_plane == before[i].bottom_plane);
-      }
+      requireSameSlabs(slabs, before);
       CHECK(status.code() == StatusCode::kInternal);
       CHECK(status.message().find("plane 1 (z = 1)") != std::string::npos);
     }
@@ -643,31 +645,14 @@ TEST_CASE("plane conformity: a failed conformity gives every slab back as it was
   size_t failures = 0;
   for (uint64_t seed = 1; seed <= 6; ++seed) {
     INFO("seed " << seed);
-    const double far = 4e6;
-    LayerPlacement lower;
-    lower.corner = {far, far};
-    LayerPlacement upper;
-    upper.spacing = 0.7;
-    upper.corner = {far + 0.31, far + 0.17};
-    upper.rotation = 0.37 * double(seed);
-    upper.pivot = {far + 6, far + 6};
-    std::vector<SlabMesh> slabs = {
-        layerSlab(randomFootprint(seed + 50, {12, 12, 5}), lower, 0, 0.0f, 1.0f),
-        layerSlab(randomFootprint(seed + 60, {16, 16, 5}), upper, 1, 1.0f, 2.0f)};
+    std::vector<SlabMesh> slabs = farLayerSlabs(seed, 4e6);
     const std::vector<SlabMesh> before = slabs;
     PlaneConformityStats stats;
     const Status status = conformSlabs(slabs, &stats);
     if (status.isOk()) continue;
     ++failures;
     CHECK(stats.failed_plane == 1);
-    REQUIRE(slabs.size() == before.size());
-    for (size_t i = 0; i < slabs.size(); ++i) {
-      CHECK(slabs[i].tets == before[i].tets);
-      CHECK(slabs[i].positions == before[i].positions);
-      CHECK(slabs[i].input_vertex == before[i].input_vertex);
-      CHECK(slabs[i].vertex_plane == before[i].vertex_plane);
-      CHECK(slabs[i].vertex_flags == before[i].vertex_flags);
-    }
+    requireSameSlabs(slabs, before);
   }
   CHECK(failures > 0);
 }
