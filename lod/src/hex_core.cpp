@@ -74,6 +74,10 @@ std::vector<uint32_t> slabTets(const TetMesh& mesh, const LayeredModel& model, s
 
 Status checkInputs(const TetMesh& mesh, const LayeredModel& model, const CoreGrid& grid) {
   const size_t tets = mesh.tetCount();
+  if (model.input_tets == tets && tets > 0 && model.border_faces.empty())
+    return Status(StatusCode::kInvalidArgument,
+                  "the layered model has no border classification (analysed with "
+                  "LayeredModelOptions::border off): the core cells need it");
   if (model.input_tets != tets || model.border_faces.size() != tets ||
       model.vertex_plane.size() != mesh.vertexCount() ||
       model.planes.size() != model.layerCount() + 1) {

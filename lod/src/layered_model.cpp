@@ -280,6 +280,7 @@ StatusOr<LayeredModel> analyzeLayeredModel(const TetMesh& mesh,
   model.input_tets = tet_count;
 
   // Border tets (paper section 3): at least one face on the boundary surface.
+  if (!options.border) return model;
   model.boundary = extractBoundary(mesh);
   model.border_faces.assign(tet_count, 0);
   for (const BoundaryFace& f : model.boundary) model.border_faces[f.tet] |= uint8_t(1u << f.face);

@@ -294,7 +294,11 @@ StatusOr<PreparedInput> prepareInput(const TetMesh& original, TetMesh* in_place,
       }
     }
   }
-  auto model = analyzeLayeredModel(prep.work(original));
+  // The planes and layers only: the pipeline classifies the border of each slab it fills, not
+  // the input's (its boundary is prep.original_surface).
+  LayeredModelOptions planes_only;
+  planes_only.border = false;
+  auto model = analyzeLayeredModel(prep.work(original), planes_only);
   if (!model) {
     if (prep.in_place != nullptr)
       applyLatticeSnap(prep.in_place_snap, prep.in_place->positions, true);
@@ -799,6 +803,26 @@ Status unpackSlabs(const std::vector<detail::PackedSlab>& packed, std::vector<Sl
     if (!slab) return slab.status();
     out->push_back(std::move(*slab));
   }
+  return Status::ok();
+}
+
+// An attempt held while others are built keeps its level as its packed slabs only: the mesh
+// (their assembly) is let go (heldLevel) and assembled again when it is read (levelMesh). The
+// tets of a held attempt are its slabs' (assembleLevel keeps every tet of every slab).
+void heldLevel(Attempt& attempt) {
+  if (!attempt.slabs.empty()) attempt.mesh = TetMesh();
+}
+size_t levelTets(const Attempt& attempt) {
+  if (attempt.mesh.tetCount() > 0 || attempt.slabs.empty()) return attempt.mesh.tetCount();
+  size_t tets = 0;
+  for (const detail::PackedSlab& slab : attempt.slabs) tets += slab.tetCount();
+  return tets;
+}
+Status levelMesh(Attempt& attempt, int32_t label) {
+  if (attempt.mesh.tetCount() > 0 || levelTets(attempt) == 0) return Status::ok();
+  std::vector<SlabMesh> slabs;
+  TETLOD_RETURN_IF_ERROR(unpackSlabs(attempt.slabs, &slabs));
+  attempt.mesh = assembleLevel(slabs, label);
   return Status::ok();
 }
 
@@ -1445,6 +1469,7 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
             best_miss = miss;
             out.best = std::move(*attempt);
             out.best_report = std::move(checked);
+            heldLevel(*out.best);
           }
           if (in_budget || options.fixed_scale > 0) {
             out.accepted = true;
@@ -1582,7 +1607,7 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
   // search ends between two counts on either side of the budget, the other knob, the contour
   // tolerance, is moved (finer: more tets at a scale; coarser: fewer), each with its own search.
   auto missOf = [&](const Search& x) {
-    return x.best ? std::abs(double(x.best->mesh.tetCount()) - target) : INFINITY;
+    return x.best ? std::abs(double(levelTets(*x.best)) - target) : INFINITY;
   };
   for (double factor : {0.5, 2.0, 0.25}) {
     if (found.accepted || options.fixed_scale > 0) break;
@@ -1664,9 +1689,9 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
                   "rate " + fmt("%g", options.rate) + " needs " + fmt("%.0f", target) +
                       " tets (within " + fmt("%g", 100 * options.budget_tolerance) +
                       " %) of the input's " + std::to_string(input.tetCount()) +
-                      "; the closest valid level reached had " +
-                      std::to_string(chosen.mesh.tetCount()) + " tets (core spacing " +
-                      fmt("%.4g", chosen.scale) + " mm, " + std::to_string(steps) + " tries" +
+                      "; the closest valid level reached had " + std::to_string(levelTets(chosen)) +
+                      " tets (core spacing " + fmt("%.4g", chosen.scale) + " mm, " +
+                      std::to_string(steps) + " tries" +
                       (failures ? ", " + std::to_string(failures) + " failed: " + first_failure
                                 : std::string()) +
                       ")");
@@ -1687,6 +1712,8 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
     steps += filled.steps;
     report.search_steps = steps;
     if (filled.accepted && filled.best->pinch.notches_filled > 0) {
+      TETLOD_RETURN_IF_ERROR(levelMesh(*filled.best, label));
+      TETLOD_RETURN_IF_ERROR(levelMesh(chosen, label));
       const SurfaceDistance with =
           surfaceDistance(prep.original_surface, boundarySurface(filled.best->mesh), distance);
       const SurfaceDistance without =
@@ -1700,6 +1727,7 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
       if (with.hausdorff < without.hausdorff) {
         chosen = std::move(*filled.best);
         best_report = std::move(filled.best_report);
+        heldLevel(chosen);
         planes_dropped += filled.planes_dropped;
         *layered = std::move(slabs);
         measured = with;
@@ -1716,6 +1744,7 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
   if (options.sliver_collapse_deg > 0 && !chosen.slabs.empty()) {
     std::vector<SlabMesh> slabs;
     TETLOD_RETURN_IF_ERROR(unpackSlabs(chosen.slabs, &slabs));
+    heldLevel(chosen);  // assembled again below when the rounds are not kept
     Attempt rounds;
     const double contour_tolerance =
         chosen.contours_movable ? options.sliver_contour_ratio * chosen.tolerance : 0.0;
@@ -1728,7 +1757,7 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
       const bool same_parts = check.components == input_report.components &&
                               check.boundary_components == input_report.boundary_components;
       // Within the budget; at a fixed scale (whose level may miss it), within 1 % of the count.
-      const double was = double(chosen.mesh.tetCount());
+      const double was = double(levelTets(chosen));
       const bool on_budget = options.fixed_scale > 0 ? std::abs(count - was) <= 0.01 * was
                                                      : count >= lo_ok && count <= hi_ok;
       if (check.valid() && same_parts && on_budget) {
@@ -1767,6 +1796,7 @@ StatusOr<LayeredLevel> simplifyOnPlanes(const TetMesh& original,
       }
     }
   }
+  TETLOD_RETURN_IF_ERROR(levelMesh(chosen, label));
   const MeshReport& level_report = *best_report;
   report.failed_attempts = size_t(failures);
   report.valid = true;

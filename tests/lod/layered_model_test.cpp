@@ -14,11 +14,12 @@
 #include <string>
 #include <vector>
 
+#include "liver_fixture.h"
 #include "mesh_asserts.h"
 #include "random_volumes.h"
-#include "liver_fixture.h"
 #include "test_support.h"
 #include "tetlod/io/volume_io.h"
+#include "tetlod/lod/hex_core.h"
 #include "tetlod/lod/layer_grouping.h"
 #include "tetlod/lod/mesh_check.h"
 #include "tetlod/lod/voxel_mesher.h"
@@ -269,6 +270,49 @@ TEST_CASE("layered_model: voxel meshes of random volumes are layered models") {
   CHECK(meshes > 40);
   CHECK(with_internal > 10);
   INFO("meshes with a layer no tet spans: " << multi_plane_gap);
+}
+
+TEST_CASE(
+    "layered_model: without its border, the model has the same planes and layers, and no core") {
+  size_t meshes = 0;
+  for (uint64_t seed = 0; seed < 20; ++seed) {
+    VoxelMask mask = test::randomVolume(seed, {0, 0, 0});
+    if (test::countInside(mask) == 0) continue;
+    auto voxels = meshVoxels(mask, VoxelMesherOptions{});
+    REQUIRE(voxels.isOk());
+    const TetMesh& mesh = voxels->mesh;
+    INFO("seed " << seed);
+    auto full = analyzeLayeredModel(mesh);
+    LayeredModelOptions planes_only;
+    planes_only.border = false;
+    auto bare = analyzeLayeredModel(mesh, planes_only);
+    REQUIRE(full.isOk());
+    REQUIRE(bare.isOk());
+    CHECK(bare->planes == full->planes);
+    CHECK(bare->plane_tolerance == full->plane_tolerance);
+    CHECK(bare->vertex_plane == full->vertex_plane);
+    CHECK(bare->tets_per_layer == full->tets_per_layer);
+    CHECK(bare->input_tets == full->input_tets);
+    CHECK(bare->t0 == full->t0);
+    CHECK(bare->t1 == full->t1);
+    CHECK(bare->t2 == full->t2);
+    CHECK(bare->boundary.empty());
+    CHECK(bare->border_faces.empty());
+    CHECK(bare->border_tets == 0);
+    CHECK(!full->boundary.empty());
+    CHECK(full->border_tets > 0);
+    // The core cells read the border: a model without it is refused, with the reason.
+    auto grid = makeCoreGrid(mesh, 2.0 * mask.spacing[0]);
+    REQUIRE(grid.isOk());
+    const LayerSlab slab{0, bare->layerCount(), 0};
+    auto refused = classifyCoreCells(mesh, *bare, *grid, slab);
+    REQUIRE(!refused.isOk());
+    CHECK(refused.status().code() == StatusCode::kInvalidArgument);
+    CHECK(refused.status().message().find("no border classification") != std::string::npos);
+    CHECK(classifyCoreCells(mesh, *full, *grid, slab).isOk());
+    ++meshes;
+  }
+  CHECK(meshes > 10);
 }
 
 TEST_CASE("layered_model: a tet spanning three planes is named") {

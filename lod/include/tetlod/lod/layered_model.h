@@ -29,6 +29,11 @@ struct LayeredModelOptions {
   /// see clusterPlanes; a chain wider than the tolerance is not a plane). Negative: 1e-6 of the
   /// bounding-box diagonal, like CheckOptions::plane_tolerance. NaN: kInvalidArgument.
   double plane_tolerance = -1.0;
+  /// The boundary faces and the border / internal classification (`boundary`, `border_faces`,
+  /// `border_tets`, `border_tets_per_layer`). False: those are left empty (zero), for a caller
+  /// that needs the planes and layers only (the layered simplifier's input model: 1 byte a tet
+  /// and 8 a boundary face less); classifyCoreCells then refuses the model.
+  bool border = true;
 };
 
 /// Most layers (planes - 1) of a layered model.
@@ -60,7 +65,8 @@ struct LayeredModel {
 
   /// L_T: the number of layers.
   size_t layerCount() const { return tets_per_layer.size(); }
-  /// True when tet t has a face on the boundary. Precondition: t < tet count.
+  /// True when tet t has a face on the boundary. Precondition: t < tet count, and the model was
+  /// analysed with its border (LayeredModelOptions::border).
   bool isBorder(size_t t) const { return border_faces[t] != 0; }
   /// The layer of tet t of the analysed mesh: the lower plane of its span. (Computed from
   /// vertex_plane and the mesh's tets: nothing is stored per tet for it.)
