@@ -102,8 +102,11 @@ void addSectionSlabStats(SectionSlabStats& sum, const SectionSlabStats& add) {
   sum.seconds += add.seconds;
 }
 
-StatusOr<SlabMesh> buildSlabFromSections(const SlabMesh& slab, const SectionSlabOptions& options,
-                                         SectionSlabStats* stats) {
+namespace {
+
+// buildSlabFromSections of a whole slab (`parts` null) or of extractSlabSections's (its parts).
+StatusOr<SlabMesh> buildFromSections(const SlabMesh& slab, const std::vector<uint32_t>* parts,
+                                     const SectionSlabOptions& options, SectionSlabStats* stats) {
   const double start = now();
   if (!(options.max_area_change >= 0) || !std::isfinite(options.max_area_change))
     return Status(StatusCode::kInvalidArgument, "max_area_change must be finite and >= 0, got " +
@@ -548,7 +551,8 @@ StatusOr<SlabMesh> buildSlabFromSections(const SlabMesh& slab, const SectionSlab
   //    part of the input touching neither plane is lost (refused), one touching a single plane
   //    may vanish (a lobe end).
   {
-    Components in_parts = tetParts(slab.tets, n);
+    Components in_parts = parts != nullptr ? Components(0) : tetParts(slab.tets, n);
+    if (parts != nullptr) in_parts.parent = *parts;  // roots the least vertices, as tetParts'
     Components out_parts = tetParts(out.tets, out.vertexCount());
     std::unordered_map<uint32_t, uint32_t> out_to_in, in_to_out;
     for (uint32_t v = 0; v < out.vertexCount(); ++v) {
@@ -608,6 +612,31 @@ StatusOr<SlabMesh> buildSlabFromSections(const SlabMesh& slab, const SectionSlab
   local.seconds = now() - start;
   if (stats) addSectionSlabStats(*stats, local);
   return out;
+}
+
+}  // namespace
+
+StatusOr<SlabMesh> buildSlabFromSections(const SlabMesh& slab, const SectionSlabOptions& options,
+                                         SectionSlabStats* stats) {
+  return buildFromSections(slab, nullptr, options, stats);
+}
+
+StatusOr<SlabMesh> buildSlabFromSections(const SlabSections& sections,
+                                         const SectionSlabOptions& options,
+                                         SectionSlabStats* stats) {
+  if (sections.parts.size() != sections.slab.vertexCount())
+    return Status(StatusCode::kInvalidArgument,
+                  slabLabel(sections.slab) + ": " + std::to_string(sections.parts.size()) +
+                      " vertex parts for " + std::to_string(sections.slab.vertexCount()) +
+                      " vertices");
+  for (uint32_t v = 0; v < uint32_t(sections.parts.size()); ++v) {
+    const uint32_t root = sections.parts[v];
+    if (root > v || sections.parts[root] != root)
+      return Status(StatusCode::kInvalidArgument,
+                    slabLabel(sections.slab) + ": vertex " + std::to_string(v) + " has part " +
+                        std::to_string(root) + ", not the least vertex of a part");
+  }
+  return buildFromSections(sections.slab, &sections.parts, options, stats);
 }
 
 }  // namespace tetlod::lod

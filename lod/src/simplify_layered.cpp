@@ -137,13 +137,6 @@ void addStats(HoleFillingStats& sum, const HoleFillingStats& s) {
   }
 }
 
-// The bytes of a slab's arrays (their sizes, not their capacities).
-size_t slabBytes(const SlabMesh& slab) {
-  return slab.positions.size() * sizeof(float) + slab.tets.size() * sizeof(uint32_t) +
-         slab.input_vertex.size() * sizeof(uint32_t) + slab.vertex_plane.size() * sizeof(uint32_t) +
-         slab.vertex_flags.size();
-}
-
 // The checker's options for a whole level: every check, on options.threads.
 CheckOptions levelCheck(const LayeredSimplifyOptions& options) {
   CheckOptions check;
@@ -402,30 +395,44 @@ class LayeringCache {
       return hit;
     }
     const double t0 = nowSeconds();
-    auto extracted = extractSlab(input, model, slab, 0);
-    if (!extracted) return extracted.status();
-    if (extracted->tetCount() > largest_tets_) {
-      largest_tets_ = extracted->tetCount();
-      largest_bytes_ = slabBytes(*extracted);
-    }
+    size_t slab_tets = 0;  // as extractSlab counts them (by tetLayer)
+    for (size_t l = slab.first_layer;
+         l < slab.first_layer + slab.layer_count && l < model.tets_per_layer.size(); ++l)
+      slab_tets += model.tets_per_layer[l];
     LayeredOne one;
     // A slab of one layer has no intermediate vertex: its input tets are already layered.
     const bool sections = options.layering != SlabLayering::kCollapsesOnly && slab.layer_count > 1;
     const bool sections_first =
         sections && (options.layering == SlabLayering::kSections ||
-                     (options.sections_first_tets > 0 &&
-                      extracted->tetCount() > options.sections_first_tets));
+                     (options.sections_first_tets > 0 && slab_tets > options.sections_first_tets));
+    // The largest input slab: its tets and the bytes its arrays take extracted whole (a slab
+    // built from its sections first is extracted without the tets off its kept planes).
+    auto noteSize = [&](size_t vertices, size_t tets) {
+      if (tets <= largest_tets_) return;
+      largest_tets_ = tets;
+      largest_bytes_ = vertices * (3 * sizeof(float) + 2 * sizeof(uint32_t) + sizeof(uint8_t)) +
+                       4 * tets * sizeof(uint32_t);
+    };
+    StatusOr<SlabMesh> extracted = SlabMesh{};
     bool from_sections = false;
     if (sections_first) {
-      auto built = buildSlabFromSections(*extracted, options.sections, &one.stats.sections);
+      auto thin = extractSlabSections(input, model, slab, 0);
+      if (!thin) return thin.status();
+      noteSize(thin->slab.vertexCount(), thin->tets);
+      auto built = buildSlabFromSections(*thin, options.sections, &one.stats.sections);
       if (!built && options.trace)
         options.trace(layersName(slab) + ": " + built.status().message() + "; collapses instead");
       if (built) {
-        *extracted = std::move(*built);
+        extracted = std::move(*built);
         from_sections = true;
       } else if (built.status().code() != StatusCode::kUnreachable) {
         return built.status();
       }
+    }
+    if (!from_sections) {
+      extracted = extractSlab(input, model, slab, 0);
+      if (!extracted) return extracted.status();
+      noteSize(extracted->vertexCount(), extracted->tetCount());
     }
     // The collapses leave a slab they cannot layer unspecified: the sections then need the input
     // slab, kept here (a copy of the slab, not a second scan of the whole input).
@@ -510,8 +517,14 @@ class LayeringCache {
     std::vector<size_t> missing;
     for (size_t p : planes)
       if (!sections_.count(p)) missing.push_back(p);
-    if (!missing.empty()) {
-      auto computed = planeSections(input, model, missing);
+    // A few planes a pass over the input: all of them at once held every plane's faces and
+    // arrangement before they were dropped (the 2 x 2 x 2 liver's peak, 28 MiB for 20 planes).
+    constexpr size_t kPlanesPerPass = 4;
+    for (size_t first = 0; first < missing.size(); first += kPlanesPerPass) {
+      const std::vector<size_t> some(
+          missing.begin() + long(first),
+          missing.begin() + long(std::min(missing.size(), first + kPlanesPerPass)));
+      auto computed = planeSections(input, model, some);
       if (!computed) return computed.status();
       for (PlaneSection& section : *computed) {
         for (SectionRegion* region : {&section.below, &section.above})

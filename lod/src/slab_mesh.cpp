@@ -1,7 +1,10 @@
 // SlabMesh helpers: extracting a slab of input layers and viewing it as a TetMesh.
 #include "tetlod/lod/slab_mesh.h"
 
+#include <algorithm>
+#include <numeric>
 #include <string>
+#include <vector>
 
 namespace tetlod::lod {
 
@@ -15,8 +18,12 @@ uint32_t SlabMesh::addVertex(const std::array<float, 3>& p, uint32_t plane, uint
   return index;
 }
 
-StatusOr<SlabMesh> extractSlab(const TetMesh& mesh, const LayeredModel& model,
-                               const LayerSlab& slab, size_t slab_index) {
+namespace {
+
+// extractSlab, or with `sections` extractSlabSections: the vertices the same, the tets all or
+// those with a face on a kept plane (and the parts over all of them).
+StatusOr<SlabMesh> extract(const TetMesh& mesh, const LayeredModel& model, const LayerSlab& slab,
+                           size_t slab_index, SlabSections* sections) {
   const size_t layers = model.layerCount();
   if (slab.layer_count == 0 || slab.first_layer >= layers ||
       slab.layer_count > layers - slab.first_layer)
@@ -42,6 +49,11 @@ StatusOr<SlabMesh> extractSlab(const TetMesh& mesh, const LayeredModel& model,
     return Status(StatusCode::kInvalidArgument,
                   "slab of layers " + std::to_string(slab.first_layer) + " .. " +
                       std::to_string(slab.first_layer + slab.layer_count) + " holds no tet");
+  const size_t vertices = size_t(std::count(used.begin(), used.end(), uint8_t(1)));
+  out.positions.reserve(3 * vertices);
+  out.input_vertex.reserve(vertices);
+  out.vertex_plane.reserve(vertices);
+  out.vertex_flags.reserve(vertices);
   bool have_bottom = false, have_top = false;
   for (size_t v = 0; v < n; ++v) {
     if (!used[v]) continue;
@@ -55,15 +67,62 @@ StatusOr<SlabMesh> extractSlab(const TetMesh& mesh, const LayeredModel& model,
       have_top = true;
     }
   }
+  std::vector<uint8_t>().swap(used);
   if (!have_bottom) out.z_bottom = static_cast<float>(model.planes[out.bottom_plane]);
   if (!have_top) out.z_top = static_cast<float>(model.planes[out.top_plane]);
-  out.tets.reserve(4 * tet_count);
+  if (sections == nullptr) {
+    out.tets.reserve(4 * tet_count);
+    for (size_t t = 0; t < mesh.tetCount(); ++t) {
+      const uint32_t layer = model.tetLayer(mesh, t);
+      if (layer < slab.first_layer || layer >= slab.first_layer + slab.layer_count) continue;
+      for (int k = 0; k < 4; ++k) out.tets.push_back(remap[mesh.tets[4 * t + k]]);
+    }
+    return out;
+  }
+  // The parts by union-find, each root its part's least vertex (whatever the order of joins).
+  std::vector<uint32_t>& parent = sections->parts;
+  parent.resize(out.vertexCount());
+  std::iota(parent.begin(), parent.end(), 0u);
+  auto find = [&](uint32_t x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  const uint32_t plane_of[2] = {uint32_t(out.bottom_plane), uint32_t(out.top_plane)};
   for (size_t t = 0; t < mesh.tetCount(); ++t) {
     const uint32_t layer = model.tetLayer(mesh, t);
     if (layer < slab.first_layer || layer >= slab.first_layer + slab.layer_count) continue;
-    for (int k = 0; k < 4; ++k) out.tets.push_back(remap[mesh.tets[4 * t + k]]);
+    uint32_t q[4];
+    int on[2] = {0, 0};
+    for (int k = 0; k < 4; ++k) {
+      q[k] = remap[mesh.tets[4 * t + k]];
+      for (int s = 0; s < 2; ++s) on[s] += out.vertex_plane[q[k]] == plane_of[s];
+    }
+    for (int k = 1; k < 4; ++k) {
+      const uint32_t a = find(q[0]), b = find(q[k]);
+      if (a != b) parent[std::max(a, b)] = std::min(a, b);
+    }
+    if (on[0] >= 3 || on[1] >= 3) out.tets.insert(out.tets.end(), q, q + 4);
   }
+  for (uint32_t v = 0; v < uint32_t(parent.size()); ++v) parent[v] = find(v);
+  out.tets.shrink_to_fit();
+  sections->tets = tet_count;
   return out;
+}
+
+}  // namespace
+
+StatusOr<SlabMesh> extractSlab(const TetMesh& mesh, const LayeredModel& model,
+                               const LayerSlab& slab, size_t slab_index) {
+  return extract(mesh, model, slab, slab_index, nullptr);
+}
+
+StatusOr<SlabSections> extractSlabSections(const TetMesh& mesh, const LayeredModel& model,
+                                           const LayerSlab& slab, size_t slab_index) {
+  SlabSections sections;
+  auto slab_mesh = extract(mesh, model, slab, slab_index, &sections);
+  if (!slab_mesh) return slab_mesh.status();
+  sections.slab = std::move(*slab_mesh);
+  return sections;
 }
 
 SlabMesh emptyLike(const SlabMesh& slab) {

@@ -314,3 +314,123 @@ TEST_CASE("section_slab: every slab of 2 to 4 layers of AAL Thalamus_R, with its
   CHECK(stats.gained_area == 0);
   CHECK(stats.lost_area <= 20.0);
 }
+
+namespace {
+
+/// Every slab of 2 .. 4 layers of `m`: the slab built from extractSlabSections is the whole
+/// slab's build, array for array, or the same error, word for word. Returns the slabs compared.
+size_t requireSectionsAsWhole(const Model& m, size_t* refused) {
+  size_t compared = 0;
+  for (size_t count = 2; count <= 4; ++count)
+    for (size_t first = 0; first + count <= m.layered.layerCount(); ++first) {
+      const LayerSlab s{first, count, 0};
+      auto whole = extractSlab(m.mesh, m.layered, s, 7);
+      auto thin = extractSlabSections(m.mesh, m.layered, s, 7);
+      REQUIRE(whole.isOk() == thin.isOk());
+      if (!whole) {
+        CHECK(whole.status().message() == thin.status().message());
+        continue;
+      }
+      INFO("layers " << first << " .. " << first + count);
+      // The same vertices; of the tets, those with a face on a kept plane, in order.
+      const SlabMesh& t = thin->slab;
+      REQUIRE(t.positions == whole->positions);
+      REQUIRE(t.input_vertex == whole->input_vertex);
+      REQUIRE(t.vertex_plane == whole->vertex_plane);
+      REQUIRE(t.vertex_flags == whole->vertex_flags);
+      REQUIRE(t.z_bottom == whole->z_bottom);
+      REQUIRE(t.z_top == whole->z_top);
+      REQUIRE(t.slab_index == 7);
+      REQUIRE(thin->tets == whole->tetCount());
+      std::vector<uint32_t> on_planes;
+      std::vector<uint32_t> root(whole->vertexCount());
+      for (uint32_t v = 0; v < root.size(); ++v) root[v] = v;
+      auto find = [&](uint32_t x) {
+        while (root[x] != x) x = root[x];
+        return x;
+      };
+      for (size_t k = 0; k < whole->tetCount(); ++k) {
+        const uint32_t* q = &whole->tets[4 * k];
+        int bottom = 0, top = 0;
+        for (int j = 0; j < 4; ++j) {
+          bottom += whole->vertex_plane[q[j]] == whole->bottom_plane;
+          top += whole->vertex_plane[q[j]] == whole->top_plane;
+          const uint32_t a = find(q[0]), b = find(q[j]);
+          root[std::max(a, b)] = std::min(a, b);
+        }
+        if (bottom == 3 || top == 3) on_planes.insert(on_planes.end(), q, q + 4);
+      }
+      REQUIRE(t.tets == on_planes);
+      for (uint32_t v = 0; v < root.size(); ++v) REQUIRE(thin->parts[v] == find(v));
+      // The builds agree.
+      SectionSlabStats whole_stats, thin_stats;
+      auto a = buildSlabFromSections(*whole, {}, &whole_stats);
+      auto b = buildSlabFromSections(*thin, {}, &thin_stats);
+      REQUIRE(a.isOk() == b.isOk());
+      ++compared;
+      if (!a) {
+        CHECK(a.status().code() == b.status().code());
+        CHECK(a.status().message() == b.status().message());
+        ++*refused;
+        continue;
+      }
+      CHECK(a->positions == b->positions);
+      CHECK(a->tets == b->tets);
+      CHECK(a->input_vertex == b->input_vertex);
+      CHECK(a->vertex_plane == b->vertex_plane);
+      CHECK(a->vertex_flags == b->vertex_flags);
+      CHECK(whole_stats.dropped_parts == thin_stats.dropped_parts);
+      CHECK(whole_stats.lost_area == thin_stats.lost_area);
+      CHECK(whole_stats.gained_area == thin_stats.gained_area);
+    }
+  return compared;
+}
+
+}  // namespace
+
+TEST_CASE("section_slab: built from its plane faces and parts, a slab comes out as built whole",
+          "[section_slab]") {
+  size_t compared = 0, refused = 0;
+  SECTION("blocks with lobe ends, floating parts, splits and branchings") {
+    std::vector<std::array<int, 3>> cells;
+    for (int z = 0; z < 5; ++z) addSquare(cells, 6, 6, 3, z);           // a column
+    addSquare(cells, 18, 6, 2, 0);                                      // a lobe ending at z = 1
+    addSquare(cells, 18, 16, 2, 2);                                     // floating in z 2 .. 3
+    for (int z = 0; z < 5; ++z) addSquare(cells, 6 + 2 * z, 18, 1, z);  // a slanted bar
+    addSquare(cells, 28, 8, 2, 1);                                      // a branching: two below,
+    addSquare(cells, 34, 8, 2, 1);
+    addSquare(cells, 31, 8, 6, 2);  // one above
+    compared = requireSectionsAsWhole(modelOf(test::cubeCellsMesh(cells)), &refused);
+    CHECK(compared >= 9);
+    CHECK(refused > 0);
+    CHECK(refused < compared);
+  }
+  SECTION("AAL Thalamus_R at 2 x 2 x 1") {
+    const VoxelMeshResult* thalamus = test::atlasVoxelMesh("aal.nii.gz", 78, {2, 2, 1});
+    if (!thalamus) return;
+    compared = requireSectionsAsWhole(modelOf(thalamus->mesh), &refused);
+    CHECK(compared >= 60);
+  }
+}
+
+TEST_CASE("section_slab: parts that do not fit the slab are an argument error, naming it",
+          "[section_slab]") {
+  std::vector<std::array<int, 3>> cells;
+  for (int z = 0; z < 3; ++z) addSquare(cells, 5, 5, 2, z);
+  const Model m = modelOf(test::cubeCellsMesh(cells));
+  auto thin = extractSlabSections(m.mesh, m.layered, LayerSlab{0, 3, 0});
+  REQUIRE(thin.isOk());
+  REQUIRE(buildSlabFromSections(*thin).isOk());
+  SlabSections short_parts = *thin;
+  short_parts.parts.pop_back();
+  auto a = buildSlabFromSections(short_parts);
+  CHECK(a.status().code() == StatusCode::kInvalidArgument);
+  CHECK(a.status().message().find("the slab of planes 0 .. 3") != std::string::npos);
+  SlabSections not_least = *thin;
+  not_least.parts[0] = 1;  // a part's root above the vertex
+  auto b = buildSlabFromSections(not_least);
+  CHECK(b.status().code() == StatusCode::kInvalidArgument);
+  CHECK(b.status().message().find("not the least vertex") != std::string::npos);
+  CHECK(extractSlabSections(m.mesh, m.layered, LayerSlab{2, 5, 0}).status().code() ==
+        StatusCode::kInvalidArgument);
+}

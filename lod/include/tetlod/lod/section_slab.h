@@ -72,6 +72,14 @@ StatusOr<SlabMesh> buildSlabFromSections(const SlabMesh& slab,
                                          const SectionSlabOptions& options = {},
                                          SectionSlabStats* stats = nullptr);
 
+/// The same slab built from what extractSlabSections gives (its plane faces and its parts, not
+/// the rest of its tets): the same result, byte for byte, with a few times less memory held.
+/// kInvalidArgument when the parts do not fit the slab (one per vertex, each the least vertex
+/// of its part); otherwise the errors above.
+StatusOr<SlabMesh> buildSlabFromSections(const SlabSections& sections,
+                                         const SectionSlabOptions& options = {},
+                                         SectionSlabStats* stats = nullptr);
+
 /// Adds `add` to `sum` (the counts and times of several slabs).
 void addSectionSlabStats(SectionSlabStats& sum, const SectionSlabStats& add);
 

@@ -81,6 +81,22 @@ struct SlabMesh {
 StatusOr<SlabMesh> extractSlab(const TetMesh& mesh, const LayeredModel& model,
                                const LayerSlab& slab, size_t slab_index = 0);
 
+/// What buildSlabFromSections reads of a slab, without the rest of its tets: the slab as
+/// extractSlab gives it (the same vertices, numbering and z), but of its tets only those with a
+/// face on its bottom or top plane (in the same order), with
+/// - `parts`: per vertex, the least vertex of its part (vertex-connected over all the slab's
+///   tets), and
+/// - `tets`: the number of tets of the whole slab.
+/// A slab built from its sections needs no more (the slab held whole is several times this).
+/// Errors as extractSlab's.
+struct SlabSections {
+  SlabMesh slab;
+  std::vector<uint32_t> parts;
+  size_t tets = 0;
+};
+StatusOr<SlabSections> extractSlabSections(const TetMesh& mesh, const LayeredModel& model,
+                                           const LayerSlab& slab, size_t slab_index = 0);
+
 /// A slab with the index, planes and z of `slab`, and no vertices or tets
 /// (for steps that rebuild a slab).
 SlabMesh emptyLike(const SlabMesh& slab);
