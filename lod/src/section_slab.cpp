@@ -15,6 +15,7 @@
 #include "tetlod/lod/mesh_check.h"
 #include "tetlod/lod/plane_triangulation.h"
 #include "tetlod/lod/predicates.h"
+#include "union_find.h"
 
 namespace tetlod::lod {
 namespace {
@@ -43,20 +44,7 @@ Status unreachable(const SlabMesh& slab, const std::string& why) {
                 slabLabel(slab) + " cannot be built from its sections: " + why);
 }
 
-/// Union-find over indices.
-struct Components {
-  std::vector<uint32_t> parent;
-  explicit Components(size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0u); }
-  uint32_t find(uint32_t x) {
-    while (parent[x] != x) x = parent[x] = parent[parent[x]];
-    return x;
-  }
-  void join(uint32_t a, uint32_t b) {
-    a = find(a);
-    b = find(b);
-    if (a != b) parent[std::max(a, b)] = std::min(a, b);
-  }
-};
+using Components = detail::LeastRootSets;
 
 /// Vertex-connected parts of a tet list (the same as face-connected parts for a valid mesh,
 /// whose vertex stars are face-connected).

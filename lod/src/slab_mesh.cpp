@@ -2,9 +2,10 @@
 #include "tetlod/lod/slab_mesh.h"
 
 #include <algorithm>
-#include <numeric>
 #include <string>
 #include <vector>
+
+#include "union_find.h"
 
 namespace tetlod::lod {
 
@@ -80,13 +81,7 @@ StatusOr<SlabMesh> extract(const TetMesh& mesh, const LayeredModel& model, const
     return out;
   }
   // The parts by union-find, each root its part's least vertex (whatever the order of joins).
-  std::vector<uint32_t>& parent = sections->parts;
-  parent.resize(out.vertexCount());
-  std::iota(parent.begin(), parent.end(), 0u);
-  auto find = [&](uint32_t x) {
-    while (parent[x] != x) x = parent[x] = parent[parent[x]];
-    return x;
-  };
+  detail::LeastRootSets parts(out.vertexCount());
   const uint32_t plane_of[2] = {uint32_t(out.bottom_plane), uint32_t(out.top_plane)};
   for (size_t t = 0; t < mesh.tetCount(); ++t) {
     const uint32_t layer = model.tetLayer(mesh, t);
@@ -97,13 +92,11 @@ StatusOr<SlabMesh> extract(const TetMesh& mesh, const LayeredModel& model, const
       q[k] = remap[mesh.tets[4 * t + k]];
       for (int s = 0; s < 2; ++s) on[s] += out.vertex_plane[q[k]] == plane_of[s];
     }
-    for (int k = 1; k < 4; ++k) {
-      const uint32_t a = find(q[0]), b = find(q[k]);
-      if (a != b) parent[std::max(a, b)] = std::min(a, b);
-    }
+    for (int k = 1; k < 4; ++k) parts.join(q[0], q[k]);
     if (on[0] >= 3 || on[1] >= 3) out.tets.insert(out.tets.end(), q, q + 4);
   }
-  for (uint32_t v = 0; v < uint32_t(parent.size()); ++v) parent[v] = find(v);
+  for (uint32_t v = 0; v < uint32_t(parts.parent.size()); ++v) parts.parent[v] = parts.find(v);
+  sections->parts = std::move(parts.parent);
   out.tets.shrink_to_fit();
   sections->tets = tet_count;
   return out;
